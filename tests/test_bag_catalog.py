@@ -125,10 +125,6 @@ def test_gear_diag_analyze_finds_the_ground_truth_of_every_simulated_bag(bag, ca
     assert d['fault_frequency_hz'] == pytest.approx(shaft_hz, rel=0.01)
     if len(teeth) == 1:
         assert d['fault_kind'] == 'single_tooth'
-    elif bag.endswith('h0_4500rpm'):
-        # Known limit (README): at 4500 rpm adjacent spalls are t_m = 0.83 ms apart; the band
-        # below the 25.6 kHz span that the kurtogram picks cannot resolve them: one impulse.
-        assert d['fault_kind'] == 'single_tooth'
     else:
         assert d['fault_kind'] == 'double_tooth' and d['h_estimate'] == int(meta['h'])
 

@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 06ec4b278907b22a2a11db7b51de1ba50ecb36e860293bfd8637bf5a94b49c13
+    samples_sha256: b75dee202bfd6c99aae765fa9ed62df54f9e40b65562e31549806b9a7d66ecd5
     source: simulated
     condition: two adjacent spalled teeth (H = 0)
     ground_truth_fault: spalls on pinion teeth 0 and 1, H = 0

@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 80bfef1b7040c80f87b222bcaccc9d2ec8a4417655501487dce4306989cd8d75
+    samples_sha256: a0d1f2b46601a4ec85dd858a0af68d5899871c869d7e4a090727e8ca8216f799
     source: simulated
     condition: two adjacent spalled teeth (H = 0)
     ground_truth_fault: spalls on pinion teeth 0 and 1, H = 0

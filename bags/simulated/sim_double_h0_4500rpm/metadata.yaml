@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 6bced356804e2a077b8c9ddfe70dc440a130eec179dfff04270302c802b446ad
+    samples_sha256: 9792399c63b237b22d27f1b21fdf47bcfd3eb437f57cdbeae4bf6c0ec132c6a1
     source: simulated
     condition: two adjacent spalled teeth (H = 0)
     ground_truth_fault: spalls on pinion teeth 0 and 1, H = 0

@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 0723dbe1c3433ce37b72f450ae07f332bd58132b0de8a6cb273850e1657efb78
+    samples_sha256: 400b2f91fcc3c579b481726a78edbd2818dc309b3b710fbcb0d3a898a4b3bc20
     source: simulated
     condition: two spalled teeth, one healthy between
     ground_truth_fault: spalls on pinion teeth 0 and 2, H = 1

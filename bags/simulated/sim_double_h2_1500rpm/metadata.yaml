@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 2eeac80ef1d48447db1ad8d7aeae9593dde0090b9a417255c90885d22ef9e109
+    samples_sha256: 834f2acdb0997695ec7e89ada020ea246d0d7ec0741b0883bd77adeb3b532f84
     source: simulated
     condition: two spalled teeth, two healthy between
     ground_truth_fault: spalls on pinion teeth 0 and 3, H = 2

@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 2834ffc81d5d67240f7d02cee25965e0f26a6bd44753ffadb3d26e67a9bb5bf6
+    samples_sha256: e32102b0aade9cc243c40315e6e51b18c4a364d7cfc6d45b905b8a3110d32c11
     source: simulated
     condition: healthy pinion
     ground_truth_fault: none

@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 88a583b3f04306a427522151eb028ee057ff69e710ec401bc221f5fea1eec911
+    samples_sha256: ec846a552b86829d126d70b302889aedfdf5eda8bdf75203727831a584b93911
     source: simulated
     condition: one spalled pinion tooth
     ground_truth_fault: spall on pinion tooth 0

@@ -5,7 +5,7 @@
   ros__parameters:
     rpm: 1500.0            # pinion speed, rev/min (10 .. 12000)
     torque_nm: 23.5        # input torque T_M, N m; load T_L = T_M * 24/16
-    spalled_teeth: "0,1"   # spalled pinion teeth ("" = healthy); H = healthy teeth between
+    spalled_teeth: [0, 1]  # spalled pinion teeth ([] or "" = healthy; also "0,1"); H = healthy teeth between
     spall_radius_m: 0.00075
     spall_depth_m: 0.001
     spall_count: 3

@@ -5,13 +5,17 @@ Publishes ``vibration/frames`` (LaserScan frames, stamps from the sample index),
 declared with ranges; rpm, torque, spalled teeth, spall geometry and noise can be changed at
 run time and take effect without a restart (rpm and torque ramp over
 :data:`gear_sim_node.model.RAMP_S`).
+
+Every parameter's default is the value in the package's ``config/sim.yaml`` (one source of
+truth: a node started without ``--params-file`` runs as one started with that file).
+``spalled_teeth`` takes an integer array (``-p spalled_teeth:=[0,2]``, the ROS way) or the
+string form (``-p spalled_teeth:="'0,2'"``).
 """
 
 from __future__ import annotations
 
 import time
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticStatus
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -20,7 +24,6 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
@@ -34,6 +37,8 @@ from gear_msgs_py.contract import (
     TACHO_TOPIC,
 )
 from gear_msgs_py.metadata import metadata_to_status
+from gear_msgs_py.node_config import load_ros_parameters, package_config_path
+from gear_msgs_py.node_runner import run_node
 from gear_msgs_py.qos import frames_qos, metadata_qos, tacho_qos
 from gear_sim_node.cli import metadata_for
 from gear_sim_node.model import (
@@ -60,34 +65,52 @@ def _int(low: int, high: int, text: str, *, read_only: bool = False) -> Paramete
         integer_range=[IntegerRange(from_value=low, to_value=high, step=1)])
 
 
+def parameter_defaults() -> dict[str, object]:
+    """The parameters of ``config/sim.yaml``: the node's defaults."""
+    return load_ros_parameters(package_config_path('gear_sim_node', 'sim.yaml'), 'sim_node')
+
+
 class SimNode(Node):
     """Streams the 6-DOF spalled-gear model at real time (or as fast as possible)."""
 
-    def __init__(self) -> None:
-        super().__init__('sim_node')
-        self.declare_parameter('rpm', 1500.0, _float(10.0, 12000.0, 'pinion speed, rev/min'))
-        self.declare_parameter('torque_nm', 23.5, _float(
-            0.0, 1000.0, 'input torque T_M on the pinion, N m (load T_L = T_M z_g / z_p)'))
-        self.declare_parameter('spalled_teeth', '', ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING,
-            description='comma-separated spalled pinion teeth, e.g. "0,2" ("" = healthy)'))
-        self.declare_parameter('spall_radius_m', 0.75e-3, _float(1e-5, 5e-3, 'pit radius r, m'))
-        self.declare_parameter('spall_depth_m', 1.0e-3, _float(1e-5, 2e-3, 'pit depth h, m'))
-        self.declare_parameter('spall_count', 3, _int(1, 8, 'pits per tooth s'))
-        self.declare_parameter('noise_std_ms2', 0.0, _float(0.0, 1e4, 'sensor noise, m/s^2'))
-        self.declare_parameter('chunk_size', 4096, _int(64, 65536, 'samples per frame'))
-        self.declare_parameter('real_time', True, ParameterDescriptor(
-            type=ParameterType.PARAMETER_BOOL,
-            description='pace frames at wall-clock time (false: as fast as subscribed)'))
-        self.declare_parameter('seed', -1, _int(-1, 2**31 - 1, 'noise seed (-1: random)',
-                                                read_only=True))
-        self.declare_parameter('duration_s', 0.0, _float(
-            0.0, 1e7, 'stop after this much signal (0: run until interrupted)', read_only=True))
-        self.declare_parameter('fs_hz', DEFAULT_FS_HZ, _float(
-            DEFAULT_FS_HZ, DEFAULT_FS_HZ, 'sample rate, Hz (fixed)', read_only=True))
-        self.declare_parameter('model_config', '', ParameterDescriptor(
-            type=ParameterType.PARAMETER_STRING, read_only=True,
-            description='optional YAML with all model parameters (SimConfig fields)'))
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__('sim_node', **kwargs)
+        d = parameter_defaults()
+        descriptors = {
+            'rpm': _float(10.0, 12000.0, 'pinion speed, rev/min'),
+            'torque_nm': _float(
+                0.0, 1000.0, 'input torque T_M on the pinion, N m (load T_L = T_M z_g / z_p)'),
+            # Integer array or the string form: ROS passes [0,2] as an array.
+            'spalled_teeth': ParameterDescriptor(
+                dynamic_typing=True,
+                description='spalled pinion teeth: integer array [0, 2] or string "0,2" '
+                            '([] or "" = healthy)'),
+            'spall_radius_m': _float(1e-5, 5e-3, 'pit radius r, m'),
+            'spall_depth_m': _float(1e-5, 2e-3, 'pit depth h, m'),
+            'spall_count': _int(1, 8, 'pits per tooth s'),
+            'noise_std_ms2': _float(0.0, 1e4, 'sensor noise, m/s^2'),
+            'chunk_size': _int(64, 65536, 'samples per frame'),
+            'real_time': ParameterDescriptor(
+                type=ParameterType.PARAMETER_BOOL,
+                description='pace frames at wall-clock time (false: as fast as subscribed)'),
+            'seed': _int(-1, 2**31 - 1, 'noise seed (-1: random)', read_only=True),
+            'duration_s': _float(0.0, 1e7, 'stop after this much signal (0: run until '
+                                 'interrupted)', read_only=True),
+            'fs_hz': _float(DEFAULT_FS_HZ, DEFAULT_FS_HZ, 'sample rate, Hz (fixed)',
+                            read_only=True),
+            'model_config': ParameterDescriptor(
+                type=ParameterType.PARAMETER_STRING, read_only=True,
+                description='optional YAML with all model parameters (SimConfig fields)'),
+        }
+        missing = sorted(set(descriptors) - set(d))
+        if missing:
+            msg = f'config/sim.yaml lacks the parameters {missing}'
+            raise ModelConfigError(msg)
+        for name, descriptor in descriptors.items():
+            value = d[name]
+            if name == 'spalled_teeth' and isinstance(value, list) and not value:
+                value = ''  # an empty YAML list has no type for ROS; '' means the same
+            self.declare_parameter(name, value, descriptor)
 
         p = self._params()
         base = load_config(p['model_config']) if p['model_config'] else SimConfig()
@@ -202,21 +225,20 @@ class SimNode(Node):
                 self.get_logger().info('duration reached, stopping')
 
 
-def main(args: list[str] | None = None) -> None:
-    """Console script ``sim_node``."""
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        while rclpy.ok() and not node.finished:
-            rclpy.spin_once(node, timeout_sec=0.1)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def _spin_until_finished(node: SimNode) -> int:
+    import rclpy
+
+    while rclpy.ok() and not node.finished:
+        rclpy.spin_once(node, timeout_sec=0.1)
+    return 0
+
+
+def main(args: list[str] | None = None) -> int:
+    """Console script ``sim_node``; returns the exit code (see :mod:`gear_msgs_py.node_runner`)."""
+    return run_node('sim_node', SimNode, args, spin=_spin_until_finished)
 
 
 if __name__ == '__main__':
-    main()
+    import sys
+
+    sys.exit(main())

@@ -141,9 +141,18 @@ class Simulator:
         n_settle = int(round(config.settle_s * config.fs_hz))
         self._t_internal_index = -n_settle * self._substeps
         omega = config.rpm * math.pi / 30.0
-        self._theta = config.initial_angle_rad - omega * n_settle / config.fs_hz
-        k0 = float(self._stiffness.evaluate(self._theta))
-        e0 = sum(float(p.displacement(np.array([self._theta]), np.array([omega]))[0][0])
+        # The running pinion angle is kept in pitches, wrapped by whole revolutions (an exact
+        # subtraction of a multiple of z_p), and advanced at constant speed by a per-step
+        # increment times the step count (no running sum): at a speed with a whole number of
+        # pitches per 2^k samples (1500 rpm: 25/4096 pitch per sample at 65,536 Hz) every
+        # angle is exact and the steady state repeats bit for bit, at any chunking.
+        self._pitch = self._stiffness.pitch_angle_rad
+        self._teeth = config.pair.pinion.teeth
+        self._turns = self._wrap(config.initial_angle_rad / self._pitch
+                                 - self._turns_per_step(config.rpm) * n_settle * self._substeps)
+        theta0 = self._turns * self._pitch
+        k0 = float(self._stiffness.evaluate(theta0))
+        e0 = sum(float(p.displacement(np.array([theta0]), np.array([omega]))[0][0])
                  for p in self._excitations)
         f0 = self._model.static_force(config.input_torque_nm, config.load_torque_nm)
         self._state = self._model.static_state(k0, f0, e0)
@@ -171,7 +180,7 @@ class Simulator:
         """Nominal pinion angle at the next sample (wrapped to one revolution)."""
         if self._band.buffered:
             return math.fmod(self._band.side(0), 2.0 * math.pi)
-        return self._theta
+        return self._turns * self._pitch
 
     @property
     def current_rpm(self) -> float:
@@ -268,6 +277,14 @@ class Simulator:
     def _t_now(self) -> float:
         return self._t_internal_index * self._h
 
+    def _turns_per_step(self, rpm: float) -> float:
+        """Pinion pitches turned per integration step at ``rpm`` (z rpm / (60 fs substeps))."""
+        return rpm * self._teeth / (60.0 * self._fs * self._substeps)
+
+    def _wrap(self, turns: float) -> float:
+        """``turns`` less whole revolutions, in [0, z_p) pitches (exact: an integer is removed)."""
+        return turns - self._teeth * math.floor(turns / self._teeth)
+
     def _check_step_angle(self, rpm: float) -> None:
         step_angle = rpm * math.pi / 30.0 * self._h
         gap = min(self._stiffness.double_end_rad,
@@ -307,29 +324,32 @@ class Simulator:
             return e, e, e, e, e, e, np.empty((0, N_STATES + 3))
         h = self._h
         i0 = self._t_internal_index
-        # Angle at the step boundaries: theta plus the running sum of omega h, summed in place
-        # ([0, omega_1 h, omega_2 h, ...] -> its cumulative sum -> + theta).
-        theta_b = np.empty(n + 1)
-        theta_b[0] = 0.0
+        # Angle at the step boundaries, in pitches: at constant speed the start plus the step
+        # count times the per-step increment; on a ramp the start plus the running sum of the
+        # increments omega h / pitch.
         if self._rpm.constant:
-            omega = self._rpm.target * (math.pi / 30.0)
             omega_nom = None
-            theta_b[1:] = omega * h
+            turns_b = np.arange(n + 1, dtype=float)
+            turns_b *= self._turns_per_step(self._rpm.target)
         else:
             t_mid = (i0 + np.arange(n)) * h + 0.5 * h  # step midpoints
             omega_nom = self._rpm.at(t_mid) * (math.pi / 30.0)
-            np.multiply(omega_nom, h, out=theta_b[1:])
-        np.cumsum(theta_b, out=theta_b)
-        theta_b += self._theta
+            turns_b = np.empty(n + 1)
+            turns_b[0] = 0.0
+            np.multiply(omega_nom, h / self._pitch, out=turns_b[1:])
+            np.cumsum(turns_b, out=turns_b)
+        turns_b += self._turns
         ripple = self._config.extensions.speed_fluctuation
-        omega_b = np.empty(n + 1)  # speed over each step (the last one repeated at the end)
         if ripple > 0.0:
             # omega = omega_nom (1 + a cos theta)  ->  theta + a sin theta to first order.
-            theta_b = theta_b + ripple * np.sin(theta_b)
+            turns_b += ripple * np.sin(turns_b * self._pitch) / self._pitch
+        theta_b = turns_b * self._pitch
+        omega_b = np.empty(n + 1)  # speed over each step (the last one repeated at the end)
+        if ripple > 0.0:
             np.divide(np.diff(theta_b), h, out=omega_b[:-1])
             omega_b[-1] = omega_b[-2]
         elif omega_nom is None:
-            omega_b.fill(omega)
+            omega_b.fill(self._rpm.target * (math.pi / 30.0))
         else:
             omega_b[:-1] = omega_nom
             omega_b[-1] = omega_nom[-1]
@@ -340,36 +360,37 @@ class Simulator:
             self._stiffness, self._pending = self._pending, None
         elif switch > 0:
             # Run up to the switch point with the old stiffness, then continue.
-            first = self._advance_block(theta_b[:switch + 1], omega_b[:switch + 1], i0)
+            first = self._advance_block(turns_b[:switch + 1], omega_b[:switch + 1], i0)
             assert self._pending is not None
             self._stiffness, self._pending = self._pending, None
-            second = self._advance_block(theta_b[switch:], omega_b[switch:], i0 + switch)
+            second = self._advance_block(turns_b[switch:], omega_b[switch:], i0 + switch)
             shifted = (*second[:3], second[3] + switch, *second[4:])
             parts = [np.concatenate([x, y]) for x, y in zip(first, shifted, strict=True)]
-            return self._finish(*parts, theta_end=theta_b[-1], n=n)
-        return self._finish(*self._advance_block(theta_b, omega_b, i0), theta_end=theta_b[-1],
+            return self._finish(*parts, turns_end=turns_b[-1], n=n)
+        return self._finish(*self._advance_block(turns_b, omega_b, i0), turns_end=turns_b[-1],
                             n=n)
 
     def _finish(self, a: np.ndarray, th: np.ndarray, k: np.ndarray, t_ev: np.ndarray,
-                k_lo: np.ndarray, k_hi: np.ndarray, xs: np.ndarray, *, theta_end: float,
+                k_lo: np.ndarray, k_hi: np.ndarray, xs: np.ndarray, *, turns_end: float,
                 n: int) -> tuple[np.ndarray, ...]:
         self._t_internal_index += n
         # Keep the angle small by whole revolutions only (no drift of the tooth phase).
-        self._theta = math.fmod(theta_end, 2.0 * math.pi)
+        self._turns = self._wrap(turns_end)
         s = self._substeps
         # Jump instants from steps to output samples.
         return a[::s], th[::s], k[::s], t_ev / s, k_lo, k_hi, xs
 
-    def _advance_block(self, theta_b: np.ndarray, omega_b: np.ndarray, first_step: int
+    def _advance_block(self, turns_b: np.ndarray, omega_b: np.ndarray, first_step: int
                        ) -> tuple[np.ndarray, ...]:
-        """Integrate the steps between the boundaries ``theta_b`` (speeds ``omega_b``).
+        """Integrate the steps between the boundaries ``turns_b`` (pitches; speeds ``omega_b``).
 
         ``first_step`` is the internal index of the first step (its start is at
         ``first_step * h``).
         """
+        theta_b = turns_b * self._pitch
         th_a = theta_b[:-1]
         # k_m over each step and the jumps inside the steps (MeshStiffness.step_values).
-        sv = self._stiffness.step_values(theta_b, SPLIT_LEVELS)
+        sv = self._stiffness.step_values(turns_b, SPLIT_LEVELS)
         lo, hi = self._tables.k0, self._tables.k_max
         if (min(sv.k_a.min(), sv.k_b.min()) < lo or max(sv.k_a.max(), sv.k_b.max()) > hi):
             msg = 'mesh stiffness left the range of the discretisation tables'
@@ -401,8 +422,8 @@ class Simulator:
         steps = np.flatnonzero(sv.event_pos >= 0)
         t_ev, k_lo, k_hi, xs = self._jumps(steps, sv.event_frac[steps],
                                            sv.event_pos[steps] / (1 << SPLIT_LEVELS),
-                                           sv.event_angle[steps], ev_states, e, de, f0,
-                                           theta_b[steps + 1] - th_a[steps])
+                                           sv.event_turns[steps] * self._pitch, ev_states, e,
+                                           de, f0)
         return a, th_a, sv.k_start, t_ev, k_lo, k_hi, xs
 
     def _step_force(self, first_step: int, n: int) -> np.ndarray:
@@ -416,19 +437,16 @@ class Simulator:
         return fm * self._t_in.at(t_mid) + fl * self._t_out.at(t_mid)
 
     def _jumps(self, steps: np.ndarray, frac: np.ndarray, pos: np.ndarray, angle: np.ndarray,
-               states: np.ndarray, e: np.ndarray, de: np.ndarray, f0: np.ndarray,
-               dtheta: np.ndarray) -> tuple[np.ndarray, ...]:
-        """Instants (in steps), stiffness before/after and augmented state x at each jump.
-
-        ``dtheta`` is the angle turned in each of those steps.
-        """
+               states: np.ndarray, e: np.ndarray, de: np.ndarray, f0: np.ndarray
+               ) -> tuple[np.ndarray, ...]:
+        """Instants (in steps), stiffness before/after and augmented state x at each jump."""
         if steps.shape[0] == 0:
             empty = np.empty(0)
             return empty, empty, empty, np.empty((0, N_STATES + 3))
         stiff = self._stiffness
-        # A sample exactly at a jump (to evaluate()'s tolerance) holds the value after it.
-        at_start = frac * dtheta < 2e-9 * stiff.pitch_angle_rad
-        t_ev = steps + np.where(at_start, 0.0, frac)
+        # frac is exactly 0 where the sample at the step start holds the value after the jump
+        # (MeshStiffness.step_values decides that with the same rule as the output's k).
+        t_ev = steps + frac
         k_lo = stiff.evaluate(angle, after_event=False)
         k_hi = stiff.evaluate(angle, after_event=True)
         xs = np.empty((steps.shape[0], N_STATES + 3))

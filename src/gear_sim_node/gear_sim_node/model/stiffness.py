@@ -249,8 +249,9 @@ def _k_local(curves, span, pitch, n, local, edge):  # pragma: no cover - compile
 
 
 @numba.njit(cache=True, inline='always')
-def _k_at(curves, span, pitch, double_end, theta, after_event):  # pragma: no cover
-    turns = theta / pitch
+def _k_turns(curves, span, pitch, double_end, turns, after_event):  # pragma: no cover
+    # k_m at the pinion angle ``turns`` (in pitches), on the side of an event given by
+    # ``after_event`` when ``turns`` is within _EVENT_TOL of an entry/exit angle.
     if after_event:
         n = math.floor(turns + _EVENT_TOL)
         edge = double_end - _EVENT_TOL * pitch
@@ -261,6 +262,11 @@ def _k_at(curves, span, pitch, double_end, theta, after_event):  # pragma: no co
     if local < 0.0:
         local = 0.0
     return _k_local(curves, span, pitch, n, local * pitch, edge)
+
+
+@numba.njit(cache=True, inline='always')
+def _k_at(curves, span, pitch, double_end, theta, after_event):  # pragma: no cover
+    return _k_turns(curves, span, pitch, double_end, theta / pitch, after_event)
 
 
 @numba.njit(cache=True)
@@ -280,51 +286,71 @@ def _slot(x, top, i_top):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True, error_model='numpy')
-def _step_values(curves, span, pitch, double_end, theta_b, levels, k_s, k_a, k_b, split,
-                 event_pos, event_frac, event_angle):  # pragma: no cover - compiled
-    # One pass over the steps. The angle only advances (by less than a pitch per step), so the
-    # pitch count n and tooth n mod z are carried from boundary to boundary, and the midpoint
-    # lies in the pitch of one of its two boundaries. The common path (k just after each
-    # boundary, k at each midpoint) reads the curves directly, in units of curve samples
-    # (the values of _k_at to rounding); the rare ones (k just before a jump, split steps)
-    # call _k_at. No array is passed to an inlined helper there: numba would count
-    # references to it at every call.
+def _step_values(curves, span, pitch, double_end, turns_b, levels, k_s, k_a, k_b, split,
+                 event_pos, event_frac, event_turns):  # pragma: no cover - compiled
+    # One pass over the steps; every angle is in pitches (turns_b), so that the entry and exit
+    # tests below and the k_m lookups all read the same numbers (no division by the pitch
+    # that could round a boundary to the other side of an event in one place and not in
+    # another). The angle only advances (by less than a pitch per step), so the pitch count n
+    # and tooth n mod z are carried from boundary to boundary, and the midpoint lies in the
+    # pitch of one of its two boundaries. The common path (k just after each boundary, k at
+    # each midpoint) reads the curves directly, in units of curve samples (the values of
+    # _k_turns to rounding); the rare ones (k just before a jump, steps with a jump) call
+    # _k_turns. No array is passed to an inlined helper there: numba would count references
+    # to it at every call.
+    #
+    # One rule decides on which side of a jump every value lies, so that the result is a
+    # continuous function of the angle (a steady state stays steady while rounding moves a
+    # jump across a step boundary): k just after a boundary (k_s, the output's k) holds a
+    # jump that lies less than _EVENT_TOL pitches after it; such a jump is reported at
+    # fraction 0 exactly (the anti-alias filter then treats that sample as after the jump);
+    # any other jump at fraction f of a step is applied by the integrator at the nearest
+    # 2^-levels of the step, and each part of the step takes k at its own midpoint on its
+    # own side of the jump, also when f rounds to 0 or 1.
     full = 1 << levels
     z = curves.shape[0]
     top = float(curves.shape[1] - 1)
     i_top = curves.shape[1] - 2
     scale = pitch * top / span  # curve samples per pitch
-    edge = double_end / pitch - _EVENT_TOL  # end of the double-contact zone, in pitches
+    d_end = double_end / pitch  # end of the double-contact zone after an entry, pitches
+    edge = d_end - _EVENT_TOL
     edge_before = edge + 2.0 * _EVENT_TOL
-    k_next = _k_at(curves, span, pitch, double_end, theta_b[0], True)
-    turns_a = theta_b[0] / pitch
-    # Pitches passed since the last entry (c = 0) and exit (c = double_end) angle.
+    turns_a = turns_b[0]
+    k_next = _k_turns(curves, span, pitch, double_end, turns_a, True)
+    # Pitches passed since the last entry (at whole pitches) and exit (at d_end) angle.
     n_entry = math.floor(turns_a)
-    n_exit = math.floor((theta_b[0] - double_end) / pitch)
+    n_exit = math.floor(turns_a - d_end)
     n_a = math.floor(turns_a + _EVENT_TOL)
     tooth_a = n_a % z
-    for i in range(theta_b.shape[0] - 1):
-        th_a = theta_b[i]
-        th_b = theta_b[i + 1]
-        turns = th_b / pitch
-        # k_m jumps where a pair enters (local angle 0) or leaves (local = double_end).
+    for i in range(turns_b.shape[0] - 1):
+        turns = turns_b[i + 1]
+        # k_m jumps where a pair enters (local angle 0) or leaves (local = d_end).
         frac = -1.0
-        angle = 0.0
+        ev = 0.0
+        at_start = False
         nb = math.floor(turns)
         if nb > n_entry:
-            angle = nb * pitch
-            frac = (angle - th_a) / (th_b - th_a)
+            ev = float(nb)
+            frac = (ev - turns_a) / (turns - turns_a)
+            at_start = n_a >= nb  # k just after the step start already has the new pair
         n_entry = nb
-        nb = math.floor((th_b - double_end) / pitch)
+        nb = math.floor(turns - d_end)
         if nb > n_exit:
-            angle = double_end + nb * pitch
-            frac = (angle - th_a) / (th_b - th_a)
+            ev = nb + d_end
+            frac = (ev - turns_a) / (turns - turns_a)
+            at_start = n_a == nb and turns_a - n_a >= edge  # ... has dropped the old one
         n_exit = nb
-        dth = th_b - th_a
+        if at_start:
+            frac = 0.0
+        elif frac > 1.0:
+            frac = 1.0
+        elif -1.0 < frac < 0.0:
+            frac = 0.0
+        dth = turns - turns_a
         ks = k_next
         k_s[i] = ks
-        # k just after th_b: pair of tooth n mod z, plus the previous tooth's pair before the
-        # end of the double-contact zone.
+        # k just after the step end: pair of tooth n mod z, plus the previous tooth's pair
+        # before the end of the double-contact zone.
         n = math.floor(turns + _EVENT_TOL)
         tooth = tooth_a
         if n != n_a:
@@ -339,22 +365,34 @@ def _step_values(curves, span, pitch, double_end, theta_b, levels, k_s, k_a, k_b
             j, w = _slot(local * scale + scale, top, i_top)
             k += curves[prev, j] * (1.0 - w) + curves[prev, j + 1] * w
         k_next = k
-        k_end = k  # just before th_b: the same unless th_b is at an entry/exit angle
-        if math.ceil(turns - _EVENT_TOL) - 1 != n or edge <= local < edge_before:
-            k_end = _k_at(curves, span, pitch, double_end, th_b, False)
         m = -1
         if frac >= 0.0:
             m = int(np.rint(frac * full))
         event_pos[i] = m
         event_frac[i] = frac
-        event_angle[i] = angle
-        if 0 < m < full:
-            split[i] = m
+        event_turns[i] = ev
+        if m >= 0:
+            # A step with a jump: the part before it takes k at its midpoint before the jump,
+            # the part after at its midpoint after the jump; a jump rounded to the start or
+            # the end of the step leaves one part, which covers the whole step.
+            split[i] = m if 0 < m < full else 0
             fa = m / full
-            k_a[i] = _k_at(curves, span, pitch, double_end, th_a + 0.5 * fa * dth, True)
-            k_b[i] = _k_at(curves, span, pitch, double_end, th_a + 0.5 * (1.0 + fa) * dth,
-                           True)
+            if m > 0:
+                k_a[i] = _k_turns(curves, span, pitch, double_end, turns_a + 0.5 * fa * dth,
+                                  False)
+            if m < full:
+                k_b[i] = _k_turns(curves, span, pitch, double_end,
+                                  turns_a + 0.5 * (1.0 + fa) * dth, True)
+            if m == 0:
+                k_a[i] = k_b[i]
+            elif m == full:
+                k_b[i] = k_a[i]
         else:
+            # No jump inside: Simpson average of k over the step. Just before the step end k
+            # is the value after it unless the end lies within _EVENT_TOL before a jump.
+            k_end = k
+            if math.ceil(turns - _EVENT_TOL) - 1 != n or edge <= local < edge_before:
+                k_end = _k_turns(curves, span, pitch, double_end, turns, False)
             split[i] = 0
             mid = 0.5 * (turns_a + turns)
             n_mid = math.floor(mid + _EVENT_TOL)
@@ -393,9 +431,11 @@ class StepStiffness:
         int64: -1, or the position of the jump in the step in step / 2^split_levels
         (0 .. 2^split_levels; 0 and 2^split_levels are not split).
     event_frac : numpy.ndarray
-        Exact fraction of the step at which k_m jumps, -1 where it does not.
-    event_angle : numpy.ndarray
-        Pinion angle of the jump, rad (0 where none).
+        Fraction of the step at which k_m jumps, in [0, 1]; -1 where it does not. Exactly 0
+        when ``k_start`` already holds the jump (it lies within 1e-9 pitch after the step
+        start), so that the sample at the step start is the value after the jump.
+    event_turns : numpy.ndarray
+        Pinion angle of the jump in pitches (0 where none).
     """
 
     k_start: np.ndarray
@@ -404,7 +444,7 @@ class StepStiffness:
     split: np.ndarray
     event_pos: np.ndarray
     event_frac: np.ndarray
-    event_angle: np.ndarray
+    event_turns: np.ndarray
 
 
 @dataclass(frozen=True, eq=False)
@@ -460,13 +500,15 @@ class MeshStiffness:
                        bool(after_event), out.reshape(-1))
         return out
 
-    def step_values(self, theta_b: np.ndarray, split_levels: int) -> StepStiffness:
+    def step_values(self, turns_b: np.ndarray, split_levels: int) -> StepStiffness:
         """Per-step stiffness for the integrator, from the angles at the step boundaries.
 
         Parameters
         ----------
-        theta_b : numpy.ndarray
-            Pinion angle at the N + 1 boundaries of N steps, rad (increasing).
+        turns_b : numpy.ndarray
+            Pinion angle at the N + 1 boundaries of N steps in pitches, i.e. angle over
+            2 pi / z_p (increasing). Pitches, not radians, so that whole revolutions can be
+            removed from the running angle exactly (subtracting a multiple of z_p).
         split_levels : int
             A step that contains a jump of k_m is split at the nearest multiple of
             step / 2^split_levels.
@@ -476,19 +518,19 @@ class MeshStiffness:
         StepStiffness
             See there. Each step's k is its Simpson average (k(theta_n) + 4 k(mid) +
             k(theta_{n+1}^-)) / 6: second order like the midpoint value for smooth k, and much
-            closer at the square-root edges of the pits' chord (Eq. 8); the two parts of a split
-            step use the value at their midpoints.
+            closer at the square-root edges of the pits' chord (Eq. 8); the parts of a step
+            with a jump use the value at their midpoints, each on its side of the jump.
         """
-        theta_b = np.ascontiguousarray(theta_b, dtype=np.float64)
-        n = max(theta_b.shape[0] - 1, 0)
+        turns_b = np.ascontiguousarray(turns_b, dtype=np.float64)
+        n = max(turns_b.shape[0] - 1, 0)
         res = StepStiffness(k_start=np.empty(n), k_a=np.empty(n), k_b=np.empty(n),
                             split=np.empty(n, dtype=np.int64),
                             event_pos=np.empty(n, dtype=np.int64), event_frac=np.empty(n),
-                            event_angle=np.empty(n))
+                            event_turns=np.empty(n))
         if n:
             _step_values(self.curves, self.span_angle_rad, self.pitch_angle_rad,
-                         self.double_end_rad, theta_b, int(split_levels), res.k_start, res.k_a,
-                         res.k_b, res.split, res.event_pos, res.event_frac, res.event_angle)
+                         self.double_end_rad, turns_b, int(split_levels), res.k_start, res.k_a,
+                         res.k_b, res.split, res.event_pos, res.event_frac, res.event_turns)
         return res
 
     def revolution(self, n_points: int = 16384) -> tuple[np.ndarray, np.ndarray]:
