@@ -156,9 +156,9 @@ def main() -> None:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     except (AttributeError, OSError):
         pass
-    from gear_diag_node.dsp.pipeline import DiagnosisConfig, default_config_path
+    from gear_diag_node.parameters import config_from_parameter_file, default_config_path
 
-    node_cfg = DiagnosisConfig.from_yaml(default_config_path(), fs_hz=FS, rpm=args.rpm)
+    node_cfg = config_from_parameter_file(default_config_path(), fs_hz=FS, rpm=args.rpm)
     offline_cfg = node_cfg  # the same file; offline never warm-starts, so it stays converged
     n = args.windows
     duration = WINDOW_S + HOP_S * (n - 1) + 0.01

@@ -81,7 +81,8 @@ def run_dataset(name: str, snrs: Iterable[float], seeds: int, progress: bool) ->
     """Diagnose every realisation of one dataset with every method."""
     from tqdm import tqdm
 
-    from gear_diag_node.dsp.pipeline import DiagnosisConfig, diagnose
+    from gear_diag_node.dsp.config import DiagnosisConfig
+    from gear_diag_node.dsp.pipeline import diagnose
 
     snrs = list(snrs)
     cells = [(s, r) for s in STATES for r in RPMS]

@@ -616,9 +616,9 @@ def step_table2(ctx: Context) -> None:
 
 
 def _diag_config(method: str) -> Any:
-    from gear_diag_node.dsp.pipeline import DiagnosisConfig
+    from gear_diag_node.parameters import config_from_parameter_file
 
-    return DiagnosisConfig.from_yaml(DIAG_YAML, fs_hz=FS_HZ, rpm=RPM, method=method)
+    return config_from_parameter_file(DIAG_YAML, fs_hz=FS_HZ, rpm=RPM, method=method)
 
 
 def _analyse(x: np.ndarray, method: str) -> dict[str, Any]:

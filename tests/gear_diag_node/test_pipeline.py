@@ -5,8 +5,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from gear_diag_node.dsp.config import DiagnosisConfig
 from gear_diag_node.dsp.errors import DiagnosisError
-from gear_diag_node.dsp.pipeline import DiagnosisConfig, default_config_path, diagnose
+from gear_diag_node.dsp.pipeline import diagnose
 from gear_diag_node.dsp.vmd import VMDWarmStart
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -148,15 +149,33 @@ def test_to_dict_is_json_with_the_contract_keys():
     assert out['processing_time_s'] > 0
 
 
-def test_config_from_the_shipped_yaml_and_overrides():
-    path = default_config_path()
-    assert path.is_file()
+def test_a_flat_yaml_mapping_configures_the_library_with_null_for_automatic(tmp_path):
+    path = tmp_path / 'diag.yaml'
+    path.write_text('rpm: null\nfk_nlevel: 4\nmethod: fk\nwindow_s: 2.0\n'
+                    "families: ['pinion=1@pinion', 'BPFO=3.57']\n")
     c = DiagnosisConfig.from_yaml(path, fs_hz=FS)
-    assert c.rpm is None and c.fk_nlevel is None and c.fk_min_bandwidth_hz is None
-    assert c.method == 'vmd-fk' and c.vmd_K == 7 and c.corr_threshold == 0.6
-    assert [f.name for f in c.families] == ['pinion', 'gear']
-    c2 = c.replace(families=(*c.families, 'BPFO=3.57'))
-    assert c2.families[-1].order == 3.57
+    assert c.rpm is None and c.fk_nlevel == 4 and c.method == 'fk'
+    assert [f.name for f in c.families] == ['pinion', 'BPFO']
+    c2 = c.replace(families=(*c.families, 'BPFI=5.43'))
+    assert c2.families[-1].order == 5.43
+
+
+def test_the_library_does_not_read_minus_one_as_automatic():
+    # -1 for None is a ROS convention (gear_diag_node.parameters), not the library's.
+    with pytest.raises(DiagnosisError, match='rpm=-1.0 must be None or a positive'):
+        DiagnosisConfig.from_mapping({'rpm': -1.0}, fs_hz=FS)
+
+
+@pytest.mark.parametrize(('text', 'match'), [
+    ('- 1\n- 2\n', 'expected a YAML mapping of DiagnosisConfig fields'),
+    ('rpm: [\n', 'cannot read the diagnosis configuration'),
+    ('rpm: 1500\n', 'fs_hz is required'),
+])
+def test_an_unusable_yaml_file_is_refused_naming_the_problem(tmp_path, text, match):
+    path = tmp_path / 'bad.yaml'
+    path.write_text(text)
+    with pytest.raises(DiagnosisError, match=match):
+        DiagnosisConfig.from_yaml(path)
 
 
 @pytest.mark.parametrize(('kw', 'match'), [

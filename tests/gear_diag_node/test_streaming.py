@@ -1,3 +1,6 @@
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 from hypothesis import given, settings
@@ -5,6 +8,9 @@ from hypothesis import strategies as st
 
 from gear_diag_node.streaming import Level, LevelHysteresis, SlidingWindow
 from gear_msgs_py.codec import Continuity, FrameStamper
+
+sys.path.insert(0, str(Path(__file__).parent))
+from gear_signals import gear_signal  # noqa: E402
 
 FS = 1024.0
 
@@ -101,19 +107,66 @@ def test_bad_hysteresis_parameters_are_rejected():
         LevelHysteresis().update(Level.STALE)
 
 
-@pytest.mark.parametrize(('values', 'level'), [
-    ({'fault_detected': True, 'fault_family': 'pinion', 'faulty_shaft': 'pinion'}, Level.ERROR),
-    ({'fault_detected': True, 'fault_family': 'gear', 'faulty_shaft': 'gear'}, Level.ERROR),
-    ({'fault_detected': True, 'fault_family': 'BPFO', 'faulty_shaft': 'pinion',
-      'fault_order': 3.57}, Level.WARN),
-    ({'fault_detected': False, 'kurtosis': 8.0}, Level.WARN),
-    ({'fault_detected': False, 'kurtosis': 3.1}, Level.OK),
-    ({'fault_detected': False, 'kurtosis': float('nan')}, Level.OK),
-])
-def test_window_levels_follow_the_documented_rules(values, level):
+def bearing_like_signal(order: float, *, rpm: float = 1500.0, seed: int = 0) -> np.ndarray:
+    """The healthy gear signal plus 5 kHz resonance impulses at ``order`` x the pinion rate."""
+    fs = 65536.0
+    x = gear_signal(noise_std=0.3, seed=seed, rpm=rpm)
+    rng = np.random.default_rng(seed + 100)
+    tt = np.arange(400) / fs
+    ir = np.exp(-0.04 * 2 * np.pi * 5000.0 * tt) * np.sin(2 * np.pi * 5000.0 * tt)
+    period = 60.0 / (rpm * order)
+    for t0 in np.arange(0.0013, x.size / fs - 400 / fs, period):
+        i = int(round(t0 * fs))
+        x[i:i + ir.size] += 3.0 * rng.uniform(0.9, 1.1) * ir
+    return x
+
+
+@pytest.fixture(scope='module')
+def diagnoses():
+    """Real :func:`diagnose` results: healthy, one spalled pinion tooth, a BPFO-like fault."""
+    from gear_diag_node.dsp.config import DiagnosisConfig
+    from gear_diag_node.dsp.pipeline import diagnose
+
+    cfg = DiagnosisConfig(fs_hz=65536.0, rpm=1500.0, method='fk',
+                          families=('pinion=1@pinion', 'gear=1@gear', 'BPFO=3.57@pinion'))
+    return {
+        'healthy': diagnose(gear_signal(noise_std=0.3, seed=1), cfg),
+        'tooth': diagnose(gear_signal(spalled=(3,), noise_std=0.3, seed=2), cfg),
+        'double': diagnose(gear_signal(spalled=(3, 5), noise_std=0.3, seed=4), cfg),
+        'bearing': diagnose(bearing_like_signal(3.57, seed=3), cfg),
+    }
+
+
+def test_a_configured_non_tooth_family_on_the_pinion_warns_and_a_tooth_fault_is_an_error(
+        diagnoses):
     from gear_diag_node.streaming import classify_window
 
-    assert classify_window(values, kurtosis_warn=4.0) is level
+    bearing = diagnoses['bearing']
+    # The case that read as a tooth fault: a family of the pinion shaft at order 3.57.
+    assert bearing.fault_detected and bearing.fault_kind == 'non_tooth'
+    assert bearing.fault_family == 'BPFO' and bearing.faulty_shaft == 'pinion'
+    assert classify_window(bearing.to_dict()) is Level.WARN
+    assert diagnoses['tooth'].fault_kind == 'single_tooth'
+    assert classify_window(diagnoses['tooth'].to_dict()) is Level.ERROR
+    assert diagnoses['double'].fault_kind == 'double_tooth'
+    assert classify_window(diagnoses['double'].to_dict()) is Level.ERROR
+    assert not diagnoses['healthy'].fault_detected
+    assert classify_window(diagnoses['healthy'].to_dict()) is Level.OK
+
+
+@pytest.mark.parametrize(('kurtosis', 'level'), [
+    (8.0, Level.WARN), (3.1, Level.OK), (float('nan'), Level.OK)])
+def test_an_impulsive_window_without_a_family_warns_above_the_kurtosis_threshold(
+        diagnoses, kurtosis, level):
+    import dataclasses
+
+    from gear_diag_node.streaming import classify_window
+
+    healthy = dataclasses.replace(diagnoses['healthy'], kurtosis=kurtosis)
+    assert classify_window(healthy.to_dict(), kurtosis_warn=4.0) is level
+    # A matched family decides whatever the kurtosis.
+    tooth = dataclasses.replace(diagnoses['tooth'], kurtosis=kurtosis)
+    assert classify_window(tooth.to_dict(), kurtosis_warn=4.0) is Level.ERROR
 
 
 def test_windows_carry_their_run_and_start_sample():
@@ -186,8 +239,11 @@ def test_shift_warm_start_aligns_the_overlap_and_zeroes_the_new_samples():
         shift_warm_start(state, -1)
 
 
-def test_the_raw_kurtosis_warning_is_off_by_default():
+def test_the_raw_kurtosis_warning_is_off_by_default(diagnoses):
+    import dataclasses
+
     from gear_diag_node.streaming import classify_window
 
     # A healthy model gear reads 9.9, healthy SpectraQuest records 4-7: no WARN from that.
-    assert classify_window({'fault_detected': False, 'kurtosis': 9.9}) is Level.OK
+    healthy = dataclasses.replace(diagnoses['healthy'], kurtosis=9.9)
+    assert classify_window(healthy.to_dict()) is Level.OK

@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _text_report(d: object) -> str:
-    from gear_diag_node.dsp.pipeline import Diagnosis
+    from gear_diag_node.dsp.result import Diagnosis
 
     assert isinstance(d, Diagnosis)
     lines = [
@@ -91,8 +91,10 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
     """
     import numpy as np
 
+    from gear_diag_node.dsp.config import DiagnosisConfig
     from gear_diag_node.dsp.io import load_signal
-    from gear_diag_node.dsp.pipeline import DiagnosisConfig, default_config_path, diagnose
+    from gear_diag_node.dsp.pipeline import diagnose
+    from gear_diag_node.parameters import config_from_parameter_file, default_config_path
 
     out = stdout if stdout is not None else sys.stdout
     err = stderr if stderr is not None else sys.stderr
@@ -107,7 +109,7 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
             elif key in loaded.settings:
                 overrides[key] = loaded.settings[key]
         path = args.config if args.config is not None else default_config_path()
-        base = (DiagnosisConfig.from_yaml(path, **overrides)
+        base = (config_from_parameter_file(path, **overrides)
                 if args.config is not None or path.is_file()
                 else DiagnosisConfig.from_mapping(overrides))
         if args.family:

@@ -21,7 +21,6 @@ mesh frequency and the tooth counts.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import threading
 import time
@@ -38,8 +37,10 @@ from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
 
+from gear_diag_node.dsp.config import DiagnosisConfig
 from gear_diag_node.dsp.io import settings_from_metadata
-from gear_diag_node.dsp.pipeline import DiagnosisConfig, diagnose
+from gear_diag_node.dsp.pipeline import diagnose
+from gear_diag_node.parameters import config_from_parameters, parameter_defaults
 from gear_diag_node.streaming import (
     Level,
     LevelHysteresis,
@@ -73,7 +74,7 @@ def _int_range(lo: int, hi: int) -> list[IntegerRange]:
 
 
 #: Parameters of the node itself: name -> (default, description, range); rclpy enforces the
-#: ranges. The diagnosis parameters are every field of DiagnosisConfig (see _pipeline_params),
+#: ranges. The diagnosis parameters are every field of DiagnosisConfig (gear_diag_node.parameters),
 #: validated by DiagnosisConfig itself, with the same names and meaning as in config/diag.yaml.
 NODE_PARAMETERS: dict[str, tuple[object, str, object]] = {
     'window_s': (1.0, 'analysis window length, s', _float_range(0.05, 20.0)),
@@ -92,25 +93,6 @@ NODE_PARAMETERS: dict[str, tuple[object, str, object]] = {
     'prefer_metadata': (True, 'tooth counts (and nominal rpm) from vibration/metadata, when '
                               'the source publishes them, win over teeth_pinion/teeth_gear', None),
 }
-#: DiagnosisConfig fields ROS cannot hold as None: -1 stands for None ("automatic").
-_NONE_AS_MINUS_ONE = ('rpm', 'fk_nlevel', 'fk_min_bandwidth_hz')
-
-
-def _pipeline_params() -> dict[str, object]:
-    """Default ROS value of every DiagnosisConfig field but fs_hz (taken from the frames)."""
-    out: dict[str, object] = {}
-    for f in dataclasses.fields(DiagnosisConfig):
-        if f.name == 'fs_hz':
-            continue
-        default = f.default
-        if f.name == 'families':
-            default = [fam.spec() for fam in default]
-        elif default is None:
-            default = -1.0 if f.name != 'fk_nlevel' else -1
-        out[f.name] = default
-    return out
-
-
 def _format_value(value: object) -> str:
     if value is None:
         return ''
@@ -144,7 +126,7 @@ class DiagNode(Node):
                 kwargs['integer_range'] = rng
             self.declare_parameter(name, default, ParameterDescriptor(description=text,
                                                                       **kwargs))
-        for name, default in _pipeline_params().items():
+        for name, default in parameter_defaults().items():
             text = f'DiagnosisConfig.{name} (config/diag.yaml explains it; -1: automatic)'
             self.declare_parameter(name, default, ParameterDescriptor(description=text))
         self._window = self._make_window()
@@ -235,14 +217,14 @@ class DiagNode(Node):
     def _config(self, fs_hz: float, overrides: Mapping[str, object] | None = None
                 ) -> DiagnosisConfig:
         values = {name: (overrides or {}).get(name, self._p(name))
-                  for name in _pipeline_params()}
+                  for name in parameter_defaults()}
         values['families'] = [f for f in values['families'] if f.strip()]
         if self._p('prefer_metadata'):
             for key in ('teeth_pinion', 'teeth_gear'):
                 if key in self._metadata_settings and not (overrides and key in overrides):
                     values[key] = int(self._metadata_settings[key])
         rpm, _ = self._rpm(values['rpm'])
-        return DiagnosisConfig.from_mapping(values, fs_hz=fs_hz, rpm=rpm)
+        return config_from_parameters(values, fs_hz=fs_hz, rpm=rpm)
 
     # -- inputs -----------------------------------------------------------------------
     def _on_tacho(self, msg: Float64) -> None:

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gear_diag_node.dsp.result import TOOTH_FAULT_KINDS
 from gear_diag_node.dsp.vmd import VMDWarmStart
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame
 
@@ -342,34 +343,29 @@ class LevelHysteresis:
         return self.level
 
 
-#: Shafts whose harmonic family means a tooth fault.
-TOOTH_SHAFTS = ('pinion', 'gear')
-
-
 def classify_window(values: Mapping[str, object], *, kurtosis_warn: float = 0.0) -> Level:
     """Level of one window's diagnosis, before hysteresis.
 
-    * ERROR: a tooth-fault family matched, i.e. envelope lines at harmonics of a shaft rate
-      (family order 1: once per revolution of the pinion or the gear).
-    * WARN: another configured family matched (e.g. a bearing order), or nothing matched
-      but the window is impulsive (kurtosis above ``kurtosis_warn``, when that is > 0;
-      Gaussian noise is 3).
+    * ERROR: spalled teeth, ``fault_kind`` ``'single_tooth'`` or ``'double_tooth'`` (a tooth
+      family, order 1 of the pinion or gear rate, matched and the impulses stand out of the
+      synchronous average).
+    * WARN: another configured family matched (``fault_kind == 'non_tooth'``, e.g. a bearing
+      order such as ``BPFO=3.57@pinion``), or nothing matched but the window is impulsive
+      (kurtosis above ``kurtosis_warn``, when that is > 0; Gaussian noise is 3).
     * OK: otherwise.
 
     Parameters
     ----------
     values : mapping
-        ``Diagnosis.to_dict()``: ``fault_detected``, ``fault_family``, ``faulty_shaft``,
-        ``fault_order`` (optional, 1.0 for a tooth family), ``kurtosis``.
+        :meth:`~gear_diag_node.dsp.result.Diagnosis.to_dict` of the window: ``fault_detected``,
+        ``fault_kind``, ``kurtosis``.
     kurtosis_warn : float
         Kurtosis threshold of the WARN level; 0 (the default) switches it off: the raw
         kurtosis of a gearbox signal is set by its mesh (4-7 on the healthy SpectraQuest
         records, 9.9 for the healthy model at 1500 rpm), so no fixed value separates faults.
     """
     if values.get('fault_detected'):
-        order = values.get('fault_order', 1.0)
-        if values.get('fault_family') in TOOTH_SHAFTS or (
-                values.get('faulty_shaft') in TOOTH_SHAFTS and order == 1.0):
+        if values.get('fault_kind') in TOOTH_FAULT_KINDS:
             return Level.ERROR
         return Level.WARN
     kurt = values.get('kurtosis')

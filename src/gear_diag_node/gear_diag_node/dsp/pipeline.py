@@ -6,7 +6,8 @@ spectrum, the harmonic family that matched (fault frequency = its fundamental, a
 a configured multiple of one), the faulty shaft, and for a tooth fault whether one or two
 teeth are spalled and the number H of healthy teeth between them.
 
-Decision rule (all thresholds in :class:`DiagnosisConfig`, defaults in ``config/diag.yaml``):
+Decision rule (all thresholds in :class:`~gear_diag_node.dsp.config.DiagnosisConfig`, defaults
+in ``config/diag.yaml``):
 a fault is detected when
 
 1. the Fast Kurtogram band is impulsive: its spectral kurtosis is at least
@@ -39,18 +40,16 @@ modulated mesh harmonics (smooth, not one impulse per revolution).
 
 from __future__ import annotations
 
-import dataclasses
-import math
 import time
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
-from pathlib import Path
-from typing import Any, Literal
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from gear_diag_node.dsp import stats as _stats
 from gear_diag_node.dsp.baselines import emd_modes
+from gear_diag_node.dsp.config import DiagnosisConfig
 from gear_diag_node.dsp.envelope import (
     BandpassResult,
     EnvelopeSpectrum,
@@ -60,422 +59,23 @@ from gear_diag_node.dsp.envelope import (
 )
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.families import (
-    DEFAULT_FAMILIES,
     FamilyAnalysis,
-    FaultFamily,
     ShaftSpeeds,
     estimate_speeds_from_mesh,
     match_families,
-    parse_family,
     speeds_from_rpm,
 )
 from gear_diag_node.dsp.impulses import ImpulseAnalysis, estimate_h
-from gear_diag_node.dsp.kurtogram import (
-    KurtogramBand,
-    KurtogramResult,
-    fast_kurtogram,
-    max_level,
-)
+from gear_diag_node.dsp.kurtogram import KurtogramBand, fast_kurtogram, max_level
 from gear_diag_node.dsp.residual import mesh_residual
+from gear_diag_node.dsp.result import Diagnosis, FaultKind
 from gear_diag_node.dsp.selection import SelectionResult, select_imfs
 from gear_diag_node.dsp.vmd import VMDResult, VMDWarmStart, vmd
 
-__all__ = [
-    'METHODS',
-    'Diagnosis',
-    'DiagnosisConfig',
-    'FaultKind',
-    'Method',
-    'diagnose',
-]
-
-Method = Literal['vmd-fk', 'fk', 'emd-fk']
-METHODS: tuple[str, ...] = ('vmd-fk', 'fk', 'emd-fk')
-FaultKind = Literal['healthy', 'single_tooth', 'double_tooth', 'non_tooth']
+__all__ = ['MIN_SAMPLES', 'diagnose']
 
 #: Fewest samples accepted: the Fast Kurtogram needs 2**8 for one level.
 MIN_SAMPLES = 256
-
-
-def _opt_float(v: Any) -> float | None:
-    if v is None:
-        return None
-    f = float(v)
-    return f if math.isfinite(f) else None
-
-
-@dataclass(frozen=True)
-class DiagnosisConfig:
-    """Everything :func:`diagnose` needs besides the signal.
-
-    Attributes
-    ----------
-    fs_hz : float
-        Sample rate, Hz.
-    rpm : float or None
-        Pinion speed, rev/min (given, or from a tachometer). ``None``: estimated from the
-        mesh frequency in the spectrum and the tooth counts.
-    teeth_pinion, teeth_gear : int
-        Tooth counts (the paper's FZG pair: 16 and 24).
-    method : {'vmd-fk', 'fk', 'emd-fk'}
-        The proposed method, FK alone, or EMD + FK (Figs. 22-24).
-    families : tuple of FaultFamily
-        Candidate envelope families; pinion and gear tooth faults by default.
-    corr_threshold : float
-        IMF selection threshold on the correlation with the signal (paper: 0.6).
-    vmd_K, vmd_alpha, vmd_tau, vmd_tol, vmd_max_iter, vmd_init
-        VMD parameters (paper: K = 7, alpha = 2000, tau = 0). ``vmd_tol`` is the reference
-        codes' absolute test on ``u_diff``, (signal unit)^2.
-    vmd_warm_max_iter : int
-        Streaming (tracking) VMD: ADMM sweeps allowed for a window that is warm-started from
-        the previous window's modes and centre frequencies (``diagnose(warm_start=...)``), so
-        the iteration goes on across windows; 0: ``vmd_max_iter``. A cold window (the first
-        one, or after a gap) always gets ``vmd_max_iter``. Offline analysis never warm-starts.
-    vmd_warm_modes : {'shifted', 'fixed_point'}
-        Initial modes of a warm-started window: ``'shifted'``, the previous window's modes
-        shifted by the hop (the new samples at zero); ``'fixed_point'``, the fixed point of
-        the mode update (tau = 0) for the previous window's centre frequencies, computed from
-        this window's spectrum, so that the sweeps only track the centre frequencies (see
-        :func:`~gear_diag_node.dsp.vmd.vmd`'s ``init_modes``).
-    vmd_warm_rel_tol : float
-        Stopping test of a warm-started window relative to the signal power,
-        ``u_diff <= vmd_warm_rel_tol * N * rms^2`` (scale-invariant; see
-        :func:`~gear_diag_node.dsp.vmd.vmd`'s ``relative_tol``); 0: ``vmd_tol`` (absolute).
-    emd_max_imf : int
-        Most IMFs for ``'emd-fk'``.
-    emd_fixed_sifts : int
-        Sifting iterations per IMF for ``'emd-fk'`` (0: PyEMD's default stopping rule).
-    fk_nlevel : int or None
-        Fast Kurtogram depth; ``None``: the deepest the window allows, ``floor(log2 N - 7)``.
-    fk_min_bandwidth_hz : float or None
-        Narrowest band allowed to win the kurtogram. ``None``: the mesh frequency, so the
-        envelope resolves impulses one mesh period apart (H = 0); ``0``: no limit.
-    fk_max_frequency_hz : float or None
-        Highest upper band edge the kurtogram may offer, Hz. ``None``: ``fs / 2.56``, the
-        usual analysis span (25.6 kHz at 65,536 Hz); ``fs / 2`` or more: no limit.
-    mesh_residual : bool
-        Subtract the mean and the mesh harmonics before the decomposition (see the module
-        docstring); ``False`` runs the paper's chain on the raw window.
-    fk_candidates : int
-        Kurtogram bands examined, most impulsive first, none overlapping another by more than
-        a quarter: 1 is the paper's method (the maximum only); with more, a runner-up band is
-        used when the maximum shows no fault (another impulsive source holds it).
-    band_transition : float
-        Raised-cosine edge of the band-pass as a fraction of the band width.
-    n_harmonics, harmonic_rel_tol, min_line_snr, min_harmonics
-        Family matching (see :func:`~gear_diag_node.dsp.families.match_families`).
-    min_band_kurtosis, min_kurtosis_z
-        Impulsiveness gate on the selected band (see the module docstring).
-    rpm_min, rpm_max : float
-        Speed range searched when estimating from the mesh frequency, rev/min.
-    h_min_peak_snr, h_min_second_ratio, h_min_second_over_third
-        Impulse detection in the synchronous average (see
-        :func:`~gear_diag_node.dsp.impulses.estimate_h`).
-
-    """
-
-    fs_hz: float
-    rpm: float | None = None
-    teeth_pinion: int = 16
-    teeth_gear: int = 24
-    method: Method = 'vmd-fk'
-    families: tuple[FaultFamily, ...] = DEFAULT_FAMILIES
-    corr_threshold: float = 0.6
-    vmd_K: int = 7  # noqa: N815 - the paper's symbol
-    vmd_alpha: float = 2000.0
-    vmd_tau: float = 0.0
-    vmd_tol: float = 1e-7
-    vmd_max_iter: int = 500
-    vmd_init: int = 1
-    vmd_warm_max_iter: int = 0
-    vmd_warm_modes: Literal['shifted', 'fixed_point'] = 'shifted'
-    vmd_warm_rel_tol: float = 0.0
-    emd_max_imf: int = 8
-    emd_fixed_sifts: int = 10
-    fk_nlevel: int | None = None
-    fk_min_bandwidth_hz: float | None = None
-    fk_max_frequency_hz: float | None = None
-    mesh_residual: bool = True
-    fk_candidates: int = 1
-    band_transition: float = 0.1
-    n_harmonics: int = 5
-    harmonic_rel_tol: float = 0.01
-    min_line_snr: float = 4.0
-    min_harmonics: int = 2
-    min_band_kurtosis: float = 0.5
-    min_kurtosis_z: float = 6.0
-    rpm_min: float = 60.0
-    rpm_max: float = 12000.0
-    h_min_peak_snr: float = 8.0
-    h_min_second_ratio: float = 0.3
-    h_min_second_over_third: float = 1.2
-
-    def __post_init__(self) -> None:
-        def bad(name: str, expected: str) -> DiagnosisError:
-            return DiagnosisError(f'{name}={getattr(self, name)!r} must be {expected}')
-
-        if not (isinstance(self.fs_hz, int | float) and self.fs_hz > 0
-                and math.isfinite(self.fs_hz)):
-            raise bad('fs_hz', 'a positive number of Hz')
-        if self.rpm is not None and not (self.rpm > 0 and math.isfinite(self.rpm)):
-            raise bad('rpm', 'None or a positive pinion speed in rev/min')
-        for name in ('teeth_pinion', 'teeth_gear'):
-            v = getattr(self, name)
-            if isinstance(v, bool) or int(v) != v or not 3 <= v <= 1000:
-                raise bad(name, 'an integer tooth count in 3..1000')
-        if self.method not in METHODS:
-            raise bad('method', f'one of {METHODS}')
-        fams = tuple(parse_family(f) if isinstance(f, str) else f for f in self.families)
-        if not fams:
-            raise bad('families', 'a non-empty list of families')
-        names = [f.name for f in fams]
-        if len(set(names)) != len(names):
-            raise bad('families', 'families with distinct names')
-        object.__setattr__(self, 'families', fams)
-        if not -1.0 < self.corr_threshold < 1.0:
-            raise bad('corr_threshold', 'in (-1, 1)')
-        if int(self.vmd_K) != self.vmd_K or not 1 <= self.vmd_K <= 32:
-            raise bad('vmd_K', 'an integer mode count in 1..32')
-        if not self.vmd_alpha > 0:
-            raise bad('vmd_alpha', 'a positive bandwidth penalty')
-        if not self.vmd_tau >= 0:
-            raise bad('vmd_tau', '>= 0')
-        if not self.vmd_tol > 0:
-            raise bad('vmd_tol', 'a positive tolerance')
-        if int(self.vmd_max_iter) != self.vmd_max_iter or self.vmd_max_iter < 1:
-            raise bad('vmd_max_iter', 'an integer >= 1')
-        if int(self.vmd_warm_max_iter) != self.vmd_warm_max_iter or self.vmd_warm_max_iter < 0:
-            raise bad('vmd_warm_max_iter', 'an integer >= 0 (0: vmd_max_iter)')
-        if self.vmd_warm_modes not in ('shifted', 'fixed_point'):
-            raise bad('vmd_warm_modes', "'shifted' or 'fixed_point'")
-        if not (math.isfinite(self.vmd_warm_rel_tol) and 0.0 <= self.vmd_warm_rel_tol < 1.0):
-            raise bad('vmd_warm_rel_tol', 'in [0, 1) (0: the absolute vmd_tol)')
-        if self.vmd_init not in (0, 1, 2):
-            raise bad('vmd_init', '0 (zero), 1 (uniform) or 2 (random)')
-        if self.emd_max_imf == 0 or self.emd_max_imf < -1:
-            raise bad('emd_max_imf', '-1 (all) or a positive count')
-        if int(self.emd_fixed_sifts) != self.emd_fixed_sifts or self.emd_fixed_sifts < 0:
-            raise bad('emd_fixed_sifts', 'an integer >= 0 (0: PyEMD default stopping)')
-        if self.fk_nlevel is not None and (int(self.fk_nlevel) != self.fk_nlevel
-                                           or self.fk_nlevel < 1):
-            raise bad('fk_nlevel', 'None or an integer level >= 1')
-        if self.fk_min_bandwidth_hz is not None and not self.fk_min_bandwidth_hz >= 0:
-            raise bad('fk_min_bandwidth_hz', 'None (auto) or >= 0 Hz')
-        if self.fk_max_frequency_hz is not None and not (
-                0.0 < self.fk_max_frequency_hz <= 1e9):
-            raise bad('fk_max_frequency_hz', 'None (fs / 2.56) or a positive frequency in Hz')
-        if not isinstance(self.mesh_residual, bool):
-            raise bad('mesh_residual', 'true or false')
-        if int(self.fk_candidates) != self.fk_candidates or not 1 <= self.fk_candidates <= 16:
-            raise bad('fk_candidates', 'an integer in 1..16')
-        if not 0.0 <= self.band_transition <= 1.0:
-            raise bad('band_transition', 'in [0, 1]')
-        if int(self.n_harmonics) != self.n_harmonics or not 1 <= self.n_harmonics <= 50:
-            raise bad('n_harmonics', 'an integer in 1..50')
-        if int(self.min_harmonics) != self.min_harmonics or not (
-                1 <= self.min_harmonics <= self.n_harmonics):
-            raise bad('min_harmonics', f'an integer in 1..n_harmonics={self.n_harmonics}')
-        if not 0 < self.harmonic_rel_tol < 0.2:
-            raise bad('harmonic_rel_tol', 'in (0, 0.2)')
-        for name in ('min_line_snr', 'h_min_peak_snr', 'h_min_second_over_third'):
-            if not getattr(self, name) >= 1.0:
-                raise bad(name, '>= 1')
-        for name in ('min_band_kurtosis', 'min_kurtosis_z'):
-            if not getattr(self, name) >= 0.0:
-                raise bad(name, '>= 0')
-        if not 0.0 < self.h_min_second_ratio <= 1.0:
-            raise bad('h_min_second_ratio', 'in (0, 1]')
-        if not 0 < self.rpm_min < self.rpm_max:
-            raise bad('rpm_min', f'positive and below rpm_max={self.rpm_max}')
-
-    def replace(self, **changes: Any) -> DiagnosisConfig:
-        """Return a copy with ``changes`` applied (validated again)."""
-        return dataclasses.replace(self, **changes)
-
-    @classmethod
-    def from_mapping(cls, values: Mapping[str, Any], **overrides: Any) -> DiagnosisConfig:
-        """Build from a flat mapping (e.g. ``config/diag.yaml``'s ``ros__parameters``).
-
-        Keys that are not fields (node-only parameters such as ``window_s``) are ignored;
-        ``families`` may be a list of ``NAME=ORDER[@SHAFT]`` strings; negative numbers
-        stand for ``None`` in ``rpm``, ``fk_nlevel``, ``fk_min_bandwidth_hz`` and
-        ``fk_max_frequency_hz`` (ROS
-        parameters cannot be null).
-        """
-        names = {f.name for f in dataclasses.fields(cls)}
-        kwargs: dict[str, Any] = {k: v for k, v in values.items() if k in names}
-        kwargs.update(overrides)
-        for key in ('rpm', 'fk_nlevel', 'fk_min_bandwidth_hz', 'fk_max_frequency_hz'):
-            v = kwargs.get(key)
-            if v is not None and not isinstance(v, str) and v < 0:
-                kwargs[key] = None
-        if 'families' in kwargs:
-            kwargs['families'] = tuple(
-                parse_family(f) if isinstance(f, str) else f for f in kwargs['families'])
-        if 'fs_hz' not in kwargs:
-            msg = 'fs_hz is required (the sample rate in Hz)'
-            raise DiagnosisError(msg)
-        return cls(**kwargs)
-
-    @classmethod
-    def from_yaml(cls, path: str | Path, **overrides: Any) -> DiagnosisConfig:
-        """Read a flat YAML mapping or a ROS parameter file (first ``ros__parameters``)."""
-        import yaml
-
-        try:
-            data = yaml.safe_load(Path(path).read_text())
-        except (OSError, yaml.YAMLError) as exc:
-            msg = f'{path}: cannot read the diagnosis configuration ({exc})'
-            raise DiagnosisError(msg) from None
-        return cls.from_mapping(_ros_parameters(data, path), **overrides)
-
-
-def _ros_parameters(data: Any, path: str | Path) -> dict[str, Any]:
-    if not isinstance(data, dict):
-        msg = f'{path}: expected a YAML mapping'
-        raise DiagnosisError(msg)
-    for value in data.values():
-        if isinstance(value, dict) and 'ros__parameters' in value:
-            return dict(value['ros__parameters'])
-    return dict(data)
-
-
-def default_config_path() -> Path:
-    """``config/diag.yaml`` of the source tree or the installed package share."""
-    here = Path(__file__).resolve().parents[2] / 'config' / 'diag.yaml'
-    if here.is_file():
-        return here
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory('gear_diag_node')) / 'config' / 'diag.yaml'
-    except Exception:  # noqa: BLE001 - any failure means: no installed share either
-        return here
-
-
-def _json(metadata: bool = True) -> dict[str, bool]:
-    return {'json': metadata}
-
-
-def _array() -> Any:
-    return field(default=None, repr=False, compare=False, metadata=_json(False))
-
-
-@dataclass(frozen=True, eq=False)
-class Diagnosis:
-    """Result of :func:`diagnose` for one window.
-
-    Scalars (in :meth:`to_dict`) follow the topic contract; arrays and intermediate results
-    (``modes``, ``kurtogram``...) are for plots and are left out of :meth:`to_dict`, as is
-    ``vmd_warm_start``, the state to pass as ``warm_start`` for the next window.
-
-    Attributes
-    ----------
-    fault_detected : bool
-        Impulsive band and a matched family (see the module docstring).
-    fault_kind : str
-        ``'healthy'``, ``'single_tooth'``, ``'double_tooth'`` or ``'non_tooth'`` (a
-        configured non-tooth family, e.g. a bearing, matched).
-    fault_frequency_hz : float or None
-        Fundamental of the matched family, refined from its lines, Hz.
-    fault_family : str or None
-        Name of the matched family.
-    faulty_shaft : str or None
-        ``'pinion'`` or ``'gear'``.
-    h_estimate : int or None
-        Healthy teeth between the two spalled teeth, the shorter way round (double only).
-    h_confidence : float
-        In [0, 1] (0 unless double).
-    h_raw : float or None
-        Unrounded ``spacing / t_m - 1``.
-    impulse_interval_s : float or None
-        Spacing of the two impulses (double) or the revolution period (single), s.
-    band_center_hz, band_width_hz, band_kurtosis, band_kurtosis_z, fk_level
-        The Fast Kurtogram's best band.
-    kurtosis, rms, sa, crest_factor : float
-        Of the input window (Eqs. 16, 15, 17).
-    shaft_hz, gear_hz, mesh_hz : float
-        Pinion rate, gear rate, mesh frequency used, Hz.
-    speed_source : str
-        ``'rpm'`` or ``'mesh'`` (estimated).
-    method : str
-        The method used.
-    selected_imfs : tuple of int
-        Indices (0-based) of the IMFs summed (empty for ``'fk'``).
-    imf_correlations : tuple of float
-        Correlation of each IMF with the signal.
-    selection_fallback : bool
-        No IMF passed the threshold; the best one was used.
-    lines_found : tuple of int
-        Harmonic numbers of the matched family found.
-    notes : tuple of str
-        Human-readable remarks (fallbacks, why no fault...).
-    n_samples : int
-    fs_hz : float
-    processing_time_s : float
-        Wall time of :func:`diagnose`, s.
-
-    """
-
-    fault_detected: bool
-    fault_kind: FaultKind
-    fault_frequency_hz: float | None
-    fault_family: str | None
-    faulty_shaft: str | None
-    h_estimate: int | None
-    h_confidence: float
-    h_raw: float | None
-    impulse_interval_s: float | None
-    band_center_hz: float
-    band_width_hz: float
-    band_kurtosis: float
-    band_kurtosis_z: float
-    fk_level: float
-    kurtosis: float
-    rms: float
-    sa: float
-    crest_factor: float
-    shaft_hz: float
-    gear_hz: float
-    mesh_hz: float
-    speed_source: str
-    method: str
-    selected_imfs: tuple[int, ...]
-    imf_correlations: tuple[float, ...]
-    selection_fallback: bool
-    lines_found: tuple[int, ...]
-    notes: tuple[str, ...]
-    n_samples: int
-    fs_hz: float
-    processing_time_s: float
-    vmd_n_iter: int | None = None
-    vmd_converged: bool | None = None
-    # Arrays and intermediate results: not in to_dict().
-    modes: np.ndarray | None = _array()
-    modes_center_hz: np.ndarray | None = _array()
-    reconstructed: np.ndarray | None = _array()
-    kurtogram: KurtogramResult | None = _array()
-    filtered: np.ndarray | None = _array()
-    envelope: np.ndarray | None = _array()
-    spectrum: EnvelopeSpectrum | None = _array()
-    families: FamilyAnalysis | None = _array()
-    impulses: ImpulseAnalysis | None = _array()
-    tsa: np.ndarray | None = _array()
-    vmd_warm_start: VMDWarmStart | None = _array()
-
-    def to_dict(self) -> dict[str, Any]:
-        """JSON-ready scalars (``None`` for missing values, lists for tuples)."""
-        out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
-            if not f.metadata.get('json', True):
-                continue
-            v = getattr(self, f.name)
-            if isinstance(v, tuple):
-                v = list(v)
-            elif isinstance(v, float) and not math.isfinite(v):
-                v = None
-            out[f.name] = v
-        return out
 
 
 def _guard_s(bandwidth_hz: float) -> float:
@@ -755,4 +355,3 @@ def diagnose(
         tsa=tsa,
         vmd_warm_start=warm_next,
     )
-

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gear_diag_node.dsp.pipeline import Diagnosis
+from gear_diag_node.dsp.result import Diagnosis
 
 __all__ = ['write_plots']
 
