@@ -61,8 +61,9 @@ class ManagedProcess:
                                      stderr=subprocess.STDOUT, cwd=REPO)
 
     def output(self) -> str:
-        """Everything the process printed so far."""
-        self._log.flush()
+        """Everything the process printed so far (also after :meth:`interrupt`)."""
+        if not self._log.closed:
+            self._log.flush()
         return self.log_path.read_text(errors='replace')
 
     def wait_for_output(self, text: str, timeout_s: float = 30.0) -> bool:

@@ -97,7 +97,21 @@ def test_warn_then_error_escalates_through_the_lowest_common_level():
         Level.OK, Level.WARN, Level.ERROR]
     assert [h.update(x) for x in [Level.WARN, Level.WARN]] == [Level.ERROR, Level.WARN]
     assert h.mark_stale() is Level.STALE
-    assert h.update(Level.OK) is Level.OK
+
+
+@pytest.mark.parametrize('after, expected', [
+    ([Level.OK, Level.OK], Level.OK),
+    ([Level.ERROR, Level.ERROR], Level.ERROR),
+    ([Level.ERROR, Level.OK], Level.OK),
+    ([Level.WARN, Level.ERROR], Level.WARN),
+])
+def test_after_stale_one_window_gives_neither_an_all_clear_nor_an_alarm(after, expected):
+    h = LevelHysteresis(raise_after=2, clear_after=3)
+    for raw in (Level.ERROR, Level.ERROR):
+        h.update(raw)
+    h.mark_stale()
+    assert h.update(after[0]) is Level.STALE
+    assert h.update(after[1]) is expected
 
 
 def test_bad_hysteresis_parameters_are_rejected():

@@ -5,6 +5,26 @@
     # Streaming (diag_node only): window and hop of the sliding analysis, s.
     window_s: 1.0
     hop_s: 0.25
+    # diag_node only: reject frames of another sample rate, Hz (0: accept any).
+    expected_fs_hz: 0.0
+    # diag_node only: WARN when the window kurtosis exceeds this and no family matched
+    # (0: off; healthy gearboxes read 4-10).
+    kurtosis_warn: 0.0
+    # diag_node only: consecutive windows needed to raise / to lower the level.
+    raise_after: 2
+    clear_after: 3
+    # diag_node only: STALE after this long without frames; tachometer readings older than
+    # tacho_timeout_s are ignored (both on the node clock, so use_sim_time replays work), s.
+    stale_timeout_s: 3.0
+    tacho_timeout_s: 2.0
+    # diag_node only: DiagnosticStatus.hardware_id ("": the namespace).
+    hardware_id: ""
+    # diag_node only: tooth counts (and nominal rpm) from vibration/metadata, when the source
+    # publishes them, win over teeth_pinion / teeth_gear.
+    prefer_metadata: true
+    # diag_node only: at most one log line per kind of bad input (malformed frame kind, gap,
+    # duplicate, ...) per this many seconds; every one is counted in /diagnostics.
+    log_throttle_s: 5.0
     # Pinion speed, rev/min; -1: from the tachometer topic if it publishes, else estimated
     # from the mesh frequency and the tooth counts.
     rpm: -1.0

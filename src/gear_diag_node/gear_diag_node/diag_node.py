@@ -16,7 +16,21 @@ never frames.
 
 Speed source, in order: the ``rpm`` parameter (> 0), a tachometer message younger than
 ``tacho_timeout_s``, ``nominal_rpm`` from the latched metadata, else estimated from the
-mesh frequency and the tooth counts.
+mesh frequency and the tooth counts. Timeouts (stale, tacho) run on the node clock, so a
+replay with ``use_sim_time`` and ``/clock`` ages them in bag time.
+
+Defaults: every parameter's default is its value in the package's ``config/diag.yaml`` (one
+source of truth): a node started without ``--params-file`` runs as one started with it.
+
+Bad input: a malformed frame is dropped and counted by kind (``bad_frames`` and
+``bad_frames_<kind>`` in the ``/diagnostics`` key/values, kinds from
+:data:`gear_msgs_py.codec.FRAME_ERROR_KINDS`); gaps, duplicates and reordered frames are
+counted as before. The log gets at most one line per kind per ``log_throttle_s``, with the
+count since the previous line.
+
+Shutdown: SIGINT or SIGTERM ends the node with exit code 0 while frames flow and while a
+window is being processed (the worker finishes or drops that window and publishes nothing
+once the context is gone).
 """
 
 from __future__ import annotations
@@ -24,6 +38,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections import Counter
 from collections.abc import Mapping
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -38,9 +53,15 @@ from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
 
 from gear_diag_node.dsp.config import DiagnosisConfig
+from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.io import settings_from_metadata
 from gear_diag_node.dsp.pipeline import diagnose
-from gear_diag_node.parameters import config_from_parameters, parameter_defaults
+from gear_diag_node.parameters import (
+    config_from_parameters,
+    default_config_path,
+    parameter_defaults,
+    read_parameter_file,
+)
 from gear_diag_node.streaming import (
     Level,
     LevelHysteresis,
@@ -59,6 +80,7 @@ from gear_msgs_py.contract import (
 )
 from gear_msgs_py.errors import GearError
 from gear_msgs_py.metadata import status_to_metadata
+from gear_msgs_py.node_runner import run_node
 from gear_msgs_py.qos import frames_qos, metadata_qos, results_qos, tacho_qos
 
 _LEVEL_BYTES = {Level.OK: DiagnosticStatus.OK, Level.WARN: DiagnosticStatus.WARN,
@@ -73,26 +95,47 @@ def _int_range(lo: int, hi: int) -> list[IntegerRange]:
     return [IntegerRange(from_value=lo, to_value=hi, step=1)]
 
 
-#: Parameters of the node itself: name -> (default, description, range); rclpy enforces the
-#: ranges. The diagnosis parameters are every field of DiagnosisConfig (gear_diag_node.parameters),
-#: validated by DiagnosisConfig itself, with the same names and meaning as in config/diag.yaml.
-NODE_PARAMETERS: dict[str, tuple[object, str, object]] = {
-    'window_s': (1.0, 'analysis window length, s', _float_range(0.05, 20.0)),
-    'hop_s': (0.25, 'time between window starts, s (<= window_s)', _float_range(0.01, 20.0)),
-    'expected_fs_hz': (0.0, 'reject frames of another sample rate, Hz (0: accept any)',
+#: Parameters of the node itself: name -> (description, range); rclpy enforces the ranges.
+#: Their defaults, and those of the diagnosis parameters (every field of DiagnosisConfig,
+#: validated by DiagnosisConfig itself), are the values in config/diag.yaml.
+NODE_PARAMETERS: dict[str, tuple[str, object]] = {
+    'window_s': ('analysis window length, s', _float_range(0.05, 20.0)),
+    'hop_s': ('time between window starts, s (<= window_s)', _float_range(0.01, 20.0)),
+    'expected_fs_hz': ('reject frames of another sample rate, Hz (0: accept any)',
                        _float_range(0.0, 10.0e6)),
-    'kurtosis_warn': (0.0, 'WARN when the window kurtosis exceeds this and no family matched '
+    'kurtosis_warn': ('WARN when the window kurtosis exceeds this and no family matched '
                       '(0: off; a healthy gearbox reads 4-10)', _float_range(0.0, 1000.0)),
-    'raise_after': (2, 'consecutive windows needed to raise the level', _int_range(1, 100)),
-    'clear_after': (3, 'consecutive windows needed to lower the level', _int_range(1, 100)),
-    'stale_timeout_s': (3.0, 'STALE when no frame arrived for this long, s',
+    'raise_after': ('consecutive windows needed to raise the level', _int_range(1, 100)),
+    'clear_after': ('consecutive windows needed to lower the level', _int_range(1, 100)),
+    'stale_timeout_s': ('STALE when no frame arrived for this long (node clock), s',
                         _float_range(0.1, 3600.0)),
-    'tacho_timeout_s': (2.0, 'ignore tachometer readings older than this, s',
+    'tacho_timeout_s': ('ignore tachometer readings older than this (node clock), s',
                         _float_range(0.1, 3600.0)),
-    'hardware_id': ('', 'DiagnosticStatus.hardware_id (default: the namespace)', None),
-    'prefer_metadata': (True, 'tooth counts (and nominal rpm) from vibration/metadata, when '
-                              'the source publishes them, win over teeth_pinion/teeth_gear', None),
+    'hardware_id': ('DiagnosticStatus.hardware_id (default: the namespace)', None),
+    'prefer_metadata': ('tooth counts (and nominal rpm) from vibration/metadata, when the '
+                        'source publishes them, win over teeth_pinion/teeth_gear', None),
+    'log_throttle_s': ('at most one log line per kind of bad input per this long, s',
+                       _float_range(0.0, 3600.0)),
 }
+
+
+def shipped_parameters() -> dict[str, object]:
+    """Every parameter of the node with its default from ``config/diag.yaml``.
+
+    Raises
+    ------
+    gear_diag_node.dsp.errors.DiagnosisError
+        If the file lacks a parameter the node declares (a packaging error).
+    """
+    values = read_parameter_file(default_config_path())
+    names = [*NODE_PARAMETERS, *parameter_defaults()]
+    missing = [name for name in names if name not in values]
+    if missing:
+        msg = f'{default_config_path()}: lacks the diag_node parameters {missing}'
+        raise DiagnosisError(msg)
+    return {name: values[name] for name in names}
+
+
 def _format_value(value: object) -> str:
     if value is None:
         return ''
@@ -116,19 +159,20 @@ def _as_float(value: object) -> float:
 class DiagNode(Node):
     """Sliding-window VMD-FK diagnosis of one accelerometer stream."""
 
-    def __init__(self) -> None:
-        super().__init__('diag_node')
-        for name, (default, text, rng) in NODE_PARAMETERS.items():
-            kwargs = {}
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__('diag_node', **kwargs)
+        defaults = shipped_parameters()
+        for name, (text, rng) in NODE_PARAMETERS.items():
+            ranges = {}
             if isinstance(rng, list) and rng and isinstance(rng[0], FloatingPointRange):
-                kwargs['floating_point_range'] = rng
+                ranges['floating_point_range'] = rng
             elif isinstance(rng, list) and rng:
-                kwargs['integer_range'] = rng
-            self.declare_parameter(name, default, ParameterDescriptor(description=text,
-                                                                      **kwargs))
-        for name, default in parameter_defaults().items():
+                ranges['integer_range'] = rng
+            self.declare_parameter(name, defaults[name], ParameterDescriptor(description=text,
+                                                                             **ranges))
+        for name in parameter_defaults():
             text = f'DiagnosisConfig.{name} (config/diag.yaml explains it; -1: automatic)'
-            self.declare_parameter(name, default, ParameterDescriptor(description=text))
+            self.declare_parameter(name, defaults[name], ParameterDescriptor(description=text))
         self._window = self._make_window()
         self._epoch = 0  # incremented whenever self._window is replaced
         self._hysteresis = LevelHysteresis(self._p('raise_after'), self._p('clear_after'))
@@ -138,11 +182,14 @@ class DiagNode(Node):
         self._burst_skipped = 0
         # Guards what both threads touch: hysteresis, last values/message, publishing.
         self._lock = threading.Lock()
-        self._tacho: tuple[float, float] | None = None  # (rpm, monotonic time)
+        self._tacho: tuple[float, float] | None = None  # (rpm, node-clock time in s)
         self._metadata: dict[str, str] = {}
         self._metadata_settings: dict[str, float | int] = {}
-        self._last_frame_time: float | None = None
+        self._last_frame_time: float | None = None  # node clock, s
         self._bad_frames = 0
+        self._bad_by_kind: Counter[str] = Counter()
+        self._log_gate: dict[str, tuple[float, int]] = {}  # kind -> (last line, count then)
+        self._closing = threading.Event()
         self._failed_windows = 0
         self._last_values: dict[str, object] = {}
         self._last_message = 'waiting for frames'
@@ -166,12 +213,32 @@ class DiagNode(Node):
             f'diagnosing {self.resolve_topic_name(FRAMES_TOPIC)}: window {self._p("window_s")}'
             f' s, hop {self._p("hop_s")} s, method {self._p("method")}')
 
-    def destroy_node(self) -> None:
-        """Stop the diagnosis thread (after the window it is on), then the node."""
+    def close(self) -> None:
+        """Stop the diagnosis thread (after the window it is on); nothing is published after."""
+        self._closing.set()
         self._handoff.close()
-        if self._worker.is_alive():
+        if self._worker.is_alive() and self._worker is not threading.current_thread():
             self._worker.join(timeout=30.0)
+
+    def destroy_node(self) -> None:
+        """Stop the diagnosis thread, then the node."""
+        self.close()
         super().destroy_node()
+
+    def _now_s(self) -> float:
+        """Node-clock time in s (ROS time, or /clock time with use_sim_time)."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
+    def _log_throttled(self, kind: str, total: int, text: str) -> None:
+        """Log ``text`` unless a line of this ``kind`` was logged less than log_throttle_s ago."""
+        now = time.monotonic()
+        last = self._log_gate.get(kind)
+        if last is not None and now - last[0] < self._p('log_throttle_s'):
+            return
+        since = total - (last[1] if last is not None else 0)
+        self._log_gate[kind] = (now, total)
+        suffix = f' ({since} of this kind since the last such line, {total} in all)'
+        self.get_logger().warning(text + suffix)
 
     # -- parameters -------------------------------------------------------------------
     def _p(self, name: str):  # noqa: ANN202 - parameter values are of several types
@@ -206,7 +273,7 @@ class DiagNode(Node):
         rpm = self._p('rpm') if parameter is None else parameter
         if rpm > 0:
             return float(rpm), 'parameter'
-        if self._tacho is not None and (time.monotonic() - self._tacho[1]
+        if self._tacho is not None and (self._now_s() - self._tacho[1]
                                         < self._p('tacho_timeout_s')):
             return self._tacho[0], 'tachometer'
         nominal = self._metadata_settings.get('rpm')
@@ -229,7 +296,7 @@ class DiagNode(Node):
     # -- inputs -----------------------------------------------------------------------
     def _on_tacho(self, msg: Float64) -> None:
         if math.isfinite(msg.data) and msg.data > 0:
-            self._tacho = (float(msg.data), time.monotonic())
+            self._tacho = (float(msg.data), self._now_s())
 
     def _on_metadata(self, msg: DiagnosticStatus) -> None:
         metadata = status_to_metadata(msg)
@@ -247,16 +314,19 @@ class DiagNode(Node):
         try:
             frame = decode_frame(msg, expected_fs_hz=expected)
         except GearError as exc:
+            kind = getattr(exc, 'kind', 'malformed')
             self._bad_frames += 1
-            self.get_logger().warning(f'dropped malformed frame #{self._bad_frames}: {exc}',
-                                      throttle_duration_sec=5.0)
+            self._bad_by_kind[kind] += 1
+            self._log_throttled(f'bad:{kind}', self._bad_by_kind[kind],
+                                f'dropped a malformed frame ({kind}): {exc}')
             return
-        self._last_frame_time = time.monotonic()
+        self._last_frame_time = self._now_s()
         kind, windows = self._window.push(frame)
         if kind not in (Continuity.FIRST, Continuity.CONTIGUOUS):
-            self.get_logger().warning(
-                f'{kind.value} frame at stamp {frame.stamp_ns} ns: window restarted '
-                f'({self._window.counters.restarts} restarts so far)')
+            restarts = self._window.counters.restarts
+            self._log_throttled(f'continuity:{kind.value}', restarts,
+                                f'{kind.value} frame at stamp {frame.stamp_ns} ns: window '
+                                f'restarted')
         if windows:
             # Several windows due at once (a burst after a stall): the latest is offered.
             self._burst_skipped += len(windows) - 1
@@ -266,9 +336,15 @@ class DiagNode(Node):
     def _work(self) -> None:
         while not self._handoff.closed:
             item = self._handoff.get(timeout_s=0.5)
-            if item is not None:
-                epoch, window = item
+            if item is None:
+                continue
+            epoch, window = item
+            try:
                 self._process(window, epoch)
+            except Exception as exc:
+                if self._closing.is_set() or not self.context.ok():
+                    return  # shutting down: the publishers are gone with the context
+                self.get_logger().error(f'publishing window {window.index} failed: {exc!r}')
 
     def _warm_state(self, window, epoch: int):  # noqa: ANN001, ANN202 - streaming.Window
         """Return the previous window's VMD state shifted to ``window`` (None: other run)."""
@@ -303,6 +379,8 @@ class DiagNode(Node):
         values['speed_source'] = self._rpm()[1] if config.rpm is not None else (
             values.get('speed_source', 'estimated from mesh'))
         raw = classify_window(values, kurtosis_warn=self._p('kurtosis_warn'))
+        if self._closing.is_set():
+            return
         with self._lock:
             level = self._hysteresis.update(raw)
             self._last_values = values
@@ -315,6 +393,7 @@ class DiagNode(Node):
                 'missing_samples': c.missing_samples, 'duplicates': c.duplicates,
                 'reordered': c.reordered, 'format_changes': c.format_changes,
                 'window_restarts': c.restarts, 'bad_frames': self._bad_frames,
+                **{f'bad_frames_{kind}': n for kind, n in sorted(self._bad_by_kind.items())},
                 'failed_windows': self._failed_windows,
                 'skipped_windows': self._burst_skipped + self._handoff.skipped}
 
@@ -341,7 +420,7 @@ class DiagNode(Node):
     def _check_stale(self) -> None:
         if self._last_frame_time is None or self._hysteresis.level is Level.STALE:
             return
-        if time.monotonic() - self._last_frame_time > self._p('stale_timeout_s'):
+        if self._now_s() - self._last_frame_time > self._p('stale_timeout_s'):
             self._handoff.clear()
             with self._lock:
                 self._hysteresis.mark_stale()
@@ -373,19 +452,6 @@ def _summary(values: Mapping[str, object], raw: Level, level: Level) -> str:
     return text
 
 
-def main(args: list[str] | None = None) -> None:
-    """Console script and ROS executable ``diag_node``."""
-    import rclpy
-    from rclpy.executors import ExternalShutdownException
-
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = DiagNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
+def main(args: list[str] | None = None) -> int:
+    """Console script and ROS executable ``diag_node``; returns the exit code."""
+    return run_node('diag_node', DiagNode, args)

@@ -322,7 +322,12 @@ class LevelHysteresis:
         self._history.append(raw)
         del self._history[:-max(self.raise_after, self.clear_after)]
         if self.level is Level.STALE:
-            self.level = Level.OK
+            # The stream came back: no all-clear (nor alarm) on one window's evidence; leave
+            # STALE once raise_after windows are in, at the lowest level they agree on.
+            recent = self._history[-self.raise_after:]
+            if len(recent) == self.raise_after:
+                self.level = min(recent)
+            return self.level
         recent_up = self._history[-self.raise_after:]
         if len(recent_up) == self.raise_after:
             floor = min(recent_up)
@@ -337,7 +342,7 @@ class LevelHysteresis:
         return self.level
 
     def mark_stale(self) -> Level:
-        """Frames stopped: publish STALE until windows arrive again."""
+        """Frames stopped: publish STALE until ``raise_after`` windows arrived again."""
         self.level = Level.STALE
         self._history.clear()
         return self.level

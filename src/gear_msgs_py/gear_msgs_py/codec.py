@@ -45,7 +45,13 @@ from sensor_msgs.msg import LaserScan
 from gear_msgs_py.contract import DEFAULT_CHANNEL, UNIT
 from gear_msgs_py.errors import FrameError
 
+#: The ``kind`` of every :class:`FrameError` the codec raises (what a node counts by).
+FRAME_ERROR_KINDS = ('not_a_frame', 'malformed', 'frame_id', 'unit', 'channel', 'sample_rate',
+                     'scan_time', 'full_scale', 'stamp', 'shape', 'length', 'dtype',
+                     'non_finite', 'over_range')
+
 __all__ = [
+    'FRAME_ERROR_KINDS',
     'Continuity',
     'ContinuityChecker',
     'Frame',
@@ -101,7 +107,7 @@ class Frame:
         _validate_channel(self.channel)
         if self.unit != UNIT:
             msg = f'unit={self.unit!r} is not allowed: frames carry SI acceleration {UNIT!r}'
-            raise FrameError(msg)
+            raise FrameError(msg, kind='unit')
 
     @property
     def n_samples(self) -> int:
@@ -146,39 +152,39 @@ def validate_samples(samples: object, *, full_scale_ms2: float = math.inf) -> np
     arr = np.asarray(samples)
     if arr.ndim != 1:
         msg = f'samples must be 1-D, got shape {arr.shape}'
-        raise FrameError(msg)
+        raise FrameError(msg, kind='shape')
     if not 1 <= arr.shape[0] <= MAX_FRAME_SAMPLES:
         msg = f'samples has {arr.shape[0]} elements, expected 1 to {MAX_FRAME_SAMPLES}'
-        raise FrameError(msg)
+        raise FrameError(msg, kind='length')
     if arr.dtype.kind not in 'fiu':
         msg = f'samples must be real numbers, got dtype {arr.dtype}'
-        raise FrameError(msg)
+        raise FrameError(msg, kind='dtype')
     out = np.ascontiguousarray(arr, dtype=np.float32)
     finite = np.isfinite(out)
     if not finite.all():
         first = int(np.flatnonzero(~finite)[0])
         msg = f'samples[{first}] = {out[first]} is not finite (NaN or inf are not allowed)'
-        raise FrameError(msg)
+        raise FrameError(msg, kind='non_finite')
     if not (isinstance(full_scale_ms2, float | int) and full_scale_ms2 > 0):
         msg = f'full_scale_ms2={full_scale_ms2!r} must be > 0 (inf when unknown)'
-        raise FrameError(msg)
+        raise FrameError(msg, kind='full_scale')
     if math.isfinite(full_scale_ms2):
         peak = int(np.argmax(np.abs(out)))
         if abs(float(out[peak])) > full_scale_ms2:
             msg = (f'samples[{peak}] = {out[peak]} m/s^2 exceeds the full-scale range '
                    f'+/-{full_scale_ms2} m/s^2')
-            raise FrameError(msg)
+            raise FrameError(msg, kind='over_range')
     return out
 
 
 def _validate_stamp(stamp_ns: object) -> int:
     if isinstance(stamp_ns, bool) or not isinstance(stamp_ns, int | np.integer):
         msg = f'stamp_ns={stamp_ns!r} must be an integer number of nanoseconds'
-        raise FrameError(msg)
+        raise FrameError(msg, kind='stamp')
     value = int(stamp_ns)
     if not 0 <= value < 2**63:
         msg = f'stamp_ns={value} must be in [0, 2**63)'
-        raise FrameError(msg)
+        raise FrameError(msg, kind='stamp')
     return value
 
 
@@ -187,11 +193,11 @@ def _validate_fs(fs_hz: object) -> float:
         value = float(fs_hz)  # type: ignore[arg-type]
     except (TypeError, ValueError):
         msg = f'fs_hz={fs_hz!r} must be a number in Hz'
-        raise FrameError(msg) from None
+        raise FrameError(msg, kind='sample_rate') from None
     lo, hi = FS_RANGE_HZ
     if not (math.isfinite(value) and lo <= value <= hi):
         msg = f'fs_hz={value} must be in [{lo}, {hi}] Hz'
-        raise FrameError(msg)
+        raise FrameError(msg, kind='sample_rate')
     return value
 
 
@@ -199,7 +205,7 @@ def _validate_channel(channel: object) -> None:
     if not isinstance(channel, str) or not _FRAME_ID.match(f'{channel}[x]'):
         msg = (f'channel={channel!r} must be a non-empty name of letters, digits and '
                f"'_/.-'")
-        raise FrameError(msg)
+        raise FrameError(msg, kind='channel')
 
 
 def format_frame_id(channel: str, unit: str = UNIT) -> str:
@@ -213,7 +219,7 @@ def parse_frame_id(frame_id: str) -> tuple[str, str]:
     if match is None:
         msg = (f"header.frame_id={frame_id!r} must be '<channel>[<unit>]', "
                f"e.g. 'a_py[{UNIT}]'")
-        raise FrameError(msg)
+        raise FrameError(msg, kind='frame_id')
     return match['channel'], match['unit']
 
 
@@ -270,6 +276,18 @@ def decode_frame(msg: object, *, expected_fs_hz: float | None = None,
         samples, samples beyond the full-scale range, sample-rate or channel mismatch.
     """
     try:
+        return _decode_frame(msg, expected_fs_hz, expected_channel)
+    except FrameError:
+        raise
+    except (TypeError, ValueError, OverflowError, UnicodeError) as exc:
+        # A field of the wrong type (a hostile or foreign publisher): still a FrameError.
+        msg_ = f'malformed LaserScan frame: {type(exc).__name__}: {exc}'
+        raise FrameError(msg_, kind='malformed') from exc
+
+
+def _decode_frame(msg: object, expected_fs_hz: float | None,
+                  expected_channel: str | None) -> Frame:
+    try:
         header = msg.header  # type: ignore[attr-defined]
         stamp = header.stamp
         time_increment = float(msg.time_increment)  # type: ignore[attr-defined]
@@ -279,41 +297,41 @@ def decode_frame(msg: object, *, expected_fs_hz: float | None = None,
         ranges = msg.ranges  # type: ignore[attr-defined]
     except AttributeError as exc:
         msg_ = f'not a LaserScan frame: missing field {exc.name!r}'
-        raise FrameError(msg_) from exc
+        raise FrameError(msg_, kind='not_a_frame') from exc
     channel, unit = parse_frame_id(header.frame_id)
     if unit != UNIT:
         msg_ = f'header.frame_id unit {unit!r} is not allowed, expected {UNIT!r}'
-        raise FrameError(msg_)
+        raise FrameError(msg_, kind='unit')
     if not (math.isfinite(time_increment) and time_increment > 0.0):
         msg_ = f'time_increment={time_increment} must be the sample period 1/fs > 0 s'
-        raise FrameError(msg_)
+        raise FrameError(msg_, kind='sample_rate')
     fs_hz = _fs_from_period(time_increment)
     samples = np.frombuffer(ranges, dtype=np.float32) if len(ranges) else np.empty(0, np.float32)
     n = samples.shape[0]
     if n and not math.isclose(scan_time, n / fs_hz, rel_tol=1e-5):
         msg_ = (f'scan_time={scan_time} s does not match {n} samples at {fs_hz} Hz '
                 f'(expected {n / fs_hz} s)')
-        raise FrameError(msg_)
+        raise FrameError(msg_, kind='scan_time')
     if not range_min <= 0.0 <= range_max or range_min != -range_max:
         msg_ = (f'range_min={range_min}, range_max={range_max}: expected a symmetric full-scale '
                 f'range -F..+F in m/s^2 (inf when unknown)')
-        raise FrameError(msg_)
+        raise FrameError(msg_, kind='full_scale')
     if expected_fs_hz is not None and not math.isclose(fs_hz, expected_fs_hz,
                                                        rel_tol=4 * _FLOAT32_EPS):
         msg_ = f'time_increment gives fs={fs_hz} Hz, expected {expected_fs_hz} Hz'
-        raise FrameError(msg_)
+        raise FrameError(msg_, kind='sample_rate')
     if expected_channel is not None and channel != expected_channel:
         msg_ = f'header.frame_id channel {channel!r}, expected {expected_channel!r}'
-        raise FrameError(msg_)
+        raise FrameError(msg_, kind='channel')
     stamp_ns = int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
     if not 0 <= int(stamp.nanosec) < 1_000_000_000:
         msg_ = f'header.stamp.nanosec={stamp.nanosec} must be in [0, 1e9)'
-        raise FrameError(msg_)
+        raise FrameError(msg_, kind='stamp')
     try:
         return Frame(samples=samples.copy(), stamp_ns=stamp_ns, fs_hz=fs_hz, channel=channel,
                      unit=unit, full_scale_ms2=range_max if range_max > 0 else math.inf)
     except FrameError as exc:
-        raise FrameError(f'ranges: {exc}') from None
+        raise FrameError(f'ranges: {exc}', kind=exc.kind) from None
 
 
 class FrameStamper:

@@ -12,7 +12,16 @@ class GearError(Exception):
 
 
 class FrameError(GearError, ValueError):
-    """An accelerometer frame is malformed or does not match the contract."""
+    """An accelerometer frame is malformed or does not match the contract.
+
+    ``kind`` names what is wrong in a short stable word (``'non_finite'``, ``'over_range'``,
+    ``'unit'``, ``'sample_rate'``, ...: :data:`gear_msgs_py.codec.FRAME_ERROR_KINDS`), so that a
+    node can count bad frames by kind and throttle its log per kind.
+    """
+
+    def __init__(self, message: str, *, kind: str = 'malformed') -> None:
+        super().__init__(message)
+        self.kind = kind
 
 
 class BagError(GearError, OSError):

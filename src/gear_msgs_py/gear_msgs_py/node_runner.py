@@ -59,7 +59,8 @@ def _environment_problem() -> str | None:
 
 
 def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = None, *,
-             spin: Callable[[_Node], int | None] | None = None) -> int:
+             spin: Callable[[_Node], int | None] | None = None,
+             input_error_code: Callable[[BaseException], int] | None = None) -> int:
     """Initialise rclpy, build the node with ``factory``, spin it, shut down; return the code.
 
     Parameters
@@ -72,6 +73,9 @@ def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = N
         Command-line arguments (``sys.argv`` when None).
     spin : callable, optional
         ``spin(node) -> exit code or None``; ``rclpy.spin`` by default.
+    input_error_code : callable, optional
+        Exit code for a bad parameter or input (the exception), :data:`EXIT_BAD_INPUT` by
+        default.
     """
     import rclpy
     from rclpy.executors import ExternalShutdownException
@@ -99,11 +103,11 @@ def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = N
         code = int(exc.code or 0)
     except (GearError, OSError, ValueError, TypeError) as exc:
         print(f'{name}: error: {_one_line(exc)}', file=sys.stderr)
-        code = EXIT_BAD_INPUT
+        code = input_error_code(exc) if input_error_code is not None else EXIT_BAD_INPUT
     except Exception as exc:  # rclpy's own exceptions have no common base class
         if type(exc).__name__ in _PARAMETER_ERRORS:
             print(f'{name}: error: {_one_line(exc)}', file=sys.stderr)
-            code = EXIT_BAD_INPUT
+            code = input_error_code(exc) if input_error_code is not None else EXIT_BAD_INPUT
         elif node is None or type(exc).__name__ == 'RCLError':
             print(f'{name}: error: ROS 2 failed: {_one_line(exc)}', file=sys.stderr)
             code = EXIT_ROS_FAILED

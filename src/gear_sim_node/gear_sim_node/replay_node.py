@@ -35,9 +35,7 @@ import sys
 import time
 from fractions import Fraction
 
-import rclpy
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
@@ -47,6 +45,7 @@ from gear_msgs_py.codec import Frame, encode_frame
 from gear_msgs_py.contract import FRAMES_TOPIC, METADATA_TOPIC, TACHO_TOPIC
 from gear_msgs_py.errors import GearError
 from gear_msgs_py.metadata import metadata_to_status
+from gear_msgs_py.node_runner import run_node
 from gear_msgs_py.qos import frames_qos, metadata_qos, tacho_qos
 
 __all__ = ['ReplayNode', 'main']
@@ -215,34 +214,19 @@ class ReplayNode(Node):
                 self.get_logger().info(f'replay finished: {self.published} frames published')
 
 
+def _exit_code(exc: BaseException) -> int:
+    if isinstance(exc, GearError | OSError) and not isinstance(exc, ReplayError):
+        return EXIT_BAD_BAG
+    return EXIT_BAD_PARAMETER
+
+
 def main(args: list[str] | None = None) -> int:
-    """Console script ``replay_node``: spin until the bag ends (or forever with loop)."""
-    rclpy.init(args=args)
-    node: ReplayNode | None = None
-    code = 0
-    try:
-        node = ReplayNode()
-        rclpy.spin(node)
-    except SystemExit as exc:
-        code = int(exc.code or 0)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (GearError, OSError) as exc:
-        code = EXIT_BAD_BAG if not isinstance(exc, ReplayError) else EXIT_BAD_PARAMETER
-        print(f'replay_node: error: {exc}', file=sys.stderr)
-    except Exception as exc:  # noqa: BLE001 - invalid parameter overrides at declare time
-        if type(exc).__name__ in ('InvalidParameterValueException',
-                                  'InvalidParameterTypeException',
-                                  'ParameterUninitializedException'):
-            print(f'replay_node: error: {exc}', file=sys.stderr)
-            code = EXIT_BAD_PARAMETER
-        else:
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    """Console script ``replay_node``: spin until the bag ends (or forever with loop).
+
+    The bag is read whole at start (and its file closed); SIGINT / SIGTERM end the replay
+    with exit code 0 (:func:`gear_msgs_py.node_runner.run_node`).
+    """
+    return run_node('replay_node', ReplayNode, args, input_error_code=_exit_code)
 
 
 if __name__ == '__main__':
