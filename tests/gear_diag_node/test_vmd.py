@@ -7,15 +7,8 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from gear_diag_node.dsp.vmd import (
-    VMD_MIN_LENGTH,
-    VMDError,
-    VMDParameterError,
-    VMDResult,
-    VMDSignalError,
-    VMDWarmStart,
-    vmd,
-)
+from gear_diag_node.dsp.errors import DiagnosisError, VMDError, VMDParameterError, VMDSignalError
+from gear_diag_node.dsp.vmd import VMD_MIN_LENGTH, VMDResult, VMDWarmStart, vmd
 
 pytest.importorskip('vmdpy')
 
@@ -450,3 +443,9 @@ def test_fused_mode_updates_agree_with_the_per_mode_loop(k_modes: int) -> None:
     assert np.all(np.isfinite(u_big))
     np.testing.assert_array_equal(u_big, u_ref)
     np.testing.assert_array_equal(om_big, om_ref)
+
+
+def test_vmd_errors_are_diagnosis_errors_and_value_errors():
+    with pytest.raises(DiagnosisError, match='alpha'):
+        vmd(np.ones(64) + np.arange(64), alpha=-1.0, tau=0.0, K=2)
+    assert issubclass(VMDError, DiagnosisError) and issubclass(VMDError, ValueError)

@@ -1,10 +1,14 @@
 """Exceptions of the gear-monitoring suite.
 
 Every exception subclasses :class:`GearError` and the builtin that fits, so callers that
-catch ``ValueError`` or ``OSError`` keep working.
+catch ``ValueError`` or ``OSError`` keep working. Each package keeps its own in an
+``errors`` module: this one for :mod:`gear_msgs_py`, :mod:`gear_sim_node.model.errors` and
+:mod:`gear_diag_node.dsp.errors` for the others.
 """
 
 from __future__ import annotations
+
+__all__ = ['BagError', 'FrameError', 'GearError', 'MetadataError', 'RecordingError']
 
 
 class GearError(Exception):
@@ -12,8 +16,16 @@ class GearError(Exception):
 
 
 class FrameError(GearError, ValueError):
-    """An accelerometer frame is malformed or does not match the contract."""
+    """An accelerometer frame (or a signal to be cut into frames) does not match the contract."""
 
 
 class BagError(GearError, OSError):
     """A bag cannot be read or written (missing, corrupt, truncated or foreign)."""
+
+
+class MetadataError(GearError, ValueError):
+    """Measurement metadata is malformed: a key, a type or a value."""
+
+
+class RecordingError(GearError, ValueError):
+    """A recording file cannot be read or does not hold one usable channel."""

@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from gear_msgs_py.contract import UNIT
-from gear_msgs_py.errors import GearError
+from gear_msgs_py.errors import RecordingError
 
 __all__ = ['G_MS2', 'Recording', 'RecordingError', 'SUPPORTED_SUFFIXES', 'load_recording',
            'to_ms2']
@@ -22,10 +22,6 @@ __all__ = ['G_MS2', 'Recording', 'RecordingError', 'SUPPORTED_SUFFIXES', 'load_r
 G_MS2 = 9.80665
 SUPPORTED_SUFFIXES = ('.csv', '.txt', '.wav', '.npy', '.mat')
 _UNIT_SCALE = {'m/s^2': 1.0, 'm/s2': 1.0, 'g': G_MS2, 'mm/s^2': 1e-3}
-
-
-class RecordingError(GearError, ValueError):
-    """A recording file cannot be used: unreadable, wrong column, missing sample rate, NaN."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -8,7 +8,8 @@ from __future__ import annotations
 
 from gear_msgs_py.errors import GearError
 
-__all__ = ['DiagnosisError', 'InputSignalError', 'KurtogramError']
+__all__ = ['DiagnosisError', 'InputSignalError', 'KurtogramError', 'MissingSampleRateError',
+           'VMDError', 'VMDParameterError', 'VMDSignalError']
 
 
 class DiagnosisError(GearError, ValueError):
@@ -21,3 +22,19 @@ class KurtogramError(DiagnosisError):
 
 class InputSignalError(DiagnosisError):
     """An input file or signal cannot be analysed (unreadable, too short, wrong rate)."""
+
+
+class MissingSampleRateError(InputSignalError):
+    """An input file carries no sample rate and none was given."""
+
+
+class VMDError(DiagnosisError):
+    """Base class of the VMD errors (a ``ValueError``)."""
+
+
+class VMDParameterError(VMDError):
+    """A VMD parameter is out of its range or of the wrong type."""
+
+
+class VMDSignalError(VMDError):
+    """The signal or a warm-start state cannot be decomposed: shape, dtype, length, finiteness."""

@@ -38,14 +38,11 @@ import numpy as np
 import scipy.fft
 
 from gear_diag_node.dsp._vmd_kernels import admm_sweeps, fixed_point_modes
-from gear_msgs_py.errors import GearError
+from gear_diag_node.dsp.errors import VMDParameterError, VMDSignalError
 
 __all__ = [
     'VMD_MIN_LENGTH',
-    'VMDError',
-    'VMDParameterError',
     'VMDResult',
-    'VMDSignalError',
     'VMDWarmStart',
     'vmd',
 ]
@@ -57,18 +54,6 @@ VMD_MIN_LENGTH = 16
 _VMDPY_NITER = 500
 
 Backend = Literal['native', 'vmdpy']
-
-
-class VMDError(GearError, ValueError):
-    """Base class of the VMD errors (a ``ValueError``)."""
-
-
-class VMDParameterError(VMDError):
-    """A VMD parameter is out of its range or of the wrong type."""
-
-
-class VMDSignalError(VMDError):
-    """The signal or a warm-start state cannot be decomposed: shape, dtype, length, finiteness."""
 
 
 @dataclass(frozen=True, eq=False)
