@@ -158,6 +158,7 @@ def simulated_bags() -> Iterator[tuple[BagSpec, np.ndarray, float, str, dict]]:
     """Yield the simulated catalog (needs gear_sim_node.model.simulate)."""
     try:
         from gear_sim_node.model import SimConfig, simulate
+        from gear_sim_node.model.ground_truth import metadata_for
     except ImportError as exc:
         msg = (f'the simulator is not available ({exc}); use --only measured, or run again '
                f'once gear_sim_node.model.simulate exists')
@@ -168,30 +169,16 @@ def simulated_bags() -> Iterator[tuple[BagSpec, np.ndarray, float, str, dict]]:
                            noise_std_ms2=SIM_NOISE_STD_MS2, seed=SIM_SEED)
         result = simulate(config)
         x = np.asarray(result.a_py, dtype=np.float32)
-        teeth_p, teeth_g = config.pair.pinion.teeth, config.pair.gear.teeth
-        spall = config.spall
         fault = ('none' if not teeth else
                  f'spall on pinion tooth {teeth[0]}' if len(teeth) == 1 else
                  f'spalls on pinion teeth {teeth[0]} and {teeth[1]}, H = {h}')
         meta = {
-            'source': 'simulated',
+            **metadata_for(config),
             'condition': content,
             'ground_truth_fault': fault,
-            'spalled_teeth': teeth,
-            'h': '' if h is None else h,
             'fs_basis': 'exact (simulation)',
             'sensor_location': 'pinion centre, along the line of action (a_py of Eq. 11)',
-            'teeth_pinion': teeth_p,
-            'teeth_gear': teeth_g,
-            'nominal_rpm': rpm,
-            'input_torque_nm': config.input_torque_nm,
-            'load_torque_nm': config.load_torque_nm,
             'load': f'T_M = {config.input_torque_nm} N m, T_L = {config.load_torque_nm} N m',
-            'spall_radius_m': spall.radius_m,
-            'spall_depth_m': spall.depth_m,
-            'spall_count': spall.count,
-            'noise_std_ms2': SIM_NOISE_STD_MS2,
-            'seed': SIM_SEED,
             'provenance': ('gear_sim_node.model.simulate (6-DOF model of Shi et al., Eq. 11, '
                            'Table 1 parameters) via tools/make_bags.py; '
                            f'config: {config!r}'),

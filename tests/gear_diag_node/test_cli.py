@@ -73,7 +73,7 @@ def test_bag_metadata_provides_rate_speed_and_teeth(tmp_path):
     x = gear_signal(spalled=(3, 4), noise_std=0.3, seed=4, rpm=3000.0)
     path = bag.write_frames_bag(tmp_path / 'bag', x.astype(np.float32), fs_hz=float(FS),
                                 start_ns=10**18, channel='a_py', frame_size=4096,
-                                metadata={'rpm': 3000.0, 'teeth_pinion': 16,
+                                metadata={'nominal_rpm': 3000.0, 'teeth_pinion': 16,
                                           'teeth_gear': 24})
     code, out, err = run(['analyze', str(path), '--method', 'fk', '--json'])
     assert code == 0, err
@@ -86,7 +86,7 @@ def test_bag_metadata_provides_rate_speed_and_teeth(tmp_path):
     (lambda p: None, ['--fs', '1000'], 'no such file'),
     (lambda p: p.write_text('1,2\nx,y\n'), ['--fs', '1000'], 'not a numeric table'),
     (lambda p: np.save(p, np.zeros((3, 3, 3))), ['--fs', '1000'], r'shape \(3, 3, 3\)'),
-    (lambda p: np.save(p, np.zeros(100)), [], 'carries no sample rate; give it with --fs'),
+    (lambda p: np.save(p, np.zeros(100)), [], r'carries no sample rate.*; give it with --fs'),
     (lambda p: np.save(p, np.zeros(100)), ['--fs', '1000'], 'need at least 256'),
     (lambda p: p.write_bytes(b'RIFFjunk'), [], 'not a readable WAV'),
     (lambda p: p.write_text('x'), ['--fs', '1000'], "unsupported input type '.bin'"),

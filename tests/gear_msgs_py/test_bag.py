@@ -17,14 +17,12 @@ from gear_msgs_py.bag import (
     FRAMES_BAG_TOPIC,
     METADATA_BAG_TOPIC,
     METADATA_RECORD_NAME,
-    BagMetadataError,
-    format_metadata_value,
     open_frames_bag,
     read_frames_bag,
     write_frames_bag,
 )
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame, decode_frame, encode_frame
-from gear_msgs_py.errors import BagError, FrameError
+from gear_msgs_py.errors import BagError, FrameError, MetadataError
 
 FS = 65536.0
 START = 1_704_067_200_000_000_000  # 2024-01-01T00:00:00Z
@@ -203,7 +201,7 @@ def test_open_frames_bag_reports_the_metadata_without_decoding_frames(written):
     info = open_frames_bag(path / 'sample_0.mcap')  # the .mcap path is accepted too
     assert (info.path, info.n_frames, info.n_samples, info.frame_size) == (path, 3, 10_000, 4096)
     assert info.duration_s == pytest.approx(10_000 / FS)
-    assert info.get_float('missing') is None
+    assert info.get_float('teeth_gear') is None  # a key of the contract this bag leaves out
 
 
 # -------------------------------------------------------------------------------- writing
@@ -254,23 +252,13 @@ def test_invalid_input_is_rejected_before_anything_is_written(tmp_path):
     with pytest.raises(FrameError, match='exceeds the full-scale range'):
         write_frames_bag(tmp_path / 'b', _signal(10) + 100, fs_hz=FS, start_ns=START,
                          channel='a_py', frame_size=4, metadata={}, full_scale_ms2=50.0)
-    with pytest.raises(BagMetadataError, match="'fs_hz' is set by the writer"):
+    with pytest.raises(MetadataError, match="'fs_hz' is set by the writer"):
         write_frames_bag(tmp_path / 'b', _signal(10), fs_hz=FS, start_ns=START,
                          channel='a_py', frame_size=4, metadata={'fs_hz': 1.0})
-    with pytest.raises(BagMetadataError, match=r"metadata\['x'\] = .* has type dict"):
+    with pytest.raises(MetadataError, match=r"metadata\['x'\] = .* has type dict"):
         write_frames_bag(tmp_path / 'b', _signal(10), fs_hz=FS, start_ns=START,
                          channel='a_py', frame_size=4, metadata={'x': {}})
     assert list(tmp_path.iterdir()) == []
-
-
-def test_metadata_values_are_rendered_losslessly():
-    assert format_metadata_value('k', 0.1) == '0.1'
-    assert float(format_metadata_value('k', 1 / 3)) == 1 / 3
-    assert format_metadata_value('k', np.int64(24)) == '24'
-    assert format_metadata_value('k', np.float32(0.5)) == '0.5'
-    assert format_metadata_value('k', False) == 'false'
-    assert format_metadata_value('k', (3, 5)) == '3,5'
-    assert format_metadata_value('k', ()) == ''
 
 
 def test_a_frame_size_longer_than_the_signal_gives_one_frame(tmp_path):

@@ -23,7 +23,8 @@ def test_synth_npy_writes_samples_and_ground_truth(tmp_path: Path) -> None:
     a = np.load(tmp_path / 'a_py.npy')
     assert a.shape == (3277,) and np.isfinite(a).all() and a.std() > 1.0
     meta = json.loads((tmp_path / 'meta.json').read_text())
-    assert meta['spalled_teeth'] == '0,2' and meta['h'] == 1 and meta['teeth_pinion'] == 16
+    assert meta['spalled_teeth'] == [0, 2] and meta['h'] == 1 and meta['teeth_pinion'] == 16
+    assert meta['nominal_rpm'] == 1500.0 and meta['fs_hz'] == 65536.0
 
 
 def test_synth_csv_with_torque_and_noise(tmp_path: Path) -> None:

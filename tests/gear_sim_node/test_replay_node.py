@@ -106,6 +106,23 @@ def test_replay_publishes_every_frame_contiguous_restamped_with_metadata_and_tac
     assert proc.proc.wait(timeout=15) == 0
 
 
+def test_a_bag_made_by_gear_sim_synth_replays_with_its_tachometer(
+        tmp_path, listener, start_process, venv_bin):
+    from gear_sim_node.cli import build_parser
+
+    out = tmp_path / 'synth'
+    args = build_parser().parse_args(['synth', '--out', str(out), '--rpm', '3000',
+                                      '--duration', '0.25', '--quiet'])
+    assert args.func(args) == 0
+    proc = start_process([venv_bin / 'replay_node', '--ros-args', '-p', f'bag_path:={out}',
+                          '-p', 'fast:=true', '-p', 'wait_for_subscribers:=1',
+                          '-p', 'linger_s:=3.0'])
+    n_frames = len(read_frames_bag(out).frames)
+    assert listener.spin_until(lambda: len(listener.tacho) >= n_frames, 30.0), proc.output()
+    assert set(listener.tacho) == {3000.0}
+    assert proc.proc.wait(timeout=15) == 0
+
+
 def test_loop_with_original_stamps_and_offset_stays_contiguous_across_the_seam(
         small_bag, listener, start_process, venv_bin):
     bag = read_frames_bag(small_bag)

@@ -17,7 +17,7 @@ import sys
 from collections.abc import Sequence
 from typing import TextIO
 
-from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.errors import DiagnosisError, MissingSampleRateError
 
 __all__ = ['analyze', 'build_parser', 'main']
 
@@ -124,6 +124,9 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
             raise DiagnosisError(msg)
         x = np.asarray(x[i0:i1])
         result = diagnose(x, base)
+    except MissingSampleRateError as exc:
+        print(f'gear-diag analyze: error: {exc}; give it with --fs HZ', file=err)
+        return 2
     except (DiagnosisError, ValueError, OSError) as exc:
         print(f'gear-diag analyze: error: {exc}', file=err)
         return 2

@@ -58,7 +58,7 @@ from gear_msgs_py.contract import (
     TACHO_TOPIC,
 )
 from gear_msgs_py.errors import GearError
-from gear_msgs_py.metadata import status_to_metadata
+from gear_msgs_py.metadata import format_value, status_to_metadata
 from gear_msgs_py.qos import frames_qos, metadata_qos, results_qos, tacho_qos
 
 _LEVEL_BYTES = {Level.OK: DiagnosticStatus.OK, Level.WARN: DiagnosticStatus.WARN,
@@ -93,18 +93,6 @@ NODE_PARAMETERS: dict[str, tuple[object, str, object]] = {
     'prefer_metadata': (True, 'tooth counts (and nominal rpm) from vibration/metadata, when '
                               'the source publishes them, win over teeth_pinion/teeth_gear', None),
 }
-def _format_value(value: object) -> str:
-    if value is None:
-        return ''
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, float):
-        return 'nan' if math.isnan(value) else f'{value:.9g}'
-    if isinstance(value, list | tuple):
-        return ','.join(_format_value(v) for v in value)
-    return str(value)
-
-
 def _as_float(value: object) -> float:
     if isinstance(value, bool):
         return 1.0 if value else 0.0
@@ -327,7 +315,7 @@ class DiagNode(Node):
         items = {**self._last_values, **self._counters()}
         if window_stamp_ns is not None:
             items['window_stamp_ns'] = window_stamp_ns
-        status.values = [KeyValue(key=k, value=_format_value(v)) for k, v in items.items()]
+        status.values = [KeyValue(key=k, value=format_value(v)) for k, v in items.items()]
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         array.status = [status]

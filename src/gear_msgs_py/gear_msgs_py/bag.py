@@ -61,19 +61,22 @@ from gear_msgs_py.codec import (
     format_frame_id,
 )
 from gear_msgs_py.contract import FRAMES_QUEUE_DEPTH, FRAMES_TOPIC, METADATA_TOPIC, UNIT
-from gear_msgs_py.errors import BagError, FrameError, GearError
-from gear_msgs_py.metadata import METADATA_STATUS_NAME
+from gear_msgs_py.errors import BagError, FrameError, MetadataError
+from gear_msgs_py.metadata import (
+    METADATA_STATUS_NAME,
+    WRITER_KEYS,
+    format_value,
+    metadata_text,
+    value_of,
+)
 
 __all__ = [
     'BAG_FORMAT',
     'FRAMES_BAG_TOPIC',
     'METADATA_BAG_TOPIC',
     'METADATA_RECORD_NAME',
-    'RESERVED_KEYS',
     'BagInfo',
-    'BagMetadataError',
     'RecordedSignal',
-    'format_metadata_value',
     'iter_frames',
     'open_frames_bag',
     'read_frames_bag',
@@ -91,21 +94,12 @@ METADATA_RECORD_NAME: Final = 'gear_monitoring'
 BAG_FORMAT: Final = 'gear_monitoring.frames/1'
 #: rosbag2 metadata version written (Jazzy).
 ROSBAG2_VERSION: Final = 9
-#: Keys the writer sets itself from its arguments; callers may not pass them.
-RESERVED_KEYS: Final = frozenset({
-    'format', 'fs_hz', 'channel', 'unit', 'start_ns', 'n_samples', 'frame_size', 'n_frames',
-    'duration_s', 'full_scale_ms2', 'samples_sha256',
-})
 #: Uncompressed MCAP chunk size (rosbag2's ``zstd_small`` preset uses 4 MiB, mcap's default
 #: 768 KiB).
 _CHUNK_SIZE: Final = 1 << 20
 _MCAP_MAGIC: Final = b'\x89MCAP0\r\n'
 #: RMW_DURATION_INFINITE as rosbag2 serialises it.
 _INFINITE: Final = {'sec': 9223372036, 'nsec': 854775807}
-
-
-class BagMetadataError(GearError, ValueError):
-    """Metadata passed to the writer is malformed (key, type or value)."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -124,7 +118,7 @@ class BagInfo:
     mcap_path : pathlib.Path
         The MCAP file inside it.
     metadata : dict of str to str
-        The bag metadata (all values are strings, see :func:`format_metadata_value`).
+        The bag metadata (all values are strings, see :mod:`gear_msgs_py.metadata`).
     fs_hz : float
         Sample rate in Hz.
     channel : str
@@ -155,8 +149,15 @@ class BagInfo:
         return self.n_samples / self.fs_hz
 
     def get_float(self, key: str) -> float | None:
-        """Return metadata ``key`` as a float, ``None`` when absent or empty."""
-        return _metadata_float(self.metadata, key)
+        """Return contract key ``key`` as a float (legacy spellings too), ``None`` when absent.
+
+        Raises
+        ------
+        MetadataError
+            When ``key`` is not a numeric key of :data:`gear_msgs_py.metadata.KEYS`, or its
+            value is not a number.
+        """
+        return _get_float(self.metadata, key)
 
 
 @dataclass(frozen=True)
@@ -208,67 +209,32 @@ class RecordedSignal:
         return np.arange(self.n_samples) / self.fs_hz
 
     def get_float(self, key: str) -> float | None:
-        """Return metadata ``key`` as a float, ``None`` when absent or empty."""
-        return _metadata_float(self.metadata, key)
+        """Return contract key ``key`` as a float (legacy spellings too), ``None`` when absent.
+
+        Raises
+        ------
+        MetadataError
+            When ``key`` is not a numeric key of :data:`gear_msgs_py.metadata.KEYS`, or its
+            value is not a number.
+        """
+        return _get_float(self.metadata, key)
 
 
-def _metadata_float(metadata: Mapping[str, str], key: str) -> float | None:
-    text = metadata.get(key, '').strip()
-    if not text:
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        msg = f'metadata {key}={text!r} is not a number'
-        raise BagMetadataError(msg) from None
-
-
-# --------------------------------------------------------------------------------------------
-# metadata values
-# --------------------------------------------------------------------------------------------
-
-
-def format_metadata_value(key: str, value: object) -> str:
-    """Render a metadata value as the string stored in the bag.
-
-    Floats use ``repr`` (shortest text that reads back to the same float), integers ``str``,
-    booleans ``'true'``/``'false'``, sequences of numbers are comma-separated (``'3,5'``), an
-    empty sequence is ``''``.
-
-    Raises
-    ------
-    BagMetadataError
-        Naming the key, for any other type.
-    """
-    if isinstance(value, str):
-        return value
-    if isinstance(value, bool | np.bool_):
-        return 'true' if value else 'false'
-    if isinstance(value, numbers.Integral):
-        return str(int(value))
-    if isinstance(value, numbers.Real):
-        return repr(float(value))
-    if isinstance(value, tuple | list):
-        return ','.join(format_metadata_value(key, v) for v in value)
-    msg = (f'metadata[{key!r}] = {value!r} has type {type(value).__name__}; expected str, int, '
-           f'float, bool or a sequence of those')
-    raise BagMetadataError(msg)
+def _get_float(metadata: Mapping[str, str], key: str) -> float | None:
+    value = value_of(metadata, key)
+    if value is not None and not isinstance(value, float | int):
+        msg = f'metadata {key}={value!r} is not a number'
+        raise MetadataError(msg)
+    return None if value is None else float(value)
 
 
 def _validate_metadata(metadata: Mapping[str, object]) -> dict[str, str]:
-    if not isinstance(metadata, Mapping):
-        msg = f'metadata must be a mapping of str to str/int/float, got {type(metadata).__name__}'
-        raise BagMetadataError(msg)
-    out: dict[str, str] = {}
-    for key, value in metadata.items():
-        if not isinstance(key, str) or not key or key != key.strip():
-            msg = f'metadata key {key!r} must be a non-empty string without surrounding spaces'
-            raise BagMetadataError(msg)
-        if key in RESERVED_KEYS:
-            msg = (f'metadata key {key!r} is set by the writer from its arguments; '
-                   f'reserved keys: {sorted(RESERVED_KEYS)}')
-            raise BagMetadataError(msg)
-        out[key] = format_metadata_value(key, value)
+    out = metadata_text(metadata)
+    reserved = sorted(set(out) & WRITER_KEYS)
+    if reserved:
+        msg = (f'metadata key {reserved[0]!r} is set by the writer from its arguments; '
+               f'reserved keys: {sorted(WRITER_KEYS)}')
+        raise MetadataError(msg)
     return out
 
 
@@ -419,8 +385,9 @@ def write_frames_bag(
         holds the remainder and may be shorter.
     metadata : mapping
         Bag metadata, e.g. sensor location, tooth counts, nominal rpm, ground truth,
-        provenance. Values are stored as strings (:func:`format_metadata_value`). The keys of
-        :data:`RESERVED_KEYS` are added by the writer.
+        provenance, keys of :data:`gear_msgs_py.metadata.KEYS` or the caller's own. Values are
+        stored as text (:func:`gear_msgs_py.metadata.metadata_text`). The keys of
+        :data:`~gear_msgs_py.metadata.WRITER_KEYS` are added by the writer.
     overwrite : bool
         Replace an existing bag at ``path``. Without it an existing path is an error. The new
         bag is written beside it first and swapped in only when complete.
@@ -441,7 +408,7 @@ def write_frames_bag(
     BagError
         ``path`` exists (and ``overwrite`` is false) or is not a directory bag, or writing
         failed (nothing is left behind).
-    FrameError, BagMetadataError
+    FrameError, MetadataError
         Invalid samples, sample rate, channel, frame size or metadata.
     """
     from mcap.writer import CompressionType, Writer
@@ -484,15 +451,15 @@ def write_frames_bag(
     fs = probe.fs_hz
     full_meta: dict[str, str] = {
         'format': BAG_FORMAT,
-        'fs_hz': repr(fs),
+        'fs_hz': format_value(fs),
         'channel': channel,
         'unit': UNIT,
-        'start_ns': str(int(start_ns)),
-        'n_samples': str(n),
-        'frame_size': str(frame_size),
-        'n_frames': str(n_frames),
-        'duration_s': repr(n / fs),
-        'full_scale_ms2': repr(float(full_scale_ms2)),
+        'start_ns': format_value(int(start_ns)),
+        'n_samples': format_value(n),
+        'frame_size': format_value(frame_size),
+        'n_frames': format_value(n_frames),
+        'duration_s': format_value(n / fs),
+        'full_scale_ms2': format_value(float(full_scale_ms2)),
         'samples_sha256': hashlib.sha256(data.astype('<f4', copy=False).tobytes()).hexdigest(),
         **user_meta,
     }

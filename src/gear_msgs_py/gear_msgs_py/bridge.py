@@ -29,7 +29,7 @@ from sensor_msgs.msg import LaserScan
 
 from gear_msgs_py.codec import Frame, FrameStamper, encode_frame
 from gear_msgs_py.contract import DEFAULT_CHANNEL, FRAMES_TOPIC, METADATA_TOPIC, UNIT
-from gear_msgs_py.metadata import metadata_to_status
+from gear_msgs_py.metadata import CHANNEL, FS_HZ, UNIT_KEY, metadata_to_status
 from gear_msgs_py.qos import frames_qos, metadata_qos
 from gear_msgs_py.recording import to_ms2
 
@@ -96,7 +96,7 @@ class FramePublisher:
         if metadata is not None:
             self.metadata_publisher = node.create_publisher(DiagnosticStatus, METADATA_TOPIC,
                                                             metadata_qos())
-            info = {'fs_hz': fs_hz, 'channel': channel, 'unit': UNIT, **metadata}
+            info = {FS_HZ: fs_hz, CHANNEL: channel, UNIT_KEY: UNIT, **metadata}
             self.metadata_publisher.publish(metadata_to_status(info, hardware_id=channel))
 
     @property

@@ -13,9 +13,10 @@ import sys
 import time
 from collections.abc import Sequence
 
+from gear_msgs_py import metadata as keys
 from gear_msgs_py.contract import DEFAULT_CHANNEL
 from gear_msgs_py.errors import GearError
-from gear_msgs_py.recording import load_recording
+from gear_msgs_py.recording import Recording, load_recording
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -36,6 +37,23 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def bridge_metadata(rec: Recording, *, nominal_rpm: float | None,
+                    unit: str) -> dict[str, object]:
+    """Metadata the bridge publishes besides rate, channel and unit, in the contract's keys.
+
+    Parameters
+    ----------
+    rec : Recording
+        The file being streamed.
+    nominal_rpm : float or None
+        Nominal pinion speed, rev/min (``--rpm``); ``None``: unknown.
+    unit : str
+        Unit of the samples in the file (``--unit``).
+    """
+    return {keys.SOURCE: 'measured', 'source_file': str(rec.source),
+            'source_column': rec.column, 'source_unit': unit, keys.NOMINAL_RPM: nominal_rpm}
+
+
 def stream(args: argparse.Namespace) -> int:
     """Publish the file; returns a process exit code."""
     import rclpy
@@ -54,9 +72,7 @@ def stream(args: argparse.Namespace) -> int:
         return 2
     rclpy.init()
     node = rclpy.create_node('file_bridge')
-    metadata: dict[str, object] = {'source': str(rec.source), 'column': rec.column}
-    if args.rpm is not None:
-        metadata['nominal_rpm'] = args.rpm
+    metadata = bridge_metadata(rec, nominal_rpm=args.rpm, unit=args.unit)
     try:
         pub = FramePublisher(node, fs_hz=rec.fs_hz, channel=args.channel, metadata=metadata)
         if args.wait_subscribers:

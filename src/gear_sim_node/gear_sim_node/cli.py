@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gear_msgs_py.metadata import FS_HZ
 from gear_sim_node.model import (
     ModelConfigError,
     SimConfig,
@@ -26,6 +27,7 @@ from gear_sim_node.model import (
     parse_teeth,
     simulate,
 )
+from gear_sim_node.model.ground_truth import metadata_for
 
 __all__ = ['build_parser', 'main', 'synth_command', 'tvms_command']
 
@@ -52,27 +54,6 @@ def _config(args: argparse.Namespace) -> SimConfig:
     return SimConfig(**overrides)
 
 
-def metadata_for(config: SimConfig) -> dict[str, str | int | float]:
-    """Ground-truth metadata of a simulated record (same keys as the sim node publishes)."""
-    h = config.h_healthy_between
-    return {
-        'source': 'gear_sim_node',
-        'rpm': float(config.rpm),
-        'spalled_teeth': ','.join(str(t) for t in config.spalled_teeth),
-        'h': h if h is not None else -1,
-        'input_torque_nm': float(config.input_torque_nm),
-        'load_torque_nm': float(config.load_torque_nm),
-        'teeth_pinion': config.pair.pinion.teeth,
-        'teeth_gear': config.pair.gear.teeth,
-        'fs_hz': float(config.fs_hz),
-        'noise_std_ms2': float(config.noise_std_ms2),
-        'seed': config.seed if config.seed is not None else -1,
-        'spall_radius_m': config.spall.radius_m,
-        'spall_depth_m': config.spall.depth_m,
-        'spall_count': config.spall.count,
-    }
-
-
 def synth_command(args: argparse.Namespace) -> int:
     """Simulate and write a rosbag2 MCAP bag, ``a_py.npy`` + ``meta.json``, or ``a_py.csv``."""
     try:
@@ -84,12 +65,11 @@ def synth_command(args: argparse.Namespace) -> int:
     result = simulate(config, progress=not args.quiet)
     meta = metadata_for(config)
     if args.format == 'bag':
-        from gear_msgs_py.bag import RESERVED_KEYS, write_frames_bag
+        from gear_msgs_py.bag import write_frames_bag
 
-        bag_meta = {k: v for k, v in meta.items() if k not in RESERVED_KEYS}
         path = write_frames_bag(out, result.a_py.astype(np.float32), fs_hz=config.fs_hz,
                                 start_ns=int(args.start_ns), channel='a_py',
-                                frame_size=int(args.frame_size), metadata=bag_meta,
+                                frame_size=int(args.frame_size), metadata=meta,
                                 overwrite=args.overwrite, progress=not args.quiet)
     else:
         out.mkdir(parents=True, exist_ok=True)
@@ -106,6 +86,7 @@ def synth_command(args: argparse.Namespace) -> int:
                 return 1
             np.savetxt(path, np.column_stack([result.time_s, result.a_py]), delimiter=',',
                        header='time_s,a_py_m_s2', comments='', fmt='%.9g')
+        meta[FS_HZ] = float(config.fs_hz)  # a bag states it itself, an array file does not
         (out / 'meta.json').write_text(json.dumps(meta, indent=2) + '\n', encoding='utf-8')
     if not args.quiet:
         print(f'wrote {path}', file=sys.stderr)

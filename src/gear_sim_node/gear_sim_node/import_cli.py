@@ -20,7 +20,8 @@ import math
 import sys
 from pathlib import Path
 
-from gear_msgs_py.bag import RESERVED_KEYS, write_frames_bag
+from gear_msgs_py import metadata as keys
+from gear_msgs_py.bag import write_frames_bag
 from gear_msgs_py.contract import DEFAULT_CHANNEL
 from gear_msgs_py.errors import GearError
 from gear_msgs_py.recording import G_MS2, load_recording
@@ -108,12 +109,12 @@ def run(args: argparse.Namespace) -> int:
         else:
             start_ns = args.start_ns
         extra = dict(args.meta)
-        reserved = sorted(set(extra) & RESERVED_KEYS)
+        reserved = sorted(set(extra) & keys.WRITER_KEYS)
         if reserved:
             msg = f'--meta keys {reserved} are set from the data itself; remove them'
             raise GearError(msg)
         meta: dict[str, object] = {
-            'source': 'measured',
+            keys.SOURCE: 'measured',
             'source_file': args.input.name,
             'source_column': rec.column,
             'source_sha256': digest,
@@ -123,9 +124,9 @@ def run(args: argparse.Namespace) -> int:
                                 'none'),
             'fs_basis': 'given by the user' if args.fs is not None else 'WAV header',
             'sensor_location': args.sensor_location,
-            'teeth_pinion': args.teeth_pinion if args.teeth_pinion is not None else '',
-            'teeth_gear': args.teeth_gear if args.teeth_gear is not None else '',
-            'nominal_rpm': args.rpm if args.rpm is not None else '',
+            keys.TEETH_PINION: args.teeth_pinion,
+            keys.TEETH_GEAR: args.teeth_gear,
+            keys.NOMINAL_RPM: args.rpm,
             'imported_by': 'gear-sim import',
             'assumptions': '; '.join(assumptions),
             **extra,

@@ -3,7 +3,9 @@
 Publishes the frames of a bag written by :mod:`gear_msgs_py.bag` on
 :data:`~gear_msgs_py.contract.FRAMES_TOPIC` (relative, so ``__ns`` applies), the bag's
 metadata latched on :data:`~gear_msgs_py.contract.METADATA_TOPIC`, and, when the metadata has
-``nominal_rpm``, that speed on :data:`~gear_msgs_py.contract.TACHO_TOPIC` with every frame.
+a nominal pinion speed (:func:`gear_msgs_py.metadata.nominal_rpm`: ``nominal_rpm``, or ``rpm``
+in bags of older ``gear-sim synth``), that speed on :data:`~gear_msgs_py.contract.TACHO_TOPIC`
+with every frame.
 
 Pacing and stamps
 -----------------
@@ -46,7 +48,7 @@ from gear_msgs_py.bag import RecordedSignal, read_frames_bag
 from gear_msgs_py.codec import Frame, encode_frame
 from gear_msgs_py.contract import FRAMES_TOPIC, METADATA_TOPIC, TACHO_TOPIC
 from gear_msgs_py.errors import GearError
-from gear_msgs_py.metadata import metadata_to_status
+from gear_msgs_py.metadata import metadata_to_status, nominal_rpm
 from gear_msgs_py.qos import frames_qos, metadata_qos, tacho_qos
 
 __all__ = ['ReplayNode', 'main']
@@ -124,8 +126,7 @@ class ReplayNode(Node):
                                                 FRAMES_TOPIC, frames_qos())
         self.meta_pub = self.create_publisher(type(metadata_to_status({})), METADATA_TOPIC,
                                               metadata_qos())
-        rpm = sig.get_float('nominal_rpm')
-        self.rpm = rpm if rpm is not None and math.isfinite(rpm) and rpm > 0 else None
+        self.rpm = nominal_rpm(sig.metadata)
         self.tacho_pub = (self.create_publisher(Float64, TACHO_TOPIC, tacho_qos())
                           if self.rpm is not None else None)
         self.clock_pub = (self.create_publisher(Clock, '/clock', 10)
@@ -136,7 +137,7 @@ class ReplayNode(Node):
         meta['replay_stamps'] = 'restamped from start time' if self.restamp else 'original'
         meta['replay_loop'] = 'contiguous stamps across loops' if self.loop else 'no'
         self.meta_pub.publish(metadata_to_status(
-            meta, hardware_id=sig.channel, message=f'replay of {sig.path.name}'))
+            meta, hardware_id=sig.channel, message=f'replay of {sig.path.name}', legacy=True))
 
         self.published = 0
         self._index = self._first  # next frame of the bag to publish

@@ -35,7 +35,6 @@ from gear_msgs_py.contract import (
 )
 from gear_msgs_py.metadata import metadata_to_status
 from gear_msgs_py.qos import frames_qos, metadata_qos, tacho_qos
-from gear_sim_node.cli import metadata_for
 from gear_sim_node.model import (
     ModelConfigError,
     SimConfig,
@@ -44,6 +43,7 @@ from gear_sim_node.model import (
     load_config,
     parse_teeth,
 )
+from gear_sim_node.model.ground_truth import stream_metadata
 
 __all__ = ['SimNode', 'main']
 
@@ -130,10 +130,7 @@ class SimNode(Node):
         return {n: self.get_parameter(n).value for n in names}
 
     def _publish_metadata(self) -> None:
-        meta = metadata_for(self._config)
-        meta['channel'] = DEFAULT_CHANNEL
-        meta['unit'] = 'm/s^2'
-        meta['start_ns'] = self._start_ns
+        meta = stream_metadata(self._config, channel=DEFAULT_CHANNEL, start_ns=self._start_ns)
         self._meta.publish(metadata_to_status(meta, hardware_id='gear_sim_node',
                                               message='simulated ground truth'))
 

@@ -2,26 +2,30 @@
 
 Plain files go through :func:`gear_msgs_py.recording.load_recording` (the loader every tool of
 the suite shares), bags through :func:`gear_msgs_py.bag.read_frames_bag`. For bags the sample
-rate comes from the frames, the pinion speed and tooth counts from the bag metadata (several
-spellings of the keys are accepted, see :data:`METADATA_KEYS`).
+rate comes from the frames, the pinion speed and tooth counts from the bag metadata (the keys
+of :mod:`gear_msgs_py.metadata`, see :data:`METADATA_KEYS`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from gear_diag_node.dsp.errors import InputSignalError
+from gear_diag_node.dsp.errors import InputSignalError, MissingSampleRateError
+from gear_msgs_py import metadata as keys
+from gear_msgs_py.errors import MetadataError
 
 __all__ = ['METADATA_KEYS', 'LoadedSignal', 'is_bag', 'load_signal', 'settings_from_metadata']
 
-#: Metadata keys read from a bag, in order of preference, for each configuration field.
-METADATA_KEYS: dict[str, tuple[str, ...]] = {
-    'rpm': ('rpm', 'pinion_rpm', 'nominal_rpm', 'speed_rpm'),
-    'teeth_pinion': ('teeth_pinion', 'pinion_teeth', 'z_pinion', 'z_p'),
-    'teeth_gear': ('teeth_gear', 'gear_teeth', 'z_gear', 'z_g'),
+#: DiagnosisConfig field -> metadata key of the contract (:data:`gear_msgs_py.metadata.KEYS`,
+#: which also lists the legacy spellings still read).
+METADATA_KEYS: dict[str, str] = {
+    'rpm': keys.NOMINAL_RPM,
+    'teeth_pinion': keys.TEETH_PINION,
+    'teeth_gear': keys.TEETH_GEAR,
 }
 
 
@@ -34,7 +38,7 @@ class LoadedSignal:
     samples : numpy.ndarray
         1-D float64, m/s^2.
     fs_hz : float or None
-        Sample rate from the file (bag, WAV, or the ``--fs`` given for the others).
+        Sample rate from the file (bag, WAV, or the ``fs_hz`` given for the others).
     source : pathlib.Path
         The input.
     kind : str
@@ -61,21 +65,25 @@ def is_bag(path: Path) -> bool:
     return path.suffix.lower() == '.mcap'
 
 
-def settings_from_metadata(metadata: dict[str, str], path: Path | str) -> dict[str, float | int]:
-    """``rpm``, ``teeth_pinion``, ``teeth_gear`` from measurement metadata (see METADATA_KEYS)."""
+def settings_from_metadata(metadata: Mapping[str, str],
+                           path: Path | str) -> dict[str, float | int]:
+    """``rpm``, ``teeth_pinion``, ``teeth_gear`` from measurement metadata (see METADATA_KEYS).
+
+    Raises
+    ------
+    InputSignalError
+        Naming ``path`` and the key, when a value is not a number of the key's kind.
+    """
     out: dict[str, float | int] = {}
-    for name, keys in METADATA_KEYS.items():
-        for key in keys:
-            text = str(metadata.get(key, '')).strip()
-            if not text:
-                continue
-            try:
-                value = float(text)
-            except ValueError:
-                msg = f'{path}: bag metadata {key}={text!r} is not a number'
-                raise InputSignalError(msg) from None
-            out[name] = int(value) if name.startswith('teeth') else value
-            break
+    for name, key in METADATA_KEYS.items():
+        try:
+            value = keys.value_of(metadata, key)
+        except MetadataError as exc:
+            msg = f'{path}: {exc}'
+            raise InputSignalError(msg) from None
+        if value is not None:
+            assert isinstance(value, int | float)
+            out[name] = value
     return out
 
 
@@ -100,7 +108,9 @@ def load_signal(path: str | Path, *, fs_hz: float | None = None,
     Raises
     ------
     InputSignalError
-        Naming the file and the problem: missing, unknown type, unreadable, no sample rate.
+        Naming the file and the problem: missing, unknown type, unreadable.
+    MissingSampleRateError
+        A ``.npy`` or ``.csv`` file without ``fs_hz``.
 
     """
     p = Path(path)
@@ -117,7 +127,7 @@ def load_signal(path: str | Path, *, fs_hz: float | None = None,
             msg = f'{p}: cannot read the bag ({exc})'
             raise InputSignalError(msg) from None
         if fs_hz is not None and abs(fs_hz - rec.fs_hz) > 1e-6 * rec.fs_hz:
-            msg = f'{p}: --fs {fs_hz} Hz contradicts the bag frames ({rec.fs_hz} Hz)'
+            msg = f'{p}: fs_hz={fs_hz} Hz given contradicts the bag frames ({rec.fs_hz} Hz)'
             raise InputSignalError(msg)
         meta = dict(rec.metadata)
         return LoadedSignal(samples=np.asarray(rec.samples, dtype=np.float64),
@@ -134,8 +144,8 @@ def load_signal(path: str | Path, *, fs_hz: float | None = None,
                f'.mcap, or one of {", ".join(SUPPORTED_SUFFIXES)}')
         raise InputSignalError(msg)
     if suffix != '.wav' and fs_hz is None:
-        msg = f'{p}: a {suffix} file carries no sample rate; give it with --fs HZ'
-        raise InputSignalError(msg)
+        msg = f'{p}: a {suffix} file carries no sample rate; fs_hz is required'
+        raise MissingSampleRateError(msg)
     try:
         rec = load_recording(p, fs_hz=fs_hz, column=column)
     except RecordingError as exc:
