@@ -100,7 +100,7 @@ def test_bad_signals_are_refused_naming_the_problem():
         fast_kurtogram(np.zeros((2, 4096)), FS)
     bad = np.zeros(4096)
     bad[7] = np.nan
-    with pytest.raises(KurtogramError, match='NaN'):
+    with pytest.raises(KurtogramError, match=r'signal\[7\] = nan is not finite'):
         fast_kurtogram(bad, FS)
     with pytest.raises(KurtogramError, match='fs_hz'):
         fast_kurtogram(np.zeros(4096), -1.0)

@@ -264,12 +264,12 @@ def test_seeded_random_init_is_reproducible() -> None:
 
 
 BAD_SIGNALS = [
-    (np.ones((4, 64)), 'signal must be 1-D; got shape \\(4, 64\\)'),
-    (np.ones(64, dtype=complex), 'signal must be real; got dtype complex128'),
-    (np.array(['a'] * 64), 'signal must be a real numeric array'),
-    (np.ones(VMD_MIN_LENGTH - 1), f'signal length {VMD_MIN_LENGTH - 1} must be >= 16'),
-    (np.r_[np.ones(20), np.nan, np.ones(20)], 'signal must be finite; 1 non-finite .* index 20'),
-    (np.r_[np.ones(20), np.inf], 'non-finite sample\\(s\\), the first at index 20'),
+    (np.ones((4, 64)), 'signal must be 1-D, got shape \\(4, 64\\)'),
+    (np.ones(64, dtype=complex), 'signal must be real, got dtype complex128'),
+    (np.array(['a'] * 64), 'signal must be real numbers, got dtype <U1'),
+    (np.ones(VMD_MIN_LENGTH - 1), f'signal has {VMD_MIN_LENGTH - 1} samples, need at least 16'),
+    (np.r_[np.ones(20), np.nan, np.ones(20)], r'signal\[20\] = nan is not finite \(1 non-fin'),
+    (np.r_[np.ones(20), np.inf], r'signal\[20\] = inf is not finite'),
 ]
 
 

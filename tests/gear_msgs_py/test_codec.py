@@ -95,7 +95,7 @@ def test_malformed_messages_are_rejected_naming_the_field(field, value, match):
 def test_empty_frame_and_foreign_objects_are_rejected():
     msg = encode_frame(Frame(samples=np.ones(4, np.float32), stamp_ns=0, fs_hz=100.0))
     msg.ranges = []
-    with pytest.raises(FrameError, match=r'samples has 0 elements, expected 1 to'):
+    with pytest.raises(FrameError, match=r'samples has 0 samples, expected 1 to'):
         decode_frame(msg)
     with pytest.raises(FrameError, match=r"not a LaserScan frame: missing field 'header'"):
         decode_frame(object())

@@ -34,7 +34,7 @@ def test_g_is_converted_to_si(tmp_path):
     ('x.npy', np.ones((10, 3)), {'fs_hz': 1.0}, r'3 columns .*choose one with column='),
     ('x.npy', np.ones((10, 3)), {'fs_hz': 1.0, 'column': 5}, r'column=5 out of range 0..2'),
     ('x.npy', np.array([1.0, np.nan, 2.0]), {'fs_hz': 1.0},
-     r'1 non-finite values \(first at sample 1\)'),
+     r"column '0'\[1\] = nan is not finite \(1 non-finite samples in total\)"),
     ('x.npy', np.ones(10), {'fs_hz': -5.0}, r'fs_hz=-5.0 must be a positive'),
     ('x.npy', np.ones(10), {'fs_hz': 1.0, 'unit': 'furlong'}, r"unit='furlong' is not supp"),
     ('x.xlsx', None, {'fs_hz': 1.0}, r"unsupported file type '.xlsx'"),

@@ -84,7 +84,7 @@ def test_wav_npy_and_mat_are_imported(tmp_path):
 @pytest.mark.parametrize(('content', 'args', 'message'), [
     ('1.0\n2.0\n3.0\n', [], r'sample rate is not stored in \.csv files; give fs_hz'),
     ('a,b\n1,2\nnan,3\n4,5\n', ['--fs', 100, '--column', 'a'],
-     r"column 'a' has 1 non-finite values \(first at sample 1\)"),
+     r"column 'a'\[1\] = nan is not finite \(1 non-finite samples in total\)"),
     ('a,b\n1,2\n3,4\n', ['--fs', 100, '--column', 'c'], r"column='c' not found"),
     ('a,b\n1,2\n3,4\n', ['--fs', 100], r"2 columns \['a', 'b'\]; choose one with column="),
     ('a,b\n1,x\n3,4\n', ['--fs', 100, '--column', 'a'], 'not a numeric table'),

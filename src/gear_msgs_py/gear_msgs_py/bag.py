@@ -69,6 +69,7 @@ from gear_msgs_py.metadata import (
     metadata_text,
     value_of,
 )
+from gear_msgs_py.validation import real_signal
 
 __all__ = [
     'BAG_FORMAT',
@@ -334,24 +335,6 @@ def _library_string() -> str:
 # --------------------------------------------------------------------------------------------
 
 
-def _validate_signal(samples: object) -> np.ndarray:
-    arr = np.asarray(samples)
-    if arr.ndim != 1 or arr.shape[0] == 0:
-        msg = f'samples must be a non-empty 1-D array, got shape {arr.shape}'
-        raise FrameError(msg)
-    if arr.dtype.kind not in 'fiu':
-        msg = f'samples must be real numbers, got dtype {arr.dtype}'
-        raise FrameError(msg)
-    out = np.ascontiguousarray(arr, dtype=np.float32)
-    finite = np.isfinite(out)
-    if not finite.all():
-        bad = np.flatnonzero(~finite)
-        msg = (f'samples[{int(bad[0])}] = {out[bad[0]]} is not finite '
-               f'({bad.size} NaN/inf samples in total)')
-        raise FrameError(msg)
-    return out
-
-
 def write_frames_bag(
     path: str | os.PathLike[str],
     samples: object,
@@ -414,7 +397,7 @@ def write_frames_bag(
     from mcap.writer import CompressionType, Writer
 
     path = Path(path)
-    data = _validate_signal(samples)
+    data = real_signal(samples, name='samples', dtype=np.float32, error=FrameError)
     if isinstance(frame_size, bool) or not isinstance(frame_size, numbers.Integral):
         msg = f'frame_size={frame_size!r} must be an integer number of samples'
         raise FrameError(msg)

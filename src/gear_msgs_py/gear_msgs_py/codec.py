@@ -44,6 +44,7 @@ from sensor_msgs.msg import LaserScan
 
 from gear_msgs_py.contract import DEFAULT_CHANNEL, UNIT
 from gear_msgs_py.errors import FrameError
+from gear_msgs_py.validation import real_signal
 
 __all__ = [
     'Continuity',
@@ -143,22 +144,8 @@ def validate_samples(samples: object, *, full_scale_ms2: float = math.inf) -> np
     full_scale_ms2 : float
         Samples with a magnitude above this value are rejected.
     """
-    arr = np.asarray(samples)
-    if arr.ndim != 1:
-        msg = f'samples must be 1-D, got shape {arr.shape}'
-        raise FrameError(msg)
-    if not 1 <= arr.shape[0] <= MAX_FRAME_SAMPLES:
-        msg = f'samples has {arr.shape[0]} elements, expected 1 to {MAX_FRAME_SAMPLES}'
-        raise FrameError(msg)
-    if arr.dtype.kind not in 'fiu':
-        msg = f'samples must be real numbers, got dtype {arr.dtype}'
-        raise FrameError(msg)
-    out = np.ascontiguousarray(arr, dtype=np.float32)
-    finite = np.isfinite(out)
-    if not finite.all():
-        first = int(np.flatnonzero(~finite)[0])
-        msg = f'samples[{first}] = {out[first]} is not finite (NaN or inf are not allowed)'
-        raise FrameError(msg)
+    out = real_signal(samples, name='samples', max_length=MAX_FRAME_SAMPLES, dtype=np.float32,
+                      error=FrameError)
     if not (isinstance(full_scale_ms2, float | int) and full_scale_ms2 > 0):
         msg = f'full_scale_ms2={full_scale_ms2!r} must be > 0 (inf when unknown)'
         raise FrameError(msg)

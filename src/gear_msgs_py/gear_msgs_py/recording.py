@@ -14,6 +14,7 @@ import numpy as np
 
 from gear_msgs_py.contract import UNIT
 from gear_msgs_py.errors import RecordingError
+from gear_msgs_py.validation import real_signal
 
 __all__ = ['G_MS2', 'Recording', 'RecordingError', 'SUPPORTED_SUFFIXES', 'load_recording',
            'to_ms2']
@@ -190,17 +191,6 @@ def load_recording(path: str | Path, *, fs_hz: float | None = None,
     if not (math.isfinite(fs_hz) and fs_hz > 0):
         msg = f'fs_hz={fs_hz} must be a positive number of Hz'
         raise RecordingError(msg)
-    samples = np.asarray(samples)
-    if samples.dtype.kind not in 'fiu':
-        msg = f'{path}: column {name!r} holds {samples.dtype}, not numbers'
-        raise RecordingError(msg)
-    if samples.ndim != 1 or samples.shape[0] < 2:
-        msg = f'{path}: column {name!r} has shape {samples.shape}, expected at least 2 samples'
-        raise RecordingError(msg)
-    bad = ~np.isfinite(samples)
-    if bad.any():
-        first = int(np.flatnonzero(bad)[0])
-        msg = (f'{path}: column {name!r} has {int(bad.sum())} non-finite values '
-               f'(first at sample {first})')
-        raise RecordingError(msg)
+    samples = real_signal(samples, name=f'{path}: column {name!r}', min_length=2,
+                          error=RecordingError)
     return Recording(samples=to_ms2(samples, unit), fs_hz=float(fs_hz), source=path, column=name)

@@ -39,6 +39,7 @@ from numba import njit
 from scipy.signal import firwin
 
 from gear_diag_node.dsp.errors import KurtogramError
+from gear_msgs_py.validation import real_signal
 
 __all__ = [
     'KurtogramBand',
@@ -445,13 +446,7 @@ def fast_kurtogram(
     True
 
     """
-    x = np.asarray(signal, dtype=np.float64)
-    if x.ndim != 1:
-        msg = f'signal must be 1-D, got shape {x.shape}'
-        raise KurtogramError(msg)
-    if not np.all(np.isfinite(x)):
-        msg = 'signal contains NaN or infinite samples'
-        raise KurtogramError(msg)
+    x = real_signal(signal, error=KurtogramError)
     if not (fs_hz > 0 and math.isfinite(fs_hz)):
         msg = f'fs_hz={fs_hz!r} must be a positive finite number of Hz'
         raise KurtogramError(msg)

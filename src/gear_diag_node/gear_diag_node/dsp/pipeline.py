@@ -71,6 +71,7 @@ from gear_diag_node.dsp.residual import mesh_residual
 from gear_diag_node.dsp.result import Diagnosis, FaultKind
 from gear_diag_node.dsp.selection import SelectionResult, select_imfs
 from gear_diag_node.dsp.vmd import VMDResult, VMDWarmStart, vmd
+from gear_msgs_py.validation import real_signal
 
 __all__ = ['MIN_SAMPLES', 'diagnose']
 
@@ -84,22 +85,7 @@ def _guard_s(bandwidth_hz: float) -> float:
 
 
 def _as_signal(signal: Any, config: DiagnosisConfig) -> np.ndarray:
-    x = np.asarray(signal)
-    if x.ndim != 1:
-        msg = f'signal must be 1-D, got shape {x.shape}'
-        raise DiagnosisError(msg)
-    if x.dtype.kind not in 'fiu':
-        msg = f'signal must be numeric, got dtype {x.dtype}'
-        raise DiagnosisError(msg)
-    x = x.astype(np.float64)
-    if x.shape[0] < MIN_SAMPLES:
-        msg = f'signal has {x.shape[0]} samples, need at least {MIN_SAMPLES}'
-        raise DiagnosisError(msg)
-    bad = ~np.isfinite(x)
-    if bad.any():
-        msg = (f'signal has {int(bad.sum())} non-finite samples '
-               f'(first at index {int(np.flatnonzero(bad)[0])})')
-        raise DiagnosisError(msg)
+    x = real_signal(signal, min_length=MIN_SAMPLES, error=DiagnosisError)
     if not np.ptp(x) > 0:
         msg = 'signal is constant: nothing to diagnose'
         raise DiagnosisError(msg)

@@ -39,6 +39,7 @@ import scipy.fft
 
 from gear_diag_node.dsp._vmd_kernels import admm_sweeps, fixed_point_modes
 from gear_diag_node.dsp.errors import VMDParameterError, VMDSignalError
+from gear_msgs_py.validation import real_signal
 
 __all__ = [
     'VMD_MIN_LENGTH',
@@ -520,31 +521,7 @@ def _vmd_vmdpy(
 
 
 def _validate_signal(signal: object) -> np.ndarray:
-    arr = np.asarray(signal)
-    if arr.dtype == object or not (
-        np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)
-    ):
-        if np.iscomplexobj(arr):
-            msg = f'signal must be real; got dtype {arr.dtype}.'
-        else:
-            msg = f'signal must be a real numeric array; got dtype {arr.dtype}.'
-        raise VMDSignalError(msg)
-    if arr.ndim != 1:
-        msg = f'signal must be 1-D; got shape {arr.shape}.'
-        raise VMDSignalError(msg)
-    if arr.shape[0] < VMD_MIN_LENGTH:
-        msg = f'signal length {arr.shape[0]} must be >= {VMD_MIN_LENGTH} samples.'
-        raise VMDSignalError(msg)
-    x = np.ascontiguousarray(arr, dtype=np.float64)
-    finite = np.isfinite(x)
-    if not finite.all():
-        bad = np.flatnonzero(~finite)
-        msg = (
-            f'signal must be finite; {bad.size} non-finite sample(s), the first at index '
-            f'{bad[0]} ({x[bad[0]]!r}).'
-        )
-        raise VMDSignalError(msg)
-    return x
+    return real_signal(signal, min_length=VMD_MIN_LENGTH, error=VMDSignalError)
 
 
 def _validate_warm_start(ws: object, k_modes: int, n: int) -> None:
