@@ -405,3 +405,12 @@ def test_frames_decode_with_the_contract_codec(written):
     rec = read_frames_bag(written[0])
     assert all(isinstance(f, Frame) and f.unit == 'm/s^2' and math.isinf(f.full_scale_ms2)
                for f in rec.frames)
+
+
+@pytest.mark.parametrize('full_scale', [math.inf, 50.0])
+def test_the_bag_and_the_live_codec_put_the_same_bytes_on_the_wire(full_scale):
+    from rclpy.serialization import serialize_message
+
+    frame = Frame(samples=_signal(1000), stamp_ns=START + 123, fs_hz=51200.0, channel='a_py',
+                  full_scale_ms2=full_scale)
+    assert bagmod._frame_to_cdr(frame) == bytes(serialize_message(encode_frame(frame)))

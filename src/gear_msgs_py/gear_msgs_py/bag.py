@@ -58,7 +58,7 @@ from gear_msgs_py.codec import (
     Frame,
     FrameStamper,
     decode_frame,
-    format_frame_id,
+    laser_scan_fields,
 )
 from gear_msgs_py.contract import FRAMES_QUEUE_DEPTH, FRAMES_TOPIC, METADATA_TOPIC, UNIT
 from gear_msgs_py.errors import BagError, FrameError, MetadataError
@@ -273,17 +273,12 @@ def _types() -> _Types:
 def _frame_to_cdr(frame: Frame) -> bytes:
     """Serialise a frame as the LaserScan of :func:`gear_msgs_py.codec.encode_frame`."""
     t = _types()
-    sec, nanosec = divmod(frame.stamp_ns, 1_000_000_000)
-    full_scale = frame.full_scale_ms2
+    f = laser_scan_fields(frame)
     msg = t.laser_scan(
-        header=t.header(stamp=t.time(sec=sec, nanosec=nanosec),
-                        frame_id=format_frame_id(frame.channel, frame.unit)),
-        angle_min=0.0, angle_max=0.0, angle_increment=0.0,
-        time_increment=1.0 / frame.fs_hz,
-        scan_time=frame.n_samples / frame.fs_hz,
-        range_min=-full_scale if math.isfinite(full_scale) else -math.inf,
-        range_max=full_scale if math.isfinite(full_scale) else math.inf,
-        ranges=frame.samples.astype('<f4', copy=False),
+        header=t.header(stamp=t.time(sec=f.sec, nanosec=f.nanosec), frame_id=f.frame_id),
+        angle_min=f.angle_min, angle_max=f.angle_max, angle_increment=f.angle_increment,
+        time_increment=f.time_increment, scan_time=f.scan_time,
+        range_min=f.range_min, range_max=f.range_max, ranges=f.ranges,
         intensities=np.empty(0, dtype=np.float32),
     )
     return bytes(t.store.serialize_cdr(msg, FRAMES_TYPE))

@@ -53,7 +53,9 @@ __all__ = [
     'FrameStamper',
     'decode_frame',
     'encode_frame',
+    'LaserScanFields',
     'format_frame_id',
+    'laser_scan_fields',
     'parse_frame_id',
     'validate_samples',
 ]
@@ -204,25 +206,70 @@ def parse_frame_id(frame_id: str) -> tuple[str, str]:
     return match['channel'], match['unit']
 
 
+@dataclass(frozen=True, eq=False)
+class LaserScanFields:
+    """The ``LaserScan`` field values of a frame: the one mapping, for rclpy and for CDR.
+
+    Attributes
+    ----------
+    sec, nanosec : int
+        ``header.stamp``: the acquisition time of the first sample.
+    frame_id : str
+        ``header.frame_id``: ``'<channel>[<unit>]'``.
+    time_increment : float
+        Sample period 1/fs, s.
+    scan_time : float
+        Frame duration N/fs, s.
+    range_min, range_max : float
+        -/+ the full-scale range, m/s^2 (+-inf when unknown).
+    ranges : numpy.ndarray
+        The samples, little-endian float32.
+
+    The angles are 0: the frame is a time series, not a scan.
+    """
+
+    sec: int
+    nanosec: int
+    frame_id: str
+    time_increment: float
+    scan_time: float
+    range_min: float
+    range_max: float
+    ranges: np.ndarray
+    angle_min: float = 0.0
+    angle_max: float = 0.0
+    angle_increment: float = 0.0
+
+
+def laser_scan_fields(frame: Frame) -> LaserScanFields:
+    """Field values of the ``LaserScan`` that carries ``frame`` (see the module docstring)."""
+    sec, nanosec = divmod(frame.stamp_ns, 1_000_000_000)
+    full_scale = frame.full_scale_ms2
+    return LaserScanFields(
+        sec=sec, nanosec=nanosec, frame_id=format_frame_id(frame.channel, frame.unit),
+        time_increment=1.0 / frame.fs_hz, scan_time=frame.n_samples / frame.fs_hz,
+        range_min=-full_scale, range_max=full_scale,
+        ranges=frame.samples.astype('<f4', copy=False))
+
+
 def encode_frame(frame: Frame) -> LaserScan:
-    """Map a :class:`Frame` onto a ``sensor_msgs/msg/LaserScan`` (see the module docstring).
+    """Map a :class:`Frame` onto a ``sensor_msgs/msg/LaserScan`` (:func:`laser_scan_fields`).
 
     The samples are copied once into the message buffer; no per-sample Python code runs.
     """
+    f = laser_scan_fields(frame)
     msg = LaserScan()
-    sec, nanosec = divmod(frame.stamp_ns, 1_000_000_000)
-    msg.header.stamp = Time(sec=sec, nanosec=nanosec)
-    msg.header.frame_id = format_frame_id(frame.channel, frame.unit)
-    msg.angle_min = 0.0
-    msg.angle_max = 0.0
-    msg.angle_increment = 0.0
-    msg.time_increment = 1.0 / frame.fs_hz
-    msg.scan_time = frame.n_samples / frame.fs_hz
-    full_scale = frame.full_scale_ms2
-    msg.range_min = -full_scale if math.isfinite(full_scale) else -math.inf
-    msg.range_max = full_scale if math.isfinite(full_scale) else math.inf
+    msg.header.stamp = Time(sec=f.sec, nanosec=f.nanosec)
+    msg.header.frame_id = f.frame_id
+    msg.angle_min = f.angle_min
+    msg.angle_max = f.angle_max
+    msg.angle_increment = f.angle_increment
+    msg.time_increment = f.time_increment
+    msg.scan_time = f.scan_time
+    msg.range_min = f.range_min
+    msg.range_max = f.range_max
     buf = array.array('f')
-    buf.frombytes(frame.samples.astype('<f4', copy=False).tobytes())
+    buf.frombytes(f.ranges.tobytes())
     msg.ranges = buf
     return msg
 
