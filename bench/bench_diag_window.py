@@ -98,7 +98,6 @@ def same(a: tuple, b: tuple) -> bool:
 def run(label: str, x: np.ndarray, n_windows: int, cfg, *, streaming: bool) -> Run:  # noqa: ANN001
     """Diagnose consecutive windows; ``streaming``: carry the VMD state as diag_node does."""
     from gear_diag_node.dsp.pipeline import diagnose
-    from gear_diag_node.streaming import shift_warm_start
 
     win, hop = int(WINDOW_S * FS), int(HOP_S * FS)
     times, cpu, iters, verdicts = [], [], [], []
@@ -107,7 +106,7 @@ def run(label: str, x: np.ndarray, n_windows: int, cfg, *, streaming: bool) -> R
         seg = x[w * hop:w * hop + win]
         c0 = time.thread_time()
         t0 = time.perf_counter()
-        warm = shift_warm_start(state, hop) if streaming and state is not None else None
+        warm = state.shifted(hop) if streaming and state is not None else None
         keep_modes = streaming and cfg.vmd_warm_modes == 'shifted'
         d = diagnose(seg, cfg, warm_start=warm, next_hop_samples=0 if keep_modes else None)
         times.append(time.perf_counter() - t0)

@@ -224,21 +224,6 @@ def test_handoff_never_blocks_the_producer_and_keeps_the_latest_window():
     assert handoff.get(timeout_s=0.0) is None
 
 
-def test_shift_warm_start_aligns_the_overlap_and_zeroes_the_new_samples():
-    from gear_diag_node.dsp.vmd import VMDWarmStart
-    from gear_diag_node.streaming import shift_warm_start
-
-    modes = np.arange(20.0).reshape(2, 10)
-    state = VMDWarmStart(center_freqs=np.array([0.1, 0.2]), modes=modes)
-    shifted = shift_warm_start(state, 3)
-    np.testing.assert_array_equal(shifted.modes[:, :7], modes[:, 3:])
-    np.testing.assert_array_equal(shifted.modes[:, 7:], 0.0)
-    np.testing.assert_array_equal(shifted.center_freqs, [0.1, 0.2])
-    assert shift_warm_start(state, 10).modes is None
-    with pytest.raises(ValueError, match='hop'):
-        shift_warm_start(state, -1)
-
-
 def test_the_raw_kurtosis_warning_is_off_by_default(diagnoses):
     import dataclasses
 

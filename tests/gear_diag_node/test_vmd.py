@@ -449,3 +449,29 @@ def test_vmd_errors_are_diagnosis_errors_and_value_errors():
     with pytest.raises(DiagnosisError, match='alpha'):
         vmd(np.ones(64) + np.arange(64), alpha=-1.0, tau=0.0, K=2)
     assert issubclass(VMDError, DiagnosisError) and issubclass(VMDError, ValueError)
+
+
+def test_a_shifted_state_aligns_the_overlap_zeroes_the_new_samples_and_adds_up_hops():
+    modes = np.arange(20.0).reshape(2, 10)
+    state = VMDWarmStart(center_freqs=np.array([0.1, 0.2]), modes=modes)
+    shifted = state.shifted(3)
+    np.testing.assert_array_equal(shifted.modes[:, :7], modes[:, 3:])
+    np.testing.assert_array_equal(shifted.modes[:, 7:], 0.0)
+    np.testing.assert_array_equal(shifted.center_freqs, [0.1, 0.2])
+    assert shifted.hop == 3 and shifted.shifted(2).hop == 5
+    np.testing.assert_array_equal(shifted.shifted(2).modes, state.shifted(5).modes)
+    assert state.shifted(10).modes is None and state.shifted(10).hop == 10
+    with pytest.raises(VMDParameterError, match='hop=-1 must be >= 0'):
+        state.shifted(-1)
+    with pytest.raises(VMDParameterError, match=r"hop=1.5 must be an integer"):
+        state.shifted(1.5)
+
+
+def test_a_result_hands_over_the_same_state_as_shifting_its_unshifted_state():
+    x = np.sin(2 * np.pi * 0.05 * _n) + 0.5 * np.sin(2 * np.pi * 0.2 * _n)
+    res = vmd(x, K=2, max_iter=50)
+    for hop in (0, 100, N - 1, N):
+        a, b = res.warm_start(hop), res.warm_start(0).shifted(hop)
+        assert (a.modes is None) == (b.modes is None) and a.hop == b.hop == hop
+        if a.modes is not None:
+            np.testing.assert_array_equal(a.modes, b.modes)

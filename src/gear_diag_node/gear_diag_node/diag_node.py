@@ -47,7 +47,6 @@ from gear_diag_node.streaming import (
     SlidingWindow,
     WindowHandoff,
     classify_window,
-    shift_warm_start,
 )
 from gear_msgs_py.codec import Continuity, decode_frame
 from gear_msgs_py.contract import (
@@ -266,7 +265,7 @@ class DiagNode(Node):
         hop = window.start_sample - start
         if key != (epoch, window.run) or hop <= 0 or state is None:
             return None
-        return shift_warm_start(state, hop)
+        return state.shifted(hop)
 
     def _process(self, window, epoch: int = 0) -> None:  # noqa: ANN001 - streaming.Window
         t0 = time.perf_counter()

@@ -10,8 +10,6 @@ The diagnosis node is a thin shell around these two pieces:
   that diagnoses them without ever blocking reception: it holds the latest due window, and
   a window that was not taken before a newer one arrived is dropped and counted (the
   diagnosis falls behind by skipping windows, never by losing frames).
-* :func:`shift_warm_start` carries the tracking VMD's state from one window to a later one
-  of the same run, by however many samples it starts later.
 * :class:`LevelHysteresis` turns the per-window verdicts into the published level, so that
   one noisy window does not flip the state.
 """
@@ -27,11 +25,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from gear_diag_node.dsp.result import TOOTH_FAULT_KINDS
-from gear_diag_node.dsp.vmd import VMDWarmStart
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame
 
 __all__ = ['Level', 'LevelHysteresis', 'SlidingWindow', 'StreamCounters', 'Window',
-           'WindowHandoff', 'classify_window', 'shift_warm_start']
+           'WindowHandoff', 'classify_window']
 
 
 @dataclass(frozen=True, eq=False)
@@ -244,35 +241,6 @@ class WindowHandoff:
     def closed(self) -> bool:
         """True after :meth:`close`."""
         return self._closed
-
-
-def shift_warm_start(state: VMDWarmStart, hop: int) -> VMDWarmStart:
-    """VMD state of a window for the window of the same run starting ``hop`` samples later.
-
-    Parameters
-    ----------
-    state : VMDWarmStart
-        Modes (unshifted, aligned with their own window) and centre frequencies, e.g.
-        ``diagnose(..., next_hop_samples=0).vmd_warm_start``.
-    hop : int
-        Samples between the two window starts (> 0). The overlap keeps the modes, the new
-        samples at the end start at zero; ``hop >=`` the window length keeps only the
-        centre frequencies.
-
-    Returns
-    -------
-    VMDWarmStart
-    """
-    hop = int(hop)
-    if hop < 0:
-        msg = f'hop={hop} must be >= 0 samples'
-        raise ValueError(msg)
-    if state.modes is None or hop >= state.modes.shape[1]:
-        return VMDWarmStart(center_freqs=state.center_freqs, modes=None, hop=hop)
-    n = state.modes.shape[1]
-    shifted = np.zeros_like(state.modes)
-    shifted[:, :n - hop] = state.modes[:, hop:]
-    return VMDWarmStart(center_freqs=state.center_freqs, modes=shifted, hop=hop)
 
 
 class Level(enum.IntEnum):

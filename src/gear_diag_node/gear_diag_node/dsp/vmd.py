@@ -93,6 +93,33 @@ class VMDWarmStart:
             modes.setflags(write=False)
             object.__setattr__(self, 'modes', modes)
 
+    def shifted(self, hop: int) -> VMDWarmStart:
+        """The state for a window starting ``hop`` samples later in the same stream.
+
+        The modes are shifted left by ``hop`` samples and the ``hop`` new samples at the end
+        start at zero; with ``hop >=`` the window length (or no modes) only the centre
+        frequencies are kept. ``hop`` of the result adds up the shifts.
+
+        Raises
+        ------
+        VMDParameterError
+            If ``hop`` is not an integer >= 0.
+        """
+        try:
+            hop = operator.index(hop)
+        except TypeError as err:
+            msg = f'hop={hop!r} must be an integer number of samples >= 0.'
+            raise VMDParameterError(msg) from err
+        if hop < 0:
+            msg = f'hop={hop} must be >= 0 samples.'
+            raise VMDParameterError(msg)
+        if self.modes is None or hop >= self.modes.shape[1]:
+            return VMDWarmStart(center_freqs=self.center_freqs, modes=None, hop=self.hop + hop)
+        n = self.modes.shape[1]
+        shifted = np.zeros_like(self.modes)
+        shifted[:, : n - hop] = self.modes[:, hop:]
+        return VMDWarmStart(center_freqs=self.center_freqs, modes=shifted, hop=self.hop + hop)
+
 
 @dataclass(frozen=True, eq=False)
 class VMDResult:
@@ -151,20 +178,7 @@ class VMDResult:
         -------
         VMDWarmStart
         """
-        try:
-            hop = operator.index(hop)
-        except TypeError as err:
-            msg = f'hop={hop!r} must be an integer number of samples >= 0.'
-            raise VMDParameterError(msg) from err
-        if hop < 0:
-            msg = f'hop={hop} must be >= 0 samples.'
-            raise VMDParameterError(msg)
-        n = self.modes.shape[1]
-        if hop >= n:
-            return VMDWarmStart(center_freqs=self.center_freqs, modes=None, hop=hop)
-        shifted = np.zeros_like(self.modes)
-        shifted[:, : n - hop] = self.modes[:, hop:]
-        return VMDWarmStart(center_freqs=self.center_freqs, modes=shifted, hop=hop)
+        return VMDWarmStart(center_freqs=self.center_freqs, modes=self.modes).shifted(hop)
 
 
 def vmd(
