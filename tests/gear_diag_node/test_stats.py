@@ -63,3 +63,27 @@ def test_errors_name_the_argument():
         time_synchronous_average(np.zeros(100), 100.0, 0.5)
     with pytest.raises(DiagnosisError, match='at least 2 samples'):
         rms(np.zeros(1))
+
+
+@pytest.mark.parametrize('level', [0.0, 9.81, -3.0])
+def test_a_constant_signal_has_zero_rms_and_undefined_shape_indicators(level):
+    import math
+    import warnings
+
+    x = np.full(1000, level)
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')  # 0/0 is decided, not computed
+        s = signal_stats(x)
+    assert s.rms == 0.0
+    assert math.isnan(s.kurtosis) and math.isnan(s.sa) and math.isnan(s.crest_factor)
+    assert math.isnan(kurtosis(x)) and math.isnan(sa(x)) and math.isnan(crest_factor(x))
+
+
+def test_the_simulator_table_2_statistics_are_the_diagnosis_ones():
+    from gear_diag_node.dsp import stats
+    from gear_sim_node.model import kurtosis, rms, sa_parameter
+
+    x = np.random.default_rng(3).standard_normal(4096) ** 3
+    assert (rms(x), kurtosis(x), sa_parameter(x)) == (stats.rms(x), stats.kurtosis(x),
+                                                      stats.sa(x))
+    assert np.isnan(kurtosis(np.ones(10))) and np.isnan(sa_parameter(np.ones(10)))

@@ -1,7 +1,19 @@
-"""Time-domain condition indicators (Eqs. 15-17) and the time-synchronous average."""
+"""Time-domain condition indicators (Eqs. 15-17) and the time-synchronous average.
+
+The one implementation of Eqs. 15-17 in the suite: the simulator's Table 2 comparison
+(:mod:`gear_sim_node.model.stats`) uses these functions too.
+
+A constant signal has no fluctuation: its RMS about the mean is 0, and the kurtosis (m4/m2^2),
+S_a (E|x - m|^3 / (E|x - m|)^3) and crest factor (peak/RMS) are 0/0, undefined. They are
+returned as NaN, never a number that would read as "less impulsive than a sine" (kurtosis
+1.5): a dead sensor or a saturated channel must not look like a smooth healthy gear. (The
+diagnosis refuses a constant window before computing them; ``Diagnosis.to_dict`` turns NaN
+into ``None``.)
+"""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -34,29 +46,32 @@ def rms(x: np.ndarray) -> float:
 
 
 def kurtosis(x: np.ndarray) -> float:
-    """Kurtosis, Eq. (16): m4 / m2^2 about the mean (3 for Gaussian noise, 1.5 for a sine)."""
+    """Kurtosis, Eq. (16): m4 / m2^2 about the mean (3 for Gaussian noise, 1.5 for a sine).
+
+    NaN for a constant signal (0/0, see the module docstring).
+    """
     c = _centred(x)
     c2 = c * c
     m2 = np.mean(c2)
-    return float(np.mean(c2 * c2) / (m2 * m2)) if m2 > 0 else 0.0
+    return float(np.mean(c2 * c2) / (m2 * m2)) if m2 > 0 else math.nan
 
 
 def sa(x: np.ndarray) -> float:
     """Third-moment parameter S_a, Eq. (17): E|x - m|^3 / (E|x - m|)^3.
 
     Its value is pi for Gaussian noise (E|z|^3 = 2 sqrt(2/pi), E|z| = sqrt(2/pi)) and pi^2/6 for
-    a sine; it grows faster than the kurtosis for sparse impulses.
+    a sine; it grows faster than the kurtosis for sparse impulses. NaN for a constant signal.
     """
     a = np.abs(_centred(x))
     m1 = np.mean(a)
-    return float(np.mean(a**3) / m1**3) if m1 > 0 else 0.0
+    return float(np.mean(a**3) / m1**3) if m1 > 0 else math.nan
 
 
 def crest_factor(x: np.ndarray) -> float:
-    """Peak of ``|x - mean|`` over the RMS (sqrt(2) for a sine)."""
+    """Peak of ``|x - mean|`` over the RMS (sqrt(2) for a sine); NaN for a constant signal."""
     c = _centred(x)
     r = np.sqrt(np.mean(c * c))
-    return float(np.max(np.abs(c)) / r) if r > 0 else 0.0
+    return float(np.max(np.abs(c)) / r) if r > 0 else math.nan
 
 
 @dataclass(frozen=True)
