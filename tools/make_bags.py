@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from gear_msgs_py.bag import open_frames_bag, write_frames_bag
+from gear_msgs_py.cli_progress import progress_bar
 
 REPO = Path(__file__).resolve().parents[1]
 BAGS = REPO / 'bags'
@@ -281,10 +282,10 @@ def main(argv: list[str] | None = None) -> int:
     for source in sources:
         for spec, x, fs_hz, channel, meta in source:
             rel = f'{spec.kind}/{spec.name}'
-            path = write_frames_bag(BAGS / rel, x, fs_hz=fs_hz, start_ns=CATALOG_START_NS,
-                                    channel=channel, frame_size=FRAME_SIZE, metadata=meta,
-                                    overwrite=True, progress=not args.no_progress,
-                                    summary=spec.content)
+            with progress_bar(f'writing {spec.name}', enabled=not args.no_progress) as bar:
+                path = write_frames_bag(BAGS / rel, x, fs_hz=fs_hz, start_ns=CATALOG_START_NS,
+                                        channel=channel, frame_size=FRAME_SIZE, metadata=meta,
+                                        overwrite=True, progress=bar, summary=spec.content)
             info = open_frames_bag(path)
             rows[rel] = (rel, spec.content, format_duration(info.duration_s),
                          format_size(bag_size_bytes(path)), spec.ground_truth)

@@ -263,9 +263,18 @@ def test_invalid_input_is_rejected_before_anything_is_written(tmp_path):
 
 def test_a_frame_size_longer_than_the_signal_gives_one_frame(tmp_path):
     path = write_frames_bag(tmp_path / 'b', _signal(100), fs_hz=12800.0, start_ns=0,
-                            channel='a1', frame_size=4096, metadata={}, progress=True)
+                            channel='a1', frame_size=4096, metadata={})
     rec = read_frames_bag(path)
     assert len(rec.frames) == 1 and rec.frames[0].n_samples == 100 and rec.fs_hz == 12800.0
+
+
+def test_writing_and_reading_report_their_progress_in_samples_up_to_the_total(tmp_path):
+    written, read = [], []
+    path = write_frames_bag(tmp_path / 'b', _signal(10_000), fs_hz=FS, start_ns=0,
+                            channel='a_py', frame_size=4096, metadata={},
+                            progress=lambda done, total: written.append((done, total)))
+    read_frames_bag(path, progress=lambda done, total: read.append((done, total)))
+    assert written == read == [(4096, 10_000), (8192, 10_000), (10_000, 10_000)]
 
 
 # ----------------------------------------------------------------------- failure modes

@@ -151,3 +151,12 @@ def test_bad_update_and_config_raise_with_the_field_name() -> None:
         SimConfig(rpm=-5.0)
     with pytest.raises(ModelConfigError, match='spalled_teeth entry 16'):
         SimConfig(spalled_teeth=(16,))
+
+
+def test_simulate_reports_its_progress_in_samples_up_to_the_total() -> None:
+    calls: list[tuple[int, int]] = []
+    res = simulate(SimConfig(duration_s=0.6), progress=lambda done, total: calls.append(
+        (done, total)))
+    n = res.a_py.shape[0]
+    assert calls[-1] == (n, n) and [c[1] for c in calls] == [n] * len(calls)
+    assert [c[0] for c in calls] == sorted({c[0] for c in calls}) and len(calls) >= 2

@@ -42,8 +42,7 @@ import math
 import numbers
 import os
 import shutil
-import sys
-from collections.abc import Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
@@ -340,7 +339,7 @@ def write_frames_bag(
     frame_size: int,
     metadata: Mapping[str, str | int | float],
     overwrite: bool = False,
-    progress: bool = False,
+    progress: Callable[[int, int], None] | None = None,
     full_scale_ms2: float = math.inf,
     summary: str = '',
 ) -> Path:
@@ -369,8 +368,9 @@ def write_frames_bag(
     overwrite : bool
         Replace an existing bag at ``path``. Without it an existing path is an error. The new
         bag is written beside it first and swapped in only when complete.
-    progress : bool
-        Show a tqdm progress bar on stderr (only when stderr is a terminal).
+    progress : callable, optional
+        Called as ``progress(done, total)`` with the samples written so far, after each
+        frame.
     full_scale_ms2 : float
         Full-scale range of the sensor in m/s^2, ``inf`` when unknown.
     summary : str
@@ -452,8 +452,6 @@ def write_frames_bag(
     tmp.mkdir()
     mcap_name = f'{bag_name}_0.mcap'
     try:
-        from tqdm import tqdm
-
         types = _types()
         stamps: list[int] = []
         with (tmp / mcap_name).open('wb') as stream:
@@ -475,18 +473,15 @@ def write_frames_bag(
             writer.add_message(channel_ids[METADATA_BAG_TOPIC], log_time=start_ns,
                                data=_metadata_to_cdr(full_meta, summary, channel),
                                publish_time=start_ns, sequence=0)
-            bar = tqdm(total=n, unit='sample', unit_scale=True, desc=f'writing {bag_name}',
-                       disable=not (progress and sys.stderr.isatty()), file=sys.stderr)
-            with bar:
-                stamper = FrameStamper(fs, int(start_ns), channel, full_scale_ms2=full_scale_ms2)
-                for k, i0 in enumerate(starts):
-                    frame = stamper.frame(data[i0:i0 + frame_size])
-                    stamp = frame.stamp_ns
-                    writer.add_message(channel_ids[FRAMES_BAG_TOPIC], log_time=stamp,
-                                       data=_frame_to_cdr(frame), publish_time=stamp,
-                                       sequence=k)
-                    stamps.append(stamp)
-                    bar.update(frame.n_samples)
+            stamper = FrameStamper(fs, int(start_ns), channel, full_scale_ms2=full_scale_ms2)
+            for k, i0 in enumerate(starts):
+                frame = stamper.frame(data[i0:i0 + frame_size])
+                stamp = frame.stamp_ns
+                writer.add_message(channel_ids[FRAMES_BAG_TOPIC], log_time=stamp,
+                                   data=_frame_to_cdr(frame), publish_time=stamp, sequence=k)
+                stamps.append(stamp)
+                if progress is not None:
+                    progress(i0 + frame.n_samples, n)
             bag_info = _rosbag2_info(mcap_name, start_ns=int(start_ns), last_ns=stamps[-1],
                                      n_frames=n_frames, custom_data=full_meta)
             writer.add_metadata(METADATA_RECORD_NAME, full_meta)
@@ -735,15 +730,16 @@ def iter_frames(info: BagInfo, *, start_ns: int | None = None) -> Iterator[Frame
         raise BagError(msg) from None
 
 
-def read_frames_bag(path: str | os.PathLike[str], *, progress: bool = False) -> RecordedSignal:
+def read_frames_bag(path: str | os.PathLike[str], *,
+                    progress: Callable[[int, int], None] | None = None) -> RecordedSignal:
     """Read a whole frames bag back and check that it is complete and contiguous.
 
     Parameters
     ----------
     path : path-like
         Bag directory (or the .mcap inside it).
-    progress : bool
-        Show a tqdm progress bar on stderr (only when stderr is a terminal).
+    progress : callable, optional
+        Called as ``progress(done, total)`` with the samples read so far, after each frame.
 
     Returns
     -------
@@ -755,30 +751,27 @@ def read_frames_bag(path: str | os.PathLike[str], *, progress: bool = False) -> 
         Missing, corrupt, truncated or foreign bag; frames with gaps, duplicates or out of
         order; sample count or checksum different from the metadata. The input is only read.
     """
-    from tqdm import tqdm
-
     info = open_frames_bag(path)
     checker = ContinuityChecker()
     frames: list[Frame] = []
-    bar = tqdm(total=info.n_samples, unit='sample', unit_scale=True,
-               desc=f'reading {info.path.name}', file=sys.stderr,
-               disable=not (progress and sys.stderr.isatty()))
-    with bar:
-        for k, frame in enumerate(iter_frames(info)):
-            state = checker.check(frame)
-            expected = Continuity.FIRST if k == 0 else Continuity.CONTIGUOUS
-            if state is not expected:
-                extra = (f', {checker.missing_samples} samples missing'
-                         if state is Continuity.GAP else '')
-                msg = (f'{info.path}: frame {k} (stamp {frame.stamp_ns} ns) is '
-                       f'{state.value}, expected {expected.value}{extra}')
-                raise BagError(msg)
-            if k == 0 and frame.stamp_ns != info.start_ns:
-                msg = (f'{info.path}: first frame stamp {frame.stamp_ns} ns differs from '
-                       f'start_ns={info.start_ns} in the metadata')
-                raise BagError(msg)
-            frames.append(frame)
-            bar.update(frame.n_samples)
+    done = 0
+    for k, frame in enumerate(iter_frames(info)):
+        state = checker.check(frame)
+        expected = Continuity.FIRST if k == 0 else Continuity.CONTIGUOUS
+        if state is not expected:
+            extra = (f', {checker.missing_samples} samples missing'
+                     if state is Continuity.GAP else '')
+            msg = (f'{info.path}: frame {k} (stamp {frame.stamp_ns} ns) is '
+                   f'{state.value}, expected {expected.value}{extra}')
+            raise BagError(msg)
+        if k == 0 and frame.stamp_ns != info.start_ns:
+            msg = (f'{info.path}: first frame stamp {frame.stamp_ns} ns differs from '
+                   f'start_ns={info.start_ns} in the metadata')
+            raise BagError(msg)
+        frames.append(frame)
+        done += frame.n_samples
+        if progress is not None:
+            progress(done, info.n_samples)
     samples = (np.concatenate([f.samples for f in frames]) if frames
                else np.empty(0, dtype=np.float32))
     if len(frames) != info.n_frames or samples.shape[0] != info.n_samples:

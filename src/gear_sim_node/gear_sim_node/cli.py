@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from gear_msgs_py.cli_progress import progress_bar
 from gear_msgs_py.metadata import FS_HZ
 from gear_sim_node.model import (
     ModelConfigError,
@@ -62,15 +63,17 @@ def synth_command(args: argparse.Namespace) -> int:
         print(f'gear-sim synth: {exc}', file=sys.stderr)
         return 2
     out = Path(args.out)
-    result = simulate(config, progress=not args.quiet)
+    with progress_bar('simulate', enabled=not args.quiet) as progress:
+        result = simulate(config, progress=progress)
     meta = metadata_for(config)
     if args.format == 'bag':
         from gear_msgs_py.bag import write_frames_bag
 
-        path = write_frames_bag(out, result.a_py.astype(np.float32), fs_hz=config.fs_hz,
-                                start_ns=int(args.start_ns), channel='a_py',
-                                frame_size=int(args.frame_size), metadata=meta,
-                                overwrite=args.overwrite, progress=not args.quiet)
+        with progress_bar(f'writing {out.name}', enabled=not args.quiet) as progress:
+            path = write_frames_bag(out, result.a_py.astype(np.float32), fs_hz=config.fs_hz,
+                                    start_ns=int(args.start_ns), channel='a_py',
+                                    frame_size=int(args.frame_size), metadata=meta,
+                                    overwrite=args.overwrite, progress=progress)
     else:
         out.mkdir(parents=True, exist_ok=True)
         if args.format == 'npy':

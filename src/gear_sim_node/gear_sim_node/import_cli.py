@@ -22,6 +22,7 @@ from pathlib import Path
 
 from gear_msgs_py import metadata as keys
 from gear_msgs_py.bag import write_frames_bag
+from gear_msgs_py.cli_progress import progress_bar
 from gear_msgs_py.contract import DEFAULT_CHANNEL
 from gear_msgs_py.errors import GearError
 from gear_msgs_py.recording import G_MS2, load_recording
@@ -132,11 +133,12 @@ def run(args: argparse.Namespace) -> int:
             **extra,
         }
         full_scale = args.full_scale if args.full_scale is not None else math.inf
-        path = write_frames_bag(args.output, rec.samples, fs_hz=rec.fs_hz, start_ns=start_ns,
-                                channel=args.channel, frame_size=args.frame_size,
-                                metadata=meta, overwrite=args.overwrite,
-                                progress=not args.no_progress, full_scale_ms2=full_scale,
-                                summary=f'imported {args.input.name} [{rec.column}]')
+        with progress_bar(f'writing {args.output.name}', enabled=not args.no_progress) as bar:
+            path = write_frames_bag(args.output, rec.samples, fs_hz=rec.fs_hz, start_ns=start_ns,
+                                    channel=args.channel, frame_size=args.frame_size,
+                                    metadata=meta, overwrite=args.overwrite,
+                                    progress=bar, full_scale_ms2=full_scale,
+                                    summary=f'imported {args.input.name} [{rec.column}]')
     except (GearError, OSError) as exc:
         print(f'gear-sim import: error: {exc}', file=sys.stderr)
         return 1

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
@@ -455,46 +456,42 @@ def _jump_tables_cached(pair: GearPairParams, cutoff_hz: float, fs_hz: float, ke
                        model.augmented(math.exp(key_hi * 1e-6)), 1.0 / fs_hz)
 
 
-def simulate(config: SimConfig, *, progress: bool = False) -> SimulationResult:
+def simulate(config: SimConfig, *,
+             progress: Callable[[int, int], None] | None = None) -> SimulationResult:
     """Simulate ``config.duration_s`` of steady operation after ``config.settle_s``.
 
     Parameters
     ----------
     config : SimConfig
         What to simulate.
-    progress : bool
-        Show a tqdm bar on stderr (only when stderr is a terminal).
+    progress : callable, optional
+        Called as ``progress(done, total)`` with the samples produced so far, after each
+        chunk (the CLI draws its bar from it).
 
     Returns
     -------
     SimulationResult
         a_py in m/s^2 at ``config.fs_hz``, with the angle and stiffness at every sample.
     """
-    import sys
-
-    from tqdm import tqdm
-
     sim = Simulator(config)
     n_total = int(round(config.duration_s * config.fs_hz))
     chunk = 1 << 15
     parts: list[np.ndarray] = []
     angles: list[np.ndarray] = []
     stiff: list[np.ndarray] = []
-    bar = tqdm(total=n_total, unit='S', unit_scale=True, desc='simulate', file=sys.stderr,
-               disable=not (progress and sys.stderr.isatty()))
-    with bar:
-        done = 0
-        while done < n_total:
-            n = min(chunk, n_total - done)
-            a, th, k = sim._produce(n)  # noqa: SLF001 - same module family
-            for stage in sim._stages:  # noqa: SLF001
-                a = stage.process(a)
-            sim._index += n  # noqa: SLF001
-            parts.append(a)
-            angles.append(th)
-            stiff.append(k)
-            done += n
-            bar.update(n)
+    done = 0
+    while done < n_total:
+        n = min(chunk, n_total - done)
+        a, th, k = sim._produce(n)  # noqa: SLF001 - same module family
+        for stage in sim._stages:  # noqa: SLF001
+            a = stage.process(a)
+        sim._index += n  # noqa: SLF001
+        parts.append(a)
+        angles.append(th)
+        stiff.append(k)
+        done += n
+        if progress is not None:
+            progress(done, n_total)
     a_py = np.concatenate(parts) if parts else np.empty(0)
     return SimulationResult(
         a_py=a_py, fs_hz=config.fs_hz, time_s=np.arange(n_total) / config.fs_hz,
