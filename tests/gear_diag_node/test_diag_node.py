@@ -145,3 +145,46 @@ def test_no_frame_is_lost_while_slow_windows_are_processed(start_process, venv_b
     assert int(last['skipped_windows']) > 0, last
     diagnosed = [_values(s) for s in statuses if s.level != DiagnosticStatus.STALE]
     assert diagnosed and all(v['h_estimate'] == '1' for v in diagnosed[1:])
+
+
+def test_stale_timeout_runs_on_the_node_clock_under_use_sim_time(
+        start_process, venv_bin, ros_monitor):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    from rosgraph_msgs.msg import Clock
+
+    from gear_msgs_py.bridge import FramePublisher, wait_for_subscribers
+
+    node_proc = start_process([
+        venv_bin / 'diag_node', '--ros-args', '-r', '__ns:=/box8', '-p', 'use_sim_time:=true',
+        '-p', 'rpm:=1500.0', '-p', 'stale_timeout_s:=1.5'])
+    monitor = ros_monitor('diag_clock_test', 'box8/diag_node')
+    node, statuses = monitor.node, monitor.statuses
+    clock_pub = node.create_publisher(Clock, '/clock', 10)
+    pub = FramePublisher(node, fs_hz=65536.0, channel='a_py', start_ns=10**18,
+                         topic='/box8/vibration/frames')
+
+    def hold_clock(t_s: float, wall_s: float) -> None:
+        msg = Clock()
+        msg.clock.sec, msg.clock.nanosec = int(t_s), int(round((t_s % 1) * 1e9))
+        deadline = time.monotonic() + wall_s
+        while time.monotonic() < deadline:
+            clock_pub.publish(msg)
+            monitor.spin_once(timeout_sec=0.05)
+
+    def stale() -> bool:
+        return any(s.level == DiagnosticStatus.STALE for s in statuses)
+
+    try:
+        assert wait_for_subscribers(pub.publisher, 1, timeout_s=30), node_proc.output()
+        hold_clock(100.0, 1.0)
+        pub.publish(gear_signal(duration_s=0.1, seed=1)[:4096])
+        hold_clock(100.0, 2.0)
+        # 2 s of wall time but 0.6 s of ROS time since the frame: not stale yet.
+        hold_clock(100.6, 2.0)
+        assert not stale(), node_proc.output()
+        hold_clock(102.0, 0.1)
+        assert monitor.spin_until(lambda: (hold_clock(102.0, 0.2), stale())[1], 10), \
+            node_proc.output()
+    finally:
+        monitor.close()
+    assert node_proc.interrupt() == 0, node_proc.output()

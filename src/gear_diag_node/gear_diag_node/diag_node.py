@@ -125,7 +125,7 @@ class DiagNode(Node):
         self._burst_skipped = 0
         # Guards what both threads touch: hysteresis, last values/message, publishing.
         self._lock = threading.Lock()
-        self._tacho: tuple[float, float] | None = None  # (rpm, monotonic time)
+        self._tacho: tuple[float, float] | None = None  # (rpm, node-clock time in s)
         self._metadata: dict[str, str] = {}
         self._metadata_settings: dict[str, float | int] = {}
         self._last_frame_time: float | None = None
@@ -160,6 +160,10 @@ class DiagNode(Node):
             self._worker.join(timeout=30.0)
         super().destroy_node()
 
+    def _now_s(self) -> float:
+        """Node-clock time in s: ROS time, or /clock under ``use_sim_time`` (bag replay)."""
+        return self.get_clock().now().nanoseconds * 1e-9
+
     # -- parameters -------------------------------------------------------------------
     def _p(self, name: str):  # noqa: ANN202 - parameter values are of several types
         return self.get_parameter(name).value
@@ -193,7 +197,7 @@ class DiagNode(Node):
         rpm = self._p('rpm') if parameter is None else parameter
         if rpm > 0:
             return float(rpm), 'parameter'
-        if self._tacho is not None and (time.monotonic() - self._tacho[1]
+        if self._tacho is not None and (self._now_s() - self._tacho[1]
                                         < self._p('tacho_timeout_s')):
             return self._tacho[0], 'tachometer'
         nominal = self._metadata_settings.get('rpm')
@@ -216,7 +220,7 @@ class DiagNode(Node):
     # -- inputs -----------------------------------------------------------------------
     def _on_tacho(self, msg: Float64) -> None:
         if math.isfinite(msg.data) and msg.data > 0:
-            self._tacho = (float(msg.data), time.monotonic())
+            self._tacho = (float(msg.data), self._now_s())
 
     def _on_metadata(self, msg: DiagnosticStatus) -> None:
         metadata = status_to_metadata(msg)
@@ -238,7 +242,7 @@ class DiagNode(Node):
             self.get_logger().warning(f'dropped malformed frame #{self._bad_frames}: {exc}',
                                       throttle_duration_sec=5.0)
             return
-        self._last_frame_time = time.monotonic()
+        self._last_frame_time = self._now_s()
         kind, windows = self._window.push(frame)
         if kind not in (Continuity.FIRST, Continuity.CONTIGUOUS):
             self.get_logger().warning(
@@ -328,7 +332,7 @@ class DiagNode(Node):
     def _check_stale(self) -> None:
         if self._last_frame_time is None or self._hysteresis.level is Level.STALE:
             return
-        if time.monotonic() - self._last_frame_time > self._p('stale_timeout_s'):
+        if self._now_s() - self._last_frame_time > self._p('stale_timeout_s'):
             self._handoff.clear()
             with self._lock:
                 self._hysteresis.mark_stale()
