@@ -6,6 +6,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gear_diag_node.dsp.errors import StreamError
 from gear_diag_node.streaming import Level, LevelHysteresis, SlidingWindow
 from gear_msgs_py.codec import Continuity, FrameStamper
 
@@ -78,7 +79,7 @@ def test_duplicates_and_reordering_restart_and_are_counted():
     (1.0, 2.0, r'hop_s=2.0 must be in'),
 ])
 def test_bad_window_parameters_are_rejected(window_s, hop_s, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(StreamError, match=match):
         SlidingWindow(window_s, hop_s)
 
 
@@ -101,9 +102,9 @@ def test_warn_then_error_escalates_through_the_lowest_common_level():
 
 
 def test_bad_hysteresis_parameters_are_rejected():
-    with pytest.raises(ValueError, match=r'raise_after=0 must be an integer >= 1'):
+    with pytest.raises(StreamError, match=r'raise_after=0 must be an integer >= 1'):
         LevelHysteresis(raise_after=0)
-    with pytest.raises(ValueError, match=r'STALE is set by the node'):
+    with pytest.raises(StreamError, match=r'STALE is set by the node'):
         LevelHysteresis().update(Level.STALE)
 
 

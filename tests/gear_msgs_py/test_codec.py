@@ -178,3 +178,12 @@ def test_one_sample_gap_is_detected_at_the_highest_rate():
     stamper.sample_index += 1
     assert checker.check(stamper.frame(np.zeros(4096))) is Continuity.GAP
     assert checker.missing_samples == 1
+
+
+@pytest.mark.parametrize('tolerance', [0.0, 1.0, -0.5])
+def test_a_continuity_tolerance_outside_one_sample_is_a_parameter_error(tolerance):
+    from gear_msgs_py.errors import GearError, ParameterError
+
+    with pytest.raises(ParameterError, match=rf'tolerance_samples={tolerance} must be in'):
+        ContinuityChecker(tolerance)
+    assert issubclass(ParameterError, GearError) and issubclass(ParameterError, ValueError)

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gear_diag_node.dsp.errors import StreamError
 from gear_diag_node.dsp.result import TOOTH_FAULT_KINDS
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame
 
@@ -88,10 +89,10 @@ class SlidingWindow:
     def __init__(self, window_s: float, hop_s: float) -> None:
         if not (math.isfinite(window_s) and window_s > 0):
             msg = f'window_s={window_s} must be > 0 s'
-            raise ValueError(msg)
+            raise StreamError(msg)
         if not (math.isfinite(hop_s) and 0 < hop_s <= window_s):
             msg = f'hop_s={hop_s} must be in (0, window_s={window_s}] s'
-            raise ValueError(msg)
+            raise StreamError(msg)
         self.window_s = window_s
         self.hop_s = hop_s
         self.counters = StreamCounters()
@@ -271,7 +272,7 @@ class LevelHysteresis:
         for name, value in (('raise_after', raise_after), ('clear_after', clear_after)):
             if not (isinstance(value, int) and value >= 1):
                 msg = f'{name}={value!r} must be an integer >= 1'
-                raise ValueError(msg)
+                raise StreamError(msg)
         self.raise_after = raise_after
         self.clear_after = clear_after
         self.level = Level.OK
@@ -286,7 +287,7 @@ class LevelHysteresis:
         """Feed the level of one window; return the published level."""
         if raw is Level.STALE:
             msg = 'STALE is set by the node when frames stop, not per window'
-            raise ValueError(msg)
+            raise StreamError(msg)
         self._history.append(raw)
         del self._history[:-max(self.raise_after, self.clear_after)]
         if self.level is Level.STALE:

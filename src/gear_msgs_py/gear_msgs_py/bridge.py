@@ -29,6 +29,7 @@ from sensor_msgs.msg import LaserScan
 
 from gear_msgs_py.codec import Frame, FrameStamper, encode_frame
 from gear_msgs_py.contract import DEFAULT_CHANNEL, FRAMES_TOPIC, METADATA_TOPIC, UNIT
+from gear_msgs_py.errors import ParameterError
 from gear_msgs_py.metadata import CHANNEL, FS_HZ, UNIT_KEY, metadata_to_status
 from gear_msgs_py.qos import frames_qos, metadata_qos
 from gear_msgs_py.recording import to_ms2
@@ -127,5 +128,5 @@ class FramePublisher:
         """Declare ``n_samples`` lost by the DAQ: the next frame's stamp jumps over them."""
         if n_samples < 0:
             msg = f'n_samples={n_samples} must be >= 0'
-            raise ValueError(msg)
+            raise ParameterError(msg)
         self._ensure_stamper().sample_index += n_samples

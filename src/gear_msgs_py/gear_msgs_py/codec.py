@@ -43,7 +43,7 @@ from builtin_interfaces.msg import Time
 from sensor_msgs.msg import LaserScan
 
 from gear_msgs_py.contract import DEFAULT_CHANNEL, UNIT
-from gear_msgs_py.errors import FrameError
+from gear_msgs_py.errors import FrameError, ParameterError
 from gear_msgs_py.validation import real_signal
 
 __all__ = [
@@ -424,7 +424,7 @@ class ContinuityChecker:
     def __init__(self, tolerance_samples: float = 0.5) -> None:
         if not 0.0 < tolerance_samples < 1.0:
             msg = f'tolerance_samples={tolerance_samples} must be in (0, 1)'
-            raise ValueError(msg)
+            raise ParameterError(msg)
         self.tolerance_samples = tolerance_samples
         self._last: Frame | None = None
         #: Samples missing before the last frame classified as GAP (0 otherwise).

@@ -8,7 +8,8 @@ catch ``ValueError`` or ``OSError`` keep working. Each package keeps its own in 
 
 from __future__ import annotations
 
-__all__ = ['BagError', 'FrameError', 'GearError', 'MetadataError', 'RecordingError']
+__all__ = ['BagError', 'FrameError', 'GearError', 'MetadataError', 'ParameterError',
+           'RecordingError']
 
 
 class GearError(Exception):
@@ -29,3 +30,7 @@ class MetadataError(GearError, ValueError):
 
 class RecordingError(GearError, ValueError):
     """A recording file cannot be read or does not hold one usable channel."""
+
+
+class ParameterError(GearError, ValueError):
+    """A parameter of a call is outside its range (e.g. a continuity tolerance)."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 from gear_msgs_py.errors import GearError
 
 __all__ = ['DiagnosisError', 'InputSignalError', 'KurtogramError', 'MissingSampleRateError',
-           'VMDError', 'VMDParameterError', 'VMDSignalError']
+           'StreamError', 'VMDError', 'VMDParameterError', 'VMDSignalError']
 
 
 class DiagnosisError(GearError, ValueError):
@@ -38,3 +38,7 @@ class VMDParameterError(VMDError):
 
 class VMDSignalError(VMDError):
     """The signal or a warm-start state cannot be decomposed: shape, dtype, length, finiteness."""
+
+
+class StreamError(DiagnosisError):
+    """A streaming parameter or call is invalid (window, hop, hysteresis counts, levels)."""
