@@ -79,7 +79,7 @@ class Run:
     verdicts: list[tuple]
 
 
-def verdict(d) -> tuple:  # noqa: ANN001 - Diagnosis
+def verdict(d) -> tuple:
     """What the diagnosis concludes: decision, kind, family, fault frequency, H."""
     f = d.fault_frequency_hz
     return (d.fault_detected, d.fault_kind, d.fault_family,
@@ -95,7 +95,7 @@ def same(a: tuple, b: tuple) -> bool:
     return abs(a[3] - b[3]) <= 0.05
 
 
-def run(label: str, x: np.ndarray, n_windows: int, cfg, *, streaming: bool) -> Run:  # noqa: ANN001
+def run(label: str, x: np.ndarray, n_windows: int, cfg, *, streaming: bool) -> Run:
     """Diagnose consecutive windows; ``streaming``: carry the VMD state as diag_node does."""
     from gear_diag_node.dsp.pipeline import diagnose
 

@@ -10,7 +10,7 @@ from scipy.io import wavfile
 from gear_diag_node.cli import analyze, build_parser, main
 
 sys.path.insert(0, str(Path(__file__).parent))
-from gear_signals import gear_signal  # noqa: E402
+from gear_signals import gear_signal
 
 FS = 65536
 

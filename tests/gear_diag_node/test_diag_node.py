@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))
-from gear_signals import gear_signal  # noqa: E402
+from gear_signals import gear_signal
 
 pytestmark = pytest.mark.ros
 REPO = Path(__file__).resolve().parents[2]

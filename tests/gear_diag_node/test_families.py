@@ -16,7 +16,7 @@ from gear_diag_node.dsp.families import (
 )
 
 sys.path.insert(0, str(Path(__file__).parent))
-from gear_signals import gear_signal  # noqa: E402
+from gear_signals import gear_signal
 
 FS = 16384.0
 

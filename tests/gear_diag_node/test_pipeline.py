@@ -11,7 +11,7 @@ from gear_diag_node.dsp.pipeline import diagnose
 from gear_diag_node.dsp.vmd import VMDWarmStart
 
 sys.path.insert(0, str(Path(__file__).parent))
-from gear_signals import gear_signal  # noqa: E402
+from gear_signals import gear_signal
 
 FS = 65536.0
 CONTRACT_KEYS = {'fault_detected', 'fault_frequency_hz', 'fault_family', 'faulty_shaft',

@@ -11,7 +11,7 @@ from gear_diag_node.streaming import Level, LevelHysteresis, SlidingWindow
 from gear_msgs_py.codec import Continuity, FrameStamper
 
 sys.path.insert(0, str(Path(__file__).parent))
-from gear_signals import gear_signal  # noqa: E402
+from gear_signals import gear_signal
 
 FS = 1024.0
 

@@ -376,7 +376,7 @@ def test_tracking_from_the_previous_centre_frequencies_follows_the_converged_mod
     from pathlib import Path
 
     sys.path.insert(0, str(Path(__file__).parent))
-    from gear_signals import gear_signal  # noqa: PLC0415
+    from gear_signals import gear_signal
 
     x = gear_signal(spalled=(3, 5), noise_std=0.3, seed=6, duration_s=1.25)
     win, hop = 65536, 16384
@@ -402,7 +402,7 @@ def test_mirrored_spectrum_is_the_mirror_phase_times_a_real_amplitude(n_samples:
     """The premise of the real-amplitude kernel: one known phase per bin, for even and odd N."""
     import scipy.fft
 
-    from gear_diag_node.dsp.vmd import _amplitude, _mirror, _mirror_phase  # noqa: PLC0415
+    from gear_diag_node.dsp.vmd import _amplitude, _mirror, _mirror_phase
 
     mirrored, left = _mirror(_tones(n_samples))
     spec = scipy.fft.rfft(mirrored)[:n_samples]
@@ -417,7 +417,7 @@ def test_mirrored_spectrum_is_the_mirror_phase_times_a_real_amplitude(n_samples:
 @pytest.mark.parametrize('k_modes', range(1, 10))
 def test_fused_mode_updates_agree_with_the_per_mode_loop(k_modes: int) -> None:
     """Every fusion width (up to four modes per pass, and each remainder) against group = 1."""
-    from gear_diag_node.dsp._vmd_kernels import admm_sweeps  # noqa: PLC0415
+    from gear_diag_node.dsp._vmd_kernels import admm_sweeps
 
     m_bins = 3000  # not a multiple of the block: a partial last block
     f = np.random.default_rng(k_modes).standard_normal(m_bins)

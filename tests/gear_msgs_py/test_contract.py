@@ -24,12 +24,43 @@ def test_readme_table_lists_every_topic_of_the_contract_with_its_unit():
         assert line.rstrip().endswith(f'| {unit.replace("^2", "²")} |'), line
 
 
-def test_library_modules_import_without_rclpy():
+#: The ROS shells: the only modules allowed to import rclpy (nodes, the DAQ bridge helper, QoS).
+ROS_MODULES = frozenset({'gear_msgs_py.bridge', 'gear_msgs_py.qos', 'gear_diag_node.diag_node',
+                         'gear_sim_node.sim_node', 'gear_sim_node.replay_node'})
+
+
+def _all_modules() -> list[str]:
+    import importlib.util
+    import pkgutil
+
+    names = []
+    for package in ('gear_msgs_py', 'gear_sim_node', 'gear_diag_node'):
+        spec = importlib.util.find_spec(package)
+        names.append(package)
+        names += [m.name for m in pkgutil.walk_packages(spec.submodule_search_locations,
+                                                        prefix=f'{package}.')]
+    return sorted(names)
+
+
+def test_every_library_module_imports_without_rclpy():
     import subprocess
     import sys
 
-    code = ('import sys; import gear_msgs_py.codec, gear_msgs_py.contract, '
-            'gear_msgs_py.metadata, gear_msgs_py.recording, gear_msgs_py.errors; '
-            'import gear_diag_node.streaming; '
-            "assert 'rclpy' not in sys.modules, sorted(m for m in sys.modules if 'rcl' in m)")
+    libraries = [m for m in _all_modules() if m not in ROS_MODULES]
+    assert {'gear_diag_node.dsp.pipeline', 'gear_sim_node.model.simulator',
+            'gear_msgs_py.metadata', 'gear_diag_node.parameters'} <= set(libraries)
+    code = ('import importlib, sys\n'
+            f'for name in {libraries!r}:\n'
+            '    importlib.import_module(name)\n'
+            '    assert "rclpy" not in sys.modules, (name, sorted(m for m in sys.modules '
+            'if "rcl" in m))\n')
     subprocess.run([sys.executable, '-c', code], check=True)
+
+
+def test_the_modules_allowed_rclpy_are_the_ros_shells_and_exist():
+    import importlib.util
+
+    for name in ROS_MODULES:
+        source = importlib.util.find_spec(name).origin
+        with open(source, encoding='utf-8') as f:
+            assert 'rclpy' in f.read(), name

@@ -36,7 +36,7 @@ def test_mean_deflection_matches_static_equilibrium() -> None:
     # No excitation: the mean pinion y displacement equals F_0 / k_b (force balance).
     sim = Simulator(SimConfig(pair=GearPairParams(te_amplitude_m=0.0)))
     sim.step(6554)
-    y_p = sim._state[1]  # noqa: SLF001
+    y_p = sim._state[1]
     assert y_p == pytest.approx(-695.1 / 3.5e9, rel=0.3)
 
 

@@ -10,7 +10,7 @@ pytestmark = pytest.mark.ros
 
 
 def test_sim_node_streams_contiguous_frames_and_takes_parameter_changes(
-        start_process, venv_bin) -> None:  # noqa: ANN001
+        start_process, venv_bin) -> None:
     import rclpy
     from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
     from rcl_interfaces.srv import SetParameters

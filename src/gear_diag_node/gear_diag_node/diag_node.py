@@ -165,7 +165,7 @@ class DiagNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     # -- parameters -------------------------------------------------------------------
-    def _p(self, name: str):  # noqa: ANN202 - parameter values are of several types
+    def _p(self, name: str):
         return self.get_parameter(name).value
 
     def _make_window(self, window_s: float | None = None,
@@ -261,7 +261,7 @@ class DiagNode(Node):
                 epoch, window = item
                 self._process(window, epoch)
 
-    def _warm_state(self, window, epoch: int):  # noqa: ANN001, ANN202 - streaming.Window
+    def _warm_state(self, window, epoch: int):
         """Return the previous window's VMD state shifted to ``window`` (None: other run)."""
         if self._warm_start is None:
             return None
@@ -271,7 +271,7 @@ class DiagNode(Node):
             return None
         return state.shifted(hop)
 
-    def _process(self, window, epoch: int = 0) -> None:  # noqa: ANN001 - streaming.Window
+    def _process(self, window, epoch: int = 0) -> None:
         t0 = time.perf_counter()
         try:
             config = self._config(window.fs_hz)

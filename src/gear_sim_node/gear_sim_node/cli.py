@@ -139,7 +139,7 @@ def tvms_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _import_cli():  # noqa: ANN202
+def _import_cli():
     try:
         return importlib.import_module('gear_sim_node.import_cli')
     except ImportError:

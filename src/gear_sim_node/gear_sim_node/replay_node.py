@@ -231,7 +231,7 @@ def main(args: list[str] | None = None) -> int:
     except (GearError, OSError) as exc:
         code = EXIT_BAD_BAG if not isinstance(exc, ReplayError) else EXIT_BAD_PARAMETER
         print(f'replay_node: error: {exc}', file=sys.stderr)
-    except Exception as exc:  # noqa: BLE001 - invalid parameter overrides at declare time
+    except Exception as exc:
         if type(exc).__name__ in ('InvalidParameterValueException',
                                   'InvalidParameterTypeException',
                                   'ParameterUninitializedException'):

@@ -386,7 +386,7 @@ def _initial_omega(k_modes: int, init: int, n: int, seed: int | None) -> np.ndar
         return (0.5 / k_modes) * np.arange(k_modes, dtype=np.float64)
     if init == 2:
         fs = 1.0 / n
-        rnd = np.random.RandomState(seed).rand(1, k_modes)  # noqa: NPY002 - vmdpy's stream
+        rnd = np.random.RandomState(seed).rand(1, k_modes)  # vmdpy's stream
         return np.sort(np.exp(np.log(fs) + (np.log(0.5) - np.log(fs)) * rnd)).reshape(-1)
     return np.zeros(k_modes, dtype=np.float64)
 
@@ -508,7 +508,7 @@ def _vmd_vmdpy(
     tol: float,
     seed: int | None,
 ) -> VMDResult:
-    from vmdpy import VMD  # noqa: PLC0415 - optional reference backend, imported on demand
+    from vmdpy import VMD
 
     n = x.shape[0]
     # vmdpy drops the last sample of an odd-length input; pad by repeating it instead.

@@ -193,7 +193,7 @@ def integrate(tables: DiscreteTables, state: np.ndarray, *, k_a: np.ndarray, k_b
 
 
 def _run_kernel(tables, state, k_a, k_b, split, e, f0, k_s, c_s, de_s, coef, ev_pos, ev_state,
-                out) -> None:  # noqa: ANN001
+                out) -> None:
     _kernel(tables.packed, tables.k0, tables.dk, SPLIT_LEVELS,
             state, np.ascontiguousarray(k_a, dtype=np.float64),
             np.ascontiguousarray(k_b, dtype=np.float64),
