@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 import yaml
 
-from gear_msgs_py import bag as bagmod
 from gear_msgs_py.bag import (
     FRAMES_BAG_TOPIC,
     METADATA_BAG_TOPIC,
@@ -21,6 +20,7 @@ from gear_msgs_py.bag import (
     read_frames_bag,
     write_frames_bag,
 )
+from gear_msgs_py.bag.cdr import frame_to_cdr, typestore
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame, decode_frame, encode_frame
 from gear_msgs_py.errors import BagError, FrameError, MetadataError
 
@@ -184,7 +184,7 @@ def test_frame_cdr_is_what_rclpy_serialises_for_the_codec_laserscan(written):
     from sensor_msgs.msg import LaserScan
 
     path, _ = written
-    store = bagmod._types().store
+    store = typestore().store
     with Reader(path) as reader:
         conns = [c for c in reader.connections if c.topic == FRAMES_BAG_TOPIC]
         raw = next(raw for _, _, raw in reader.messages(connections=conns))
@@ -422,4 +422,4 @@ def test_the_bag_and_the_live_codec_put_the_same_bytes_on_the_wire(full_scale):
 
     frame = Frame(samples=_signal(1000), stamp_ns=START + 123, fs_hz=51200.0, channel='a_py',
                   full_scale_ms2=full_scale)
-    assert bagmod._frame_to_cdr(frame) == bytes(serialize_message(encode_frame(frame)))
+    assert frame_to_cdr(frame) == bytes(serialize_message(encode_frame(frame)))
