@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 PY := $(VENV)/bin/python
 SETUP_FILES := requirements.txt constraints.txt $(wildcard src/*/setup.py src/*/setup.cfg src/*/package.xml)
 
-.PHONY: venv demo test bench bags paper lint clean
+.PHONY: venv demo test bench bags paper lint clean soak
 
 venv: $(STAMP)
 
@@ -24,6 +24,9 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	bash tools/ros_env.sh bash bench/run_all.sh
+
+soak: $(STAMP)
+	bash tools/ros_env.sh $(PY) tools/soak.py --duration $(or $(SOAK_S),600) --out soak
 
 bags: $(STAMP)
 	bash tools/ros_env.sh $(PY) tools/make_bags.py

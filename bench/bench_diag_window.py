@@ -79,7 +79,7 @@ class Run:
     verdicts: list[tuple]
 
 
-def verdict(d) -> tuple:  # noqa: ANN001 - Diagnosis
+def verdict(d) -> tuple:
     """What the diagnosis concludes: decision, kind, family, fault frequency, H."""
     f = d.fault_frequency_hz
     return (d.fault_detected, d.fault_kind, d.fault_family,
@@ -95,10 +95,9 @@ def same(a: tuple, b: tuple) -> bool:
     return abs(a[3] - b[3]) <= 0.05
 
 
-def run(label: str, x: np.ndarray, n_windows: int, cfg, *, streaming: bool) -> Run:  # noqa: ANN001
+def run(label: str, x: np.ndarray, n_windows: int, cfg, *, streaming: bool) -> Run:
     """Diagnose consecutive windows; ``streaming``: carry the VMD state as diag_node does."""
     from gear_diag_node.dsp.pipeline import diagnose
-    from gear_diag_node.streaming import shift_warm_start
 
     win, hop = int(WINDOW_S * FS), int(HOP_S * FS)
     times, cpu, iters, verdicts = [], [], [], []
@@ -107,7 +106,7 @@ def run(label: str, x: np.ndarray, n_windows: int, cfg, *, streaming: bool) -> R
         seg = x[w * hop:w * hop + win]
         c0 = time.thread_time()
         t0 = time.perf_counter()
-        warm = shift_warm_start(state, hop) if streaming and state is not None else None
+        warm = state.shifted(hop) if streaming and state is not None else None
         keep_modes = streaming and cfg.vmd_warm_modes == 'shifted'
         d = diagnose(seg, cfg, warm_start=warm, next_hop_samples=0 if keep_modes else None)
         times.append(time.perf_counter() - t0)

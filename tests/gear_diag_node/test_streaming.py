@@ -6,11 +6,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from gear_diag_node.dsp.errors import StreamError
 from gear_diag_node.streaming import Level, LevelHysteresis, SlidingWindow
 from gear_msgs_py.codec import Continuity, FrameStamper
 
 sys.path.insert(0, str(Path(__file__).parent))
-from gear_signals import gear_signal  # noqa: E402
+from gear_signals import gear_signal
 
 FS = 1024.0
 
@@ -78,7 +79,7 @@ def test_duplicates_and_reordering_restart_and_are_counted():
     (1.0, 2.0, r'hop_s=2.0 must be in'),
 ])
 def test_bad_window_parameters_are_rejected(window_s, hop_s, match):
-    with pytest.raises(ValueError, match=match):
+    with pytest.raises(StreamError, match=match):
         SlidingWindow(window_s, hop_s)
 
 
@@ -115,9 +116,9 @@ def test_after_stale_one_window_gives_neither_an_all_clear_nor_an_alarm(after, e
 
 
 def test_bad_hysteresis_parameters_are_rejected():
-    with pytest.raises(ValueError, match=r'raise_after=0 must be an integer >= 1'):
+    with pytest.raises(StreamError, match=r'raise_after=0 must be an integer >= 1'):
         LevelHysteresis(raise_after=0)
-    with pytest.raises(ValueError, match=r'STALE is set by the node'):
+    with pytest.raises(StreamError, match=r'STALE is set by the node'):
         LevelHysteresis().update(Level.STALE)
 
 
@@ -236,21 +237,6 @@ def test_handoff_never_blocks_the_producer_and_keeps_the_latest_window():
     assert handoff.skipped == 999 and handoff.taken == 2
     assert put_time < 1.0  # 1000 puts while the consumer was busy: none waited for it
     assert handoff.get(timeout_s=0.0) is None
-
-
-def test_shift_warm_start_aligns_the_overlap_and_zeroes_the_new_samples():
-    from gear_diag_node.dsp.vmd import VMDWarmStart
-    from gear_diag_node.streaming import shift_warm_start
-
-    modes = np.arange(20.0).reshape(2, 10)
-    state = VMDWarmStart(center_freqs=np.array([0.1, 0.2]), modes=modes)
-    shifted = shift_warm_start(state, 3)
-    np.testing.assert_array_equal(shifted.modes[:, :7], modes[:, 3:])
-    np.testing.assert_array_equal(shifted.modes[:, 7:], 0.0)
-    np.testing.assert_array_equal(shifted.center_freqs, [0.1, 0.2])
-    assert shift_warm_start(state, 10).modes is None
-    with pytest.raises(ValueError, match='hop'):
-        shift_warm_start(state, -1)
 
 
 def test_the_raw_kurtosis_warning_is_off_by_default(diagnoses):

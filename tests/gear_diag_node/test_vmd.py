@@ -7,15 +7,8 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from gear_diag_node.dsp.vmd import (
-    VMD_MIN_LENGTH,
-    VMDError,
-    VMDParameterError,
-    VMDResult,
-    VMDSignalError,
-    VMDWarmStart,
-    vmd,
-)
+from gear_diag_node.dsp.errors import DiagnosisError, VMDError, VMDParameterError, VMDSignalError
+from gear_diag_node.dsp.vmd import VMD_MIN_LENGTH, VMDResult, VMDWarmStart, vmd
 
 pytest.importorskip('vmdpy')
 
@@ -271,12 +264,12 @@ def test_seeded_random_init_is_reproducible() -> None:
 
 
 BAD_SIGNALS = [
-    (np.ones((4, 64)), 'signal must be 1-D; got shape \\(4, 64\\)'),
-    (np.ones(64, dtype=complex), 'signal must be real; got dtype complex128'),
-    (np.array(['a'] * 64), 'signal must be a real numeric array'),
-    (np.ones(VMD_MIN_LENGTH - 1), f'signal length {VMD_MIN_LENGTH - 1} must be >= 16'),
-    (np.r_[np.ones(20), np.nan, np.ones(20)], 'signal must be finite; 1 non-finite .* index 20'),
-    (np.r_[np.ones(20), np.inf], 'non-finite sample\\(s\\), the first at index 20'),
+    (np.ones((4, 64)), 'signal must be 1-D, got shape \\(4, 64\\)'),
+    (np.ones(64, dtype=complex), 'signal must be real, got dtype complex128'),
+    (np.array(['a'] * 64), 'signal must be real numbers, got dtype <U1'),
+    (np.ones(VMD_MIN_LENGTH - 1), f'signal has {VMD_MIN_LENGTH - 1} samples, need at least 16'),
+    (np.r_[np.ones(20), np.nan, np.ones(20)], r'signal\[20\] = nan is not finite \(1 non-fin'),
+    (np.r_[np.ones(20), np.inf], r'signal\[20\] = inf is not finite'),
 ]
 
 
@@ -383,7 +376,7 @@ def test_tracking_from_the_previous_centre_frequencies_follows_the_converged_mod
     from pathlib import Path
 
     sys.path.insert(0, str(Path(__file__).parent))
-    from gear_signals import gear_signal  # noqa: PLC0415
+    from gear_signals import gear_signal
 
     x = gear_signal(spalled=(3, 5), noise_std=0.3, seed=6, duration_s=1.25)
     win, hop = 65536, 16384
@@ -409,7 +402,7 @@ def test_mirrored_spectrum_is_the_mirror_phase_times_a_real_amplitude(n_samples:
     """The premise of the real-amplitude kernel: one known phase per bin, for even and odd N."""
     import scipy.fft
 
-    from gear_diag_node.dsp.vmd import _amplitude, _mirror, _mirror_phase  # noqa: PLC0415
+    from gear_diag_node.dsp.vmd import _amplitude, _mirror, _mirror_phase
 
     mirrored, left = _mirror(_tones(n_samples))
     spec = scipy.fft.rfft(mirrored)[:n_samples]
@@ -424,7 +417,7 @@ def test_mirrored_spectrum_is_the_mirror_phase_times_a_real_amplitude(n_samples:
 @pytest.mark.parametrize('k_modes', range(1, 10))
 def test_fused_mode_updates_agree_with_the_per_mode_loop(k_modes: int) -> None:
     """Every fusion width (up to four modes per pass, and each remainder) against group = 1."""
-    from gear_diag_node.dsp._vmd_kernels import admm_sweeps  # noqa: PLC0415
+    from gear_diag_node.dsp._vmd_kernels import admm_sweeps
 
     m_bins = 3000  # not a multiple of the block: a partial last block
     f = np.random.default_rng(k_modes).standard_normal(m_bins)
@@ -450,3 +443,35 @@ def test_fused_mode_updates_agree_with_the_per_mode_loop(k_modes: int) -> None:
     assert np.all(np.isfinite(u_big))
     np.testing.assert_array_equal(u_big, u_ref)
     np.testing.assert_array_equal(om_big, om_ref)
+
+
+def test_vmd_errors_are_diagnosis_errors_and_value_errors():
+    with pytest.raises(DiagnosisError, match='alpha'):
+        vmd(np.ones(64) + np.arange(64), alpha=-1.0, tau=0.0, K=2)
+    assert issubclass(VMDError, DiagnosisError) and issubclass(VMDError, ValueError)
+
+
+def test_a_shifted_state_aligns_the_overlap_zeroes_the_new_samples_and_adds_up_hops():
+    modes = np.arange(20.0).reshape(2, 10)
+    state = VMDWarmStart(center_freqs=np.array([0.1, 0.2]), modes=modes)
+    shifted = state.shifted(3)
+    np.testing.assert_array_equal(shifted.modes[:, :7], modes[:, 3:])
+    np.testing.assert_array_equal(shifted.modes[:, 7:], 0.0)
+    np.testing.assert_array_equal(shifted.center_freqs, [0.1, 0.2])
+    assert shifted.hop == 3 and shifted.shifted(2).hop == 5
+    np.testing.assert_array_equal(shifted.shifted(2).modes, state.shifted(5).modes)
+    assert state.shifted(10).modes is None and state.shifted(10).hop == 10
+    with pytest.raises(VMDParameterError, match='hop=-1 must be >= 0'):
+        state.shifted(-1)
+    with pytest.raises(VMDParameterError, match=r"hop=1.5 must be an integer"):
+        state.shifted(1.5)
+
+
+def test_a_result_hands_over_the_same_state_as_shifting_its_unshifted_state():
+    x = np.sin(2 * np.pi * 0.05 * _n) + 0.5 * np.sin(2 * np.pi * 0.2 * _n)
+    res = vmd(x, K=2, max_iter=50)
+    for hop in (0, 100, N - 1, N):
+        a, b = res.warm_start(hop), res.warm_start(0).shifted(hop)
+        assert (a.modes is None) == (b.modes is None) and a.hop == b.hop == hop
+        if a.modes is not None:
+            np.testing.assert_array_equal(a.modes, b.modes)

@@ -12,19 +12,17 @@ import numpy as np
 import pytest
 import yaml
 
-from gear_msgs_py import bag as bagmod
 from gear_msgs_py.bag import (
     FRAMES_BAG_TOPIC,
     METADATA_BAG_TOPIC,
     METADATA_RECORD_NAME,
-    BagMetadataError,
-    format_metadata_value,
     open_frames_bag,
     read_frames_bag,
     write_frames_bag,
 )
+from gear_msgs_py.bag.cdr import frame_to_cdr, typestore
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame, decode_frame, encode_frame
-from gear_msgs_py.errors import BagError, FrameError
+from gear_msgs_py.errors import BagError, FrameError, MetadataError
 
 FS = 65536.0
 START = 1_704_067_200_000_000_000  # 2024-01-01T00:00:00Z
@@ -186,7 +184,7 @@ def test_frame_cdr_is_what_rclpy_serialises_for_the_codec_laserscan(written):
     from sensor_msgs.msg import LaserScan
 
     path, _ = written
-    store = bagmod._types().store
+    store = typestore().store
     with Reader(path) as reader:
         conns = [c for c in reader.connections if c.topic == FRAMES_BAG_TOPIC]
         raw = next(raw for _, _, raw in reader.messages(connections=conns))
@@ -203,7 +201,7 @@ def test_open_frames_bag_reports_the_metadata_without_decoding_frames(written):
     info = open_frames_bag(path / 'sample_0.mcap')  # the .mcap path is accepted too
     assert (info.path, info.n_frames, info.n_samples, info.frame_size) == (path, 3, 10_000, 4096)
     assert info.duration_s == pytest.approx(10_000 / FS)
-    assert info.get_float('missing') is None
+    assert info.get_float('teeth_gear') is None  # a key of the contract this bag leaves out
 
 
 # -------------------------------------------------------------------------------- writing
@@ -254,30 +252,29 @@ def test_invalid_input_is_rejected_before_anything_is_written(tmp_path):
     with pytest.raises(FrameError, match='exceeds the full-scale range'):
         write_frames_bag(tmp_path / 'b', _signal(10) + 100, fs_hz=FS, start_ns=START,
                          channel='a_py', frame_size=4, metadata={}, full_scale_ms2=50.0)
-    with pytest.raises(BagMetadataError, match="'fs_hz' is set by the writer"):
+    with pytest.raises(MetadataError, match="'fs_hz' is set by the writer"):
         write_frames_bag(tmp_path / 'b', _signal(10), fs_hz=FS, start_ns=START,
                          channel='a_py', frame_size=4, metadata={'fs_hz': 1.0})
-    with pytest.raises(BagMetadataError, match=r"metadata\['x'\] = .* has type dict"):
+    with pytest.raises(MetadataError, match=r"metadata\['x'\] = .* has type dict"):
         write_frames_bag(tmp_path / 'b', _signal(10), fs_hz=FS, start_ns=START,
                          channel='a_py', frame_size=4, metadata={'x': {}})
     assert list(tmp_path.iterdir()) == []
 
 
-def test_metadata_values_are_rendered_losslessly():
-    assert format_metadata_value('k', 0.1) == '0.1'
-    assert float(format_metadata_value('k', 1 / 3)) == 1 / 3
-    assert format_metadata_value('k', np.int64(24)) == '24'
-    assert format_metadata_value('k', np.float32(0.5)) == '0.5'
-    assert format_metadata_value('k', False) == 'false'
-    assert format_metadata_value('k', (3, 5)) == '3,5'
-    assert format_metadata_value('k', ()) == ''
-
-
 def test_a_frame_size_longer_than_the_signal_gives_one_frame(tmp_path):
     path = write_frames_bag(tmp_path / 'b', _signal(100), fs_hz=12800.0, start_ns=0,
-                            channel='a1', frame_size=4096, metadata={}, progress=True)
+                            channel='a1', frame_size=4096, metadata={})
     rec = read_frames_bag(path)
     assert len(rec.frames) == 1 and rec.frames[0].n_samples == 100 and rec.fs_hz == 12800.0
+
+
+def test_writing_and_reading_report_their_progress_in_samples_up_to_the_total(tmp_path):
+    written, read = [], []
+    path = write_frames_bag(tmp_path / 'b', _signal(10_000), fs_hz=FS, start_ns=0,
+                            channel='a_py', frame_size=4096, metadata={},
+                            progress=lambda done, total: written.append((done, total)))
+    read_frames_bag(path, progress=lambda done, total: read.append((done, total)))
+    assert written == read == [(4096, 10_000), (8192, 10_000), (10_000, 10_000)]
 
 
 # ----------------------------------------------------------------------- failure modes
@@ -417,3 +414,12 @@ def test_frames_decode_with_the_contract_codec(written):
     rec = read_frames_bag(written[0])
     assert all(isinstance(f, Frame) and f.unit == 'm/s^2' and math.isinf(f.full_scale_ms2)
                for f in rec.frames)
+
+
+@pytest.mark.parametrize('full_scale', [math.inf, 50.0])
+def test_the_bag_and_the_live_codec_put_the_same_bytes_on_the_wire(full_scale):
+    from rclpy.serialization import serialize_message
+
+    frame = Frame(samples=_signal(1000), stamp_ns=START + 123, fs_hz=51200.0, channel='a_py',
+                  full_scale_ms2=full_scale)
+    assert frame_to_cdr(frame) == bytes(serialize_message(encode_frame(frame)))

@@ -95,7 +95,7 @@ def test_malformed_messages_are_rejected_naming_the_field(field, value, match):
 def test_empty_frame_and_foreign_objects_are_rejected():
     msg = encode_frame(Frame(samples=np.ones(4, np.float32), stamp_ns=0, fs_hz=100.0))
     msg.ranges = []
-    with pytest.raises(FrameError, match=r'samples has 0 elements, expected 1 to'):
+    with pytest.raises(FrameError, match=r'samples has 0 samples, expected 1 to'):
         decode_frame(msg)
     with pytest.raises(FrameError, match=r"not a LaserScan frame: missing field 'header'"):
         decode_frame(object())
@@ -178,3 +178,12 @@ def test_one_sample_gap_is_detected_at_the_highest_rate():
     stamper.sample_index += 1
     assert checker.check(stamper.frame(np.zeros(4096))) is Continuity.GAP
     assert checker.missing_samples == 1
+
+
+@pytest.mark.parametrize('tolerance', [0.0, 1.0, -0.5])
+def test_a_continuity_tolerance_outside_one_sample_is_a_parameter_error(tolerance):
+    from gear_msgs_py.errors import GearError, ParameterError
+
+    with pytest.raises(ParameterError, match=rf'tolerance_samples={tolerance} must be in'):
+        ContinuityChecker(tolerance)
+    assert issubclass(ParameterError, GearError) and issubclass(ParameterError, ValueError)

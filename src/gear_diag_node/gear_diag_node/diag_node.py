@@ -68,7 +68,6 @@ from gear_diag_node.streaming import (
     SlidingWindow,
     WindowHandoff,
     classify_window,
-    shift_warm_start,
 )
 from gear_msgs_py.codec import Continuity, decode_frame
 from gear_msgs_py.contract import (
@@ -79,7 +78,7 @@ from gear_msgs_py.contract import (
     TACHO_TOPIC,
 )
 from gear_msgs_py.errors import GearError
-from gear_msgs_py.metadata import status_to_metadata
+from gear_msgs_py.metadata import format_value, status_to_metadata
 from gear_msgs_py.node_runner import run_node
 from gear_msgs_py.qos import frames_qos, metadata_qos, results_qos, tacho_qos
 
@@ -134,18 +133,6 @@ def shipped_parameters() -> dict[str, object]:
         msg = f'{default_config_path()}: lacks the diag_node parameters {missing}'
         raise DiagnosisError(msg)
     return {name: values[name] for name in names}
-
-
-def _format_value(value: object) -> str:
-    if value is None:
-        return ''
-    if isinstance(value, bool):
-        return 'true' if value else 'false'
-    if isinstance(value, float):
-        return 'nan' if math.isnan(value) else f'{value:.9g}'
-    if isinstance(value, list | tuple):
-        return ','.join(_format_value(v) for v in value)
-    return str(value)
 
 
 def _as_float(value: object) -> float:
@@ -226,7 +213,7 @@ class DiagNode(Node):
         super().destroy_node()
 
     def _now_s(self) -> float:
-        """Node-clock time in s (ROS time, or /clock time with use_sim_time)."""
+        """Node-clock time in s: ROS time, or /clock under ``use_sim_time`` (bag replay)."""
         return self.get_clock().now().nanoseconds * 1e-9
 
     def _log_throttled(self, kind: str, total: int, text: str) -> None:
@@ -241,7 +228,7 @@ class DiagNode(Node):
         self.get_logger().warning(text + suffix)
 
     # -- parameters -------------------------------------------------------------------
-    def _p(self, name: str):  # noqa: ANN202 - parameter values are of several types
+    def _p(self, name: str):
         return self.get_parameter(name).value
 
     def _make_window(self, window_s: float | None = None,
@@ -341,12 +328,12 @@ class DiagNode(Node):
             epoch, window = item
             try:
                 self._process(window, epoch)
-            except Exception as exc:
+            except Exception as exc:  # noqa: BLE001 - a running node logs and goes on
                 if self._closing.is_set() or not self.context.ok():
                     return  # shutting down: the publishers are gone with the context
                 self.get_logger().error(f'publishing window {window.index} failed: {exc!r}')
 
-    def _warm_state(self, window, epoch: int):  # noqa: ANN001, ANN202 - streaming.Window
+    def _warm_state(self, window, epoch: int):
         """Return the previous window's VMD state shifted to ``window`` (None: other run)."""
         if self._warm_start is None:
             return None
@@ -354,9 +341,9 @@ class DiagNode(Node):
         hop = window.start_sample - start
         if key != (epoch, window.run) or hop <= 0 or state is None:
             return None
-        return shift_warm_start(state, hop)
+        return state.shifted(hop)
 
-    def _process(self, window, epoch: int = 0) -> None:  # noqa: ANN001 - streaming.Window
+    def _process(self, window, epoch: int = 0) -> None:
         t0 = time.perf_counter()
         try:
             config = self._config(window.fs_hz)
@@ -406,7 +393,7 @@ class DiagNode(Node):
         items = {**self._last_values, **self._counters()}
         if window_stamp_ns is not None:
             items['window_stamp_ns'] = window_stamp_ns
-        status.values = [KeyValue(key=k, value=_format_value(v)) for k, v in items.items()]
+        status.values = [KeyValue(key=k, value=format_value(v)) for k, v in items.items()]
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         array.status = [status]

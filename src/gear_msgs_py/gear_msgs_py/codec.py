@@ -43,7 +43,8 @@ from builtin_interfaces.msg import Time
 from sensor_msgs.msg import LaserScan
 
 from gear_msgs_py.contract import DEFAULT_CHANNEL, UNIT
-from gear_msgs_py.errors import FrameError
+from gear_msgs_py.errors import FrameError, ParameterError
+from gear_msgs_py.validation import real_signal
 
 #: The ``kind`` of every :class:`FrameError` the codec raises (what a node counts by).
 FRAME_ERROR_KINDS = ('not_a_frame', 'malformed', 'frame_id', 'unit', 'channel', 'sample_rate',
@@ -58,7 +59,9 @@ __all__ = [
     'FrameStamper',
     'decode_frame',
     'encode_frame',
+    'LaserScanFields',
     'format_frame_id',
+    'laser_scan_fields',
     'parse_frame_id',
     'validate_samples',
 ]
@@ -149,22 +152,8 @@ def validate_samples(samples: object, *, full_scale_ms2: float = math.inf) -> np
     full_scale_ms2 : float
         Samples with a magnitude above this value are rejected.
     """
-    arr = np.asarray(samples)
-    if arr.ndim != 1:
-        msg = f'samples must be 1-D, got shape {arr.shape}'
-        raise FrameError(msg, kind='shape')
-    if not 1 <= arr.shape[0] <= MAX_FRAME_SAMPLES:
-        msg = f'samples has {arr.shape[0]} elements, expected 1 to {MAX_FRAME_SAMPLES}'
-        raise FrameError(msg, kind='length')
-    if arr.dtype.kind not in 'fiu':
-        msg = f'samples must be real numbers, got dtype {arr.dtype}'
-        raise FrameError(msg, kind='dtype')
-    out = np.ascontiguousarray(arr, dtype=np.float32)
-    finite = np.isfinite(out)
-    if not finite.all():
-        first = int(np.flatnonzero(~finite)[0])
-        msg = f'samples[{first}] = {out[first]} is not finite (NaN or inf are not allowed)'
-        raise FrameError(msg, kind='non_finite')
+    out = real_signal(samples, name='samples', max_length=MAX_FRAME_SAMPLES, dtype=np.float32,
+                      error=FrameError)
     if not (isinstance(full_scale_ms2, float | int) and full_scale_ms2 > 0):
         msg = f'full_scale_ms2={full_scale_ms2!r} must be > 0 (inf when unknown)'
         raise FrameError(msg, kind='full_scale')
@@ -223,25 +212,70 @@ def parse_frame_id(frame_id: str) -> tuple[str, str]:
     return match['channel'], match['unit']
 
 
+@dataclass(frozen=True, eq=False)
+class LaserScanFields:
+    """The ``LaserScan`` field values of a frame: the one mapping, for rclpy and for CDR.
+
+    Attributes
+    ----------
+    sec, nanosec : int
+        ``header.stamp``: the acquisition time of the first sample.
+    frame_id : str
+        ``header.frame_id``: ``'<channel>[<unit>]'``.
+    time_increment : float
+        Sample period 1/fs, s.
+    scan_time : float
+        Frame duration N/fs, s.
+    range_min, range_max : float
+        -/+ the full-scale range, m/s^2 (+-inf when unknown).
+    ranges : numpy.ndarray
+        The samples, little-endian float32.
+
+    The angles are 0: the frame is a time series, not a scan.
+    """
+
+    sec: int
+    nanosec: int
+    frame_id: str
+    time_increment: float
+    scan_time: float
+    range_min: float
+    range_max: float
+    ranges: np.ndarray
+    angle_min: float = 0.0
+    angle_max: float = 0.0
+    angle_increment: float = 0.0
+
+
+def laser_scan_fields(frame: Frame) -> LaserScanFields:
+    """Field values of the ``LaserScan`` that carries ``frame`` (see the module docstring)."""
+    sec, nanosec = divmod(frame.stamp_ns, 1_000_000_000)
+    full_scale = frame.full_scale_ms2
+    return LaserScanFields(
+        sec=sec, nanosec=nanosec, frame_id=format_frame_id(frame.channel, frame.unit),
+        time_increment=1.0 / frame.fs_hz, scan_time=frame.n_samples / frame.fs_hz,
+        range_min=-full_scale, range_max=full_scale,
+        ranges=frame.samples.astype('<f4', copy=False))
+
+
 def encode_frame(frame: Frame) -> LaserScan:
-    """Map a :class:`Frame` onto a ``sensor_msgs/msg/LaserScan`` (see the module docstring).
+    """Map a :class:`Frame` onto a ``sensor_msgs/msg/LaserScan`` (:func:`laser_scan_fields`).
 
     The samples are copied once into the message buffer; no per-sample Python code runs.
     """
+    f = laser_scan_fields(frame)
     msg = LaserScan()
-    sec, nanosec = divmod(frame.stamp_ns, 1_000_000_000)
-    msg.header.stamp = Time(sec=sec, nanosec=nanosec)
-    msg.header.frame_id = format_frame_id(frame.channel, frame.unit)
-    msg.angle_min = 0.0
-    msg.angle_max = 0.0
-    msg.angle_increment = 0.0
-    msg.time_increment = 1.0 / frame.fs_hz
-    msg.scan_time = frame.n_samples / frame.fs_hz
-    full_scale = frame.full_scale_ms2
-    msg.range_min = -full_scale if math.isfinite(full_scale) else -math.inf
-    msg.range_max = full_scale if math.isfinite(full_scale) else math.inf
+    msg.header.stamp = Time(sec=f.sec, nanosec=f.nanosec)
+    msg.header.frame_id = f.frame_id
+    msg.angle_min = f.angle_min
+    msg.angle_max = f.angle_max
+    msg.angle_increment = f.angle_increment
+    msg.time_increment = f.time_increment
+    msg.scan_time = f.scan_time
+    msg.range_min = f.range_min
+    msg.range_max = f.range_max
     buf = array.array('f')
-    buf.frombytes(frame.samples.astype('<f4', copy=False).tobytes())
+    buf.frombytes(f.ranges.tobytes())
     msg.ranges = buf
     return msg
 
@@ -408,7 +442,7 @@ class ContinuityChecker:
     def __init__(self, tolerance_samples: float = 0.5) -> None:
         if not 0.0 < tolerance_samples < 1.0:
             msg = f'tolerance_samples={tolerance_samples} must be in (0, 1)'
-            raise ValueError(msg)
+            raise ParameterError(msg)
         self.tolerance_samples = tolerance_samples
         self._last: Frame | None = None
         #: Samples missing before the last frame classified as GAP (0 otherwise).

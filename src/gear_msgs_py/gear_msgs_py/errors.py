@@ -1,10 +1,15 @@
 """Exceptions of the gear-monitoring suite.
 
 Every exception subclasses :class:`GearError` and the builtin that fits, so callers that
-catch ``ValueError`` or ``OSError`` keep working.
+catch ``ValueError`` or ``OSError`` keep working. Each package keeps its own in an
+``errors`` module: this one for :mod:`gear_msgs_py`, :mod:`gear_sim_node.model.errors` and
+:mod:`gear_diag_node.dsp.errors` for the others.
 """
 
 from __future__ import annotations
+
+__all__ = ['BagError', 'FrameError', 'GearError', 'MetadataError', 'ParameterError',
+           'RecordingError']
 
 
 class GearError(Exception):
@@ -26,3 +31,15 @@ class FrameError(GearError, ValueError):
 
 class BagError(GearError, OSError):
     """A bag cannot be read or written (missing, corrupt, truncated or foreign)."""
+
+
+class MetadataError(GearError, ValueError):
+    """Measurement metadata is malformed: a key, a type or a value."""
+
+
+class RecordingError(GearError, ValueError):
+    """A recording file cannot be read or does not hold one usable channel."""
+
+
+class ParameterError(GearError, ValueError):
+    """A parameter of a call is outside its range (e.g. a continuity tolerance)."""

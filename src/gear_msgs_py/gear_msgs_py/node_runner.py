@@ -88,7 +88,7 @@ def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = N
         return EXIT_ROS_FAILED
     try:
         rclpy.init(args=args)
-    except Exception as exc:  # rclpy raises RCLError and friends: one line, no traceback
+    except Exception as exc:  # noqa: BLE001 - rclpy raises RCLError and friends: one line
         print(f'{name}: error: cannot initialise ROS 2: {_one_line(exc)}', file=sys.stderr)
         return EXIT_ROS_FAILED
     node: _Node | None = None
@@ -120,7 +120,7 @@ def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = N
                 close()
             try:
                 node.destroy_node()
-            except Exception:  # the context may already be gone after a signal
+            except Exception:  # noqa: BLE001 - the context may be gone after a signal
                 pass
         rclpy.try_shutdown()
     return code

@@ -38,14 +38,12 @@ import numpy as np
 import scipy.fft
 
 from gear_diag_node.dsp._vmd_kernels import admm_sweeps, fixed_point_modes
-from gear_msgs_py.errors import GearError
+from gear_diag_node.dsp.errors import VMDParameterError, VMDSignalError
+from gear_msgs_py.validation import real_signal
 
 __all__ = [
     'VMD_MIN_LENGTH',
-    'VMDError',
-    'VMDParameterError',
     'VMDResult',
-    'VMDSignalError',
     'VMDWarmStart',
     'vmd',
 ]
@@ -57,18 +55,6 @@ VMD_MIN_LENGTH = 16
 _VMDPY_NITER = 500
 
 Backend = Literal['native', 'vmdpy']
-
-
-class VMDError(GearError, ValueError):
-    """Base class of the VMD errors (a ``ValueError``)."""
-
-
-class VMDParameterError(VMDError):
-    """A VMD parameter is out of its range or of the wrong type."""
-
-
-class VMDSignalError(VMDError):
-    """The signal or a warm-start state cannot be decomposed: shape, dtype, length, finiteness."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -106,6 +92,33 @@ class VMDWarmStart:
             modes = np.array(self.modes, dtype=np.float64, copy=True)
             modes.setflags(write=False)
             object.__setattr__(self, 'modes', modes)
+
+    def shifted(self, hop: int) -> VMDWarmStart:
+        """The state for a window starting ``hop`` samples later in the same stream.
+
+        The modes are shifted left by ``hop`` samples and the ``hop`` new samples at the end
+        start at zero; with ``hop >=`` the window length (or no modes) only the centre
+        frequencies are kept. ``hop`` of the result adds up the shifts.
+
+        Raises
+        ------
+        VMDParameterError
+            If ``hop`` is not an integer >= 0.
+        """
+        try:
+            hop = operator.index(hop)
+        except TypeError as err:
+            msg = f'hop={hop!r} must be an integer number of samples >= 0.'
+            raise VMDParameterError(msg) from err
+        if hop < 0:
+            msg = f'hop={hop} must be >= 0 samples.'
+            raise VMDParameterError(msg)
+        if self.modes is None or hop >= self.modes.shape[1]:
+            return VMDWarmStart(center_freqs=self.center_freqs, modes=None, hop=self.hop + hop)
+        n = self.modes.shape[1]
+        shifted = np.zeros_like(self.modes)
+        shifted[:, : n - hop] = self.modes[:, hop:]
+        return VMDWarmStart(center_freqs=self.center_freqs, modes=shifted, hop=self.hop + hop)
 
 
 @dataclass(frozen=True, eq=False)
@@ -165,20 +178,7 @@ class VMDResult:
         -------
         VMDWarmStart
         """
-        try:
-            hop = operator.index(hop)
-        except TypeError as err:
-            msg = f'hop={hop!r} must be an integer number of samples >= 0.'
-            raise VMDParameterError(msg) from err
-        if hop < 0:
-            msg = f'hop={hop} must be >= 0 samples.'
-            raise VMDParameterError(msg)
-        n = self.modes.shape[1]
-        if hop >= n:
-            return VMDWarmStart(center_freqs=self.center_freqs, modes=None, hop=hop)
-        shifted = np.zeros_like(self.modes)
-        shifted[:, : n - hop] = self.modes[:, hop:]
-        return VMDWarmStart(center_freqs=self.center_freqs, modes=shifted, hop=hop)
+        return VMDWarmStart(center_freqs=self.center_freqs, modes=self.modes).shifted(hop)
 
 
 def vmd(
@@ -386,7 +386,7 @@ def _initial_omega(k_modes: int, init: int, n: int, seed: int | None) -> np.ndar
         return (0.5 / k_modes) * np.arange(k_modes, dtype=np.float64)
     if init == 2:
         fs = 1.0 / n
-        rnd = np.random.RandomState(seed).rand(1, k_modes)  # noqa: NPY002 - vmdpy's stream
+        rnd = np.random.RandomState(seed).rand(1, k_modes)  # vmdpy's stream
         return np.sort(np.exp(np.log(fs) + (np.log(0.5) - np.log(fs)) * rnd)).reshape(-1)
     return np.zeros(k_modes, dtype=np.float64)
 
@@ -508,7 +508,7 @@ def _vmd_vmdpy(
     tol: float,
     seed: int | None,
 ) -> VMDResult:
-    from vmdpy import VMD  # noqa: PLC0415 - optional reference backend, imported on demand
+    from vmdpy import VMD
 
     n = x.shape[0]
     # vmdpy drops the last sample of an odd-length input; pad by repeating it instead.
@@ -535,31 +535,7 @@ def _vmd_vmdpy(
 
 
 def _validate_signal(signal: object) -> np.ndarray:
-    arr = np.asarray(signal)
-    if arr.dtype == object or not (
-        np.issubdtype(arr.dtype, np.floating) or np.issubdtype(arr.dtype, np.integer)
-    ):
-        if np.iscomplexobj(arr):
-            msg = f'signal must be real; got dtype {arr.dtype}.'
-        else:
-            msg = f'signal must be a real numeric array; got dtype {arr.dtype}.'
-        raise VMDSignalError(msg)
-    if arr.ndim != 1:
-        msg = f'signal must be 1-D; got shape {arr.shape}.'
-        raise VMDSignalError(msg)
-    if arr.shape[0] < VMD_MIN_LENGTH:
-        msg = f'signal length {arr.shape[0]} must be >= {VMD_MIN_LENGTH} samples.'
-        raise VMDSignalError(msg)
-    x = np.ascontiguousarray(arr, dtype=np.float64)
-    finite = np.isfinite(x)
-    if not finite.all():
-        bad = np.flatnonzero(~finite)
-        msg = (
-            f'signal must be finite; {bad.size} non-finite sample(s), the first at index '
-            f'{bad[0]} ({x[bad[0]]!r}).'
-        )
-        raise VMDSignalError(msg)
-    return x
+    return real_signal(signal, min_length=VMD_MIN_LENGTH, error=VMDSignalError)
 
 
 def _validate_warm_start(ws: object, k_modes: int, n: int) -> None:
