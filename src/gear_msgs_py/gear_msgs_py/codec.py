@@ -313,9 +313,13 @@ def decode_frame(msg: object, *, expected_fs_hz: float | None = None,
         return _decode_frame(msg, expected_fs_hz, expected_channel)
     except FrameError:
         raise
-    except (TypeError, ValueError, OverflowError, UnicodeError) as exc:
+    except AttributeError as exc:
+        msg_ = f'not a LaserScan frame: missing field {exc.name!r}'
+        raise FrameError(msg_, kind='not_a_frame') from exc
+    except (TypeError, ValueError, OverflowError, UnicodeError, BufferError) as exc:
         # A field of the wrong type (a hostile or foreign publisher): still a FrameError.
-        msg_ = f'malformed LaserScan frame: {type(exc).__name__}: {exc}'
+        text = ' '.join(str(exc).split())
+        msg_ = f'malformed LaserScan frame: {type(exc).__name__}: {text}'
         raise FrameError(msg_, kind='malformed') from exc
 
 

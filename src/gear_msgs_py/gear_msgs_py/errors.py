@@ -13,7 +13,14 @@ __all__ = ['BagError', 'FrameError', 'GearError', 'MetadataError', 'ParameterErr
 
 
 class GearError(Exception):
-    """Base class of every error raised by the gear-monitoring packages."""
+    """Base class of every error raised by the gear-monitoring packages.
+
+    Its message is one line (a log line, a CLI's stderr line, a ROS parameter-rejection
+    reason): line breaks of wrapped third-party messages it quotes become spaces.
+    """
+
+    def __str__(self) -> str:
+        return ' '.join(super().__str__().split())
 
 
 class FrameError(GearError, ValueError):

@@ -104,14 +104,63 @@ def _load_csv(path: Path, column: str | int | None) -> tuple[np.ndarray, str]:
     return _pick_column(table, column, names, path)
 
 
-def _load_mat(path: Path, column: str | int | None) -> tuple[np.ndarray, str]:
+#: Longest a MAT file may take to parse, s (the parser runs in a child process).
+MAT_PARSE_TIMEOUT_S = 120.0
+
+
+def _loadmat_child(path: str, conn) -> None:  # noqa: ANN001 - a multiprocessing Connection
+    import faulthandler
+
     from scipy.io import loadmat
+
+    faulthandler.disable()  # a crash of the parser is reported by the parent, in one line
 
     try:
         content = {k: v for k, v in loadmat(path).items() if not k.startswith('__')}
-    except (ValueError, NotImplementedError, OSError) as exc:
-        msg = f'{path}: not a readable MAT file ({exc})'
+        conn.send(('ok', content))
+    except Exception as exc:  # noqa: BLE001 - reported to the parent as text
+        conn.send(('error', f'{type(exc).__name__}: {" ".join(str(exc).split())[:200]}'))
+    finally:
+        conn.close()
+
+
+def _loadmat_isolated(path: Path) -> dict[str, object]:
+    """``scipy.io.loadmat`` run in a child process.
+
+    A damaged file can crash scipy's C parser (a segmentation fault, seen in this suite's
+    fuzz test): that must end the child, not the caller.
+    """
+    import multiprocessing
+
+    ctx = multiprocessing.get_context('fork' if 'fork' in multiprocessing.get_all_start_methods()
+                                      else 'spawn')
+    parent, child = ctx.Pipe(duplex=False)
+    proc = ctx.Process(target=_loadmat_child, args=(str(path), child), daemon=True)
+    proc.start()
+    child.close()
+    try:
+        if not parent.poll(MAT_PARSE_TIMEOUT_S):
+            msg = f'{path}: the MAT parser did not finish within {MAT_PARSE_TIMEOUT_S:g} s'
+            raise RecordingError(msg)
+        status, payload = parent.recv()
+    except EOFError:
+        proc.join(5.0)
+        msg = (f'{path}: not a readable MAT file (the parser died with exit code '
+               f'{proc.exitcode})')
         raise RecordingError(msg) from None
+    finally:
+        parent.close()
+        if proc.is_alive():
+            proc.kill()
+        proc.join(5.0)
+    if status != 'ok':
+        msg = f'{path}: not a readable MAT file ({payload})'
+        raise RecordingError(msg)
+    return payload
+
+
+def _load_mat(path: Path, column: str | int | None) -> tuple[np.ndarray, str]:
+    content = _loadmat_isolated(path)
     arrays = {k: np.asarray(v) for k, v in content.items()
               if isinstance(v, np.ndarray) and v.dtype.kind in 'fiu' and v.size > 1}
     if column is None:
@@ -123,6 +172,30 @@ def _load_mat(path: Path, column: str | int | None) -> tuple[np.ndarray, str]:
         msg = f'{path}: variable {column!r} not found; numeric variables are {sorted(arrays)}'
         raise RecordingError(msg)
     return np.squeeze(arrays[str(column)]), str(column)
+
+
+def _parse(path: Path, suffix: str, column: str | int | None, fs_hz: float | None
+           ) -> tuple[np.ndarray, str, float | None]:
+    """(samples, column name, sample rate or None) of a file of a supported type."""
+    if suffix in ('.csv', '.txt'):
+        return (*_load_csv(path, column), fs_hz)
+    if suffix == '.npy':
+        table = np.load(path, allow_pickle=False)
+        if table.ndim > 2:
+            msg = f'{path}: array of shape {table.shape}, expected (N,) or (N, channels)'
+            raise RecordingError(msg)
+        return (*_pick_column(table, column, None, path), fs_hz)
+    if suffix == '.wav':
+        from scipy.io import wavfile
+
+        rate, table = wavfile.read(path)
+        if fs_hz is not None and not math.isclose(fs_hz, rate):
+            msg = f'{path}: fs_hz={fs_hz} given but the WAV header says {rate} Hz'
+            raise RecordingError(msg)
+        if table.dtype.kind in 'iu':  # integer PCM: full scale maps to +/-1 of the unit
+            table = table.astype(np.float64) / float(np.iinfo(table.dtype).max)
+        return (*_pick_column(table, column, None, path), float(rate))
+    return (*_load_mat(path, column), fs_hz)
 
 
 def load_recording(path: str | Path, *, fs_hz: float | None = None,
@@ -153,38 +226,19 @@ def load_recording(path: str | Path, *, fs_hz: float | None = None,
         msg = f'{path}: no such file'
         raise RecordingError(msg)
     suffix = path.suffix.lower()
-    if suffix in ('.csv', '.txt'):
-        samples, name = _load_csv(path, column)
-    elif suffix == '.npy':
-        try:
-            table = np.load(path, allow_pickle=False)
-        except ValueError as exc:
-            msg = f'{path}: not a numeric .npy array ({exc})'
-            raise RecordingError(msg) from None
-        if table.ndim > 2:
-            msg = f'{path}: array of shape {table.shape}, expected (N,) or (N, channels)'
-            raise RecordingError(msg)
-        samples, name = _pick_column(table, column, None, path)
-    elif suffix == '.wav':
-        from scipy.io import wavfile
-
-        try:
-            rate, table = wavfile.read(path)
-        except ValueError as exc:
-            msg = f'{path}: not a readable WAV file ({exc})'
-            raise RecordingError(msg) from None
-        if fs_hz is not None and not math.isclose(fs_hz, rate):
-            msg = f'{path}: fs_hz={fs_hz} given but the WAV header says {rate} Hz'
-            raise RecordingError(msg)
-        fs_hz = float(rate)
-        if table.dtype.kind in 'iu':  # integer PCM: full scale maps to +/-1 of the unit
-            table = table.astype(np.float64) / float(np.iinfo(table.dtype).max)
-        samples, name = _pick_column(table, column, None, path)
-    elif suffix == '.mat':
-        samples, name = _load_mat(path, column)
-    else:
+    if suffix not in SUPPORTED_SUFFIXES:
         msg = f'{path}: unsupported file type {suffix!r}, expected one of {SUPPORTED_SUFFIXES}'
         raise RecordingError(msg)
+    try:
+        samples, name, fs_hz = _parse(path, suffix, column, fs_hz)
+    except RecordingError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - numpy's and scipy's parsers raise any type
+        # (SyntaxError from the npy header literal, zlib and struct errors from MAT streams,
+        # UnboundLocalError and ZeroDivisionError from wavfile) on a damaged file.
+        text = ' '.join(str(exc).split())[:200]
+        msg = f'{path}: not a readable {suffix} file ({type(exc).__name__}: {text})'
+        raise RecordingError(msg) from None
     if fs_hz is None:
         msg = f'{path}: the sample rate is not stored in {suffix} files; give fs_hz'
         raise RecordingError(msg)

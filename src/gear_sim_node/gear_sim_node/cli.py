@@ -1,4 +1,4 @@
-"""The ``gear-sim`` command: ``synth``, ``tvms`` and ``import``.
+"""The ``gear-sim`` command: ``synth``, ``tvms``, ``import`` and ``recover``.
 
 ``synth`` simulates to a bag or arrays, ``tvms`` plots k_m, ``import`` (provided by
 :mod:`gear_sim_node.import_cli` when installed) converts a recording into a bag.
@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import json
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -76,19 +77,25 @@ def synth_command(args: argparse.Namespace) -> int:
                                     overwrite=args.overwrite, progress=progress)
     else:
         out.mkdir(parents=True, exist_ok=True)
-        if args.format == 'npy':
-            path = out / 'a_py.npy'
-            if path.exists() and not args.overwrite:
-                print(f'gear-sim synth: {path} exists (use --overwrite)', file=sys.stderr)
-                return 1
-            np.save(path, result.a_py)
-        else:
-            path = out / 'a_py.csv'
-            if path.exists() and not args.overwrite:
-                print(f'gear-sim synth: {path} exists (use --overwrite)', file=sys.stderr)
-                return 1
-            np.savetxt(path, np.column_stack([result.time_s, result.a_py]), delimiter=',',
-                       header='time_s,a_py_m_s2', comments='', fmt='%.9g')
+        path = out / ('a_py.npy' if args.format == 'npy' else 'a_py.csv')
+        if path.exists() and not args.overwrite:
+            print(f'gear-sim synth: {path} exists (use --overwrite)', file=sys.stderr)
+            return 1
+        # Written beside the target and renamed into place: an interrupted run leaves no
+        # half-written file under the final name.
+        partial = path.with_name(f'.{path.name}.partial')
+        try:
+            with partial.open('wb') as fh:
+                if args.format == 'npy':
+                    np.save(fh, result.a_py)
+                else:
+                    np.savetxt(fh, np.column_stack([result.time_s, result.a_py]),
+                               delimiter=',', header='time_s,a_py_m_s2', comments='',
+                               fmt='%.9g')
+            partial.replace(path)
+        except BaseException:
+            partial.unlink(missing_ok=True)
+            raise
         meta[FS_HZ] = float(config.fs_hz)  # a bag states it itself, an array file does not
         (out / 'meta.json').write_text(json.dumps(meta, indent=2) + '\n', encoding='utf-8')
     if not args.quiet:
@@ -139,6 +146,20 @@ def tvms_command(args: argparse.Namespace) -> int:
     return 0
 
 
+def recover_command(args: argparse.Namespace) -> int:
+    """``gear-sim recover PARTIAL OUT``: salvage a killed writer's partial bag."""
+    from gear_msgs_py.bag.recover import recover_partial_bag
+    from gear_msgs_py.errors import GearError
+
+    try:
+        out = recover_partial_bag(args.partial, args.out, overwrite=args.overwrite)
+    except GearError as exc:
+        print(f'gear-sim recover: error: {exc}', file=sys.stderr)
+        return 1
+    print(f'recovered {out}')
+    return 0
+
+
 def _import_cli():
     try:
         return importlib.import_module('gear_sim_node.import_cli')
@@ -178,6 +199,14 @@ def build_parser(*, with_import: bool = True) -> argparse.ArgumentParser:
     tvms.add_argument('--config', default=None, help='YAML model configuration')
     tvms.set_defaults(func=tvms_command)
 
+    recover = sub.add_parser(
+        'recover', help="salvage the frames of a bag whose writer was killed (kill -9)")
+    recover.add_argument('partial', type=Path,
+                         help='the .<name>.partial-<pid> directory the writer left')
+    recover.add_argument('out', type=Path, help='bag directory to write')
+    recover.add_argument('--overwrite', action='store_true', help='replace OUT if it exists')
+    recover.set_defaults(func=recover_command)
+
     module = _import_cli() if with_import else None
     if module is not None:
         module.add_parser(sub)
@@ -194,4 +223,16 @@ def main(argv: Sequence[str] | None = None) -> None:
         func = module.run if module is not None else None
     if func is None:
         parser.error(f'unknown command {args.command!r}')
-    sys.exit(func(args))
+    # SIGTERM like SIGINT: the bag writer removes its unfinished bag, nothing half-written stays.
+    signal.signal(signal.SIGTERM, _raise_interrupt)
+    try:
+        code = func(args)
+    except KeyboardInterrupt:
+        print(f'gear-sim {args.command}: interrupted; no bag or file was left half-written',
+              file=sys.stderr)
+        code = 130
+    sys.exit(code)
+
+
+def _raise_interrupt(signum: int, frame: object) -> None:
+    raise KeyboardInterrupt
