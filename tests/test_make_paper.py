@@ -1,8 +1,7 @@
-"""tools/make_paper.py: its measurements and claim checks on known inputs, and a quick run."""
+"""tools/paper (make paper): its measurements and claim checks on known inputs, a quick run."""
 
 from __future__ import annotations
 
-import importlib.util
 import math
 import re
 import sys
@@ -14,15 +13,12 @@ import pytest
 REPO = Path(__file__).resolve().parents[1]
 
 
-def _load_make_paper():
-    spec = importlib.util.spec_from_file_location('make_paper', REPO / 'tools' / 'make_paper.py')
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module  # dataclasses look their module up there
-    spec.loader.exec_module(module)
-    return module
+sys.path.insert(0, str(REPO / 'tools'))
+from paper import measurements as mp  # noqa: E402
+from paper.constants import NOT_REPRODUCED, PARTLY, REPRODUCED  # noqa: E402
+from paper.page import parameter_rows  # noqa: E402
+from paper.runner import run  # noqa: E402
 
-
-mp = _load_make_paper()
 FS = 8192.0
 
 
@@ -154,33 +150,33 @@ def test_trend_and_the_verdicts_follow_their_stated_rules():
     assert mp.trend([1, 2, 3]) == 'rises'
     assert mp.trend([3, 2, 1]) == 'falls'
     assert mp.trend([1, 3, 2]) == 'mixed'
-    assert mp.verdict_trend([10.4, 6.5, 2.4], 'falls') == mp.REPRODUCED
-    assert mp.verdict_trend([10.4, 6.5, 7.4], 'falls') == mp.NOT_REPRODUCED
-    assert mp.verdict_value(1.2, 1.0) == mp.REPRODUCED
-    assert mp.verdict_value(1.8, 1.0) == mp.PARTLY
-    assert mp.verdict_value(0.55, 1.0) == mp.PARTLY
-    assert mp.verdict_value(3.0, 1.0) == mp.NOT_REPRODUCED
-    assert mp.verdict_value(-1.0, 1.0) == mp.NOT_REPRODUCED
-    assert mp.verdict_spacing(0.0051, 0.005, 0.0025) == mp.REPRODUCED
-    assert mp.verdict_spacing(0.0075, 0.005, 0.0025) == mp.NOT_REPRODUCED
-    assert mp.verdict_spacing(math.nan, 0.005, 0.0025) == mp.NOT_REPRODUCED
-    assert mp.verdict_order([0.05, 0.04, 0.03], [0.019, 0.015, 0.011]) == mp.REPRODUCED
-    assert mp.verdict_order([0.05, 0.06, 0.03], [0.019, 0.015, 0.011]) == mp.NOT_REPRODUCED
-    assert mp.verdict_order([0.05, 0.05, 0.03], [0.019, 0.015, 0.011]) == mp.NOT_REPRODUCED
+    assert mp.verdict_trend([10.4, 6.5, 2.4], 'falls') == REPRODUCED
+    assert mp.verdict_trend([10.4, 6.5, 7.4], 'falls') == NOT_REPRODUCED
+    assert mp.verdict_value(1.2, 1.0) == REPRODUCED
+    assert mp.verdict_value(1.8, 1.0) == PARTLY
+    assert mp.verdict_value(0.55, 1.0) == PARTLY
+    assert mp.verdict_value(3.0, 1.0) == NOT_REPRODUCED
+    assert mp.verdict_value(-1.0, 1.0) == NOT_REPRODUCED
+    assert mp.verdict_spacing(0.0051, 0.005, 0.0025) == REPRODUCED
+    assert mp.verdict_spacing(0.0075, 0.005, 0.0025) == NOT_REPRODUCED
+    assert mp.verdict_spacing(math.nan, 0.005, 0.0025) == NOT_REPRODUCED
+    assert mp.verdict_order([0.05, 0.04, 0.03], [0.019, 0.015, 0.011]) == REPRODUCED
+    assert mp.verdict_order([0.05, 0.06, 0.03], [0.019, 0.015, 0.011]) == NOT_REPRODUCED
+    assert mp.verdict_order([0.05, 0.05, 0.03], [0.019, 0.015, 0.011]) == NOT_REPRODUCED
     paper = {'vmd-fk': 5, 'fk': 1, 'emd-fk': 2}
-    assert mp.verdict_harmonic_counts(dict(paper), paper) == mp.REPRODUCED
-    assert mp.verdict_harmonic_counts({'vmd-fk': 4, 'fk': 0, 'emd-fk': 4}, paper) == mp.PARTLY
+    assert mp.verdict_harmonic_counts(dict(paper), paper) == REPRODUCED
+    assert mp.verdict_harmonic_counts({'vmd-fk': 4, 'fk': 0, 'emd-fk': 4}, paper) == PARTLY
     assert mp.verdict_harmonic_counts({'vmd-fk': 0, 'fk': 0, 'emd-fk': 0}, paper) == (
-        mp.NOT_REPRODUCED)
+        NOT_REPRODUCED)
     assert mp.verdict_harmonic_counts({'vmd-fk': 1, 'fk': 3, 'emd-fk': 0}, paper) == (
-        mp.NOT_REPRODUCED)
-    assert mp.verdict_imf_selection((2,), (2,)) == mp.REPRODUCED
-    assert mp.verdict_imf_selection((4,), (2,)) == mp.PARTLY
-    assert mp.verdict_imf_selection((), (2,)) == mp.NOT_REPRODUCED
-    assert mp.verdict_band(20992.0, 1024.0, 20992.0, 1024.0) == mp.REPRODUCED
-    assert mp.verdict_band(21000.0, 4096.0, 20992.0, 1024.0) == mp.PARTLY
-    assert mp.verdict_band(16384.0, 32768.0, 20992.0, 1024.0) == mp.NOT_REPRODUCED
-    assert mp.verdict_band(31403.0, 2731.0, 20992.0, 1024.0) == mp.NOT_REPRODUCED
+        NOT_REPRODUCED)
+    assert mp.verdict_imf_selection((2,), (2,)) == REPRODUCED
+    assert mp.verdict_imf_selection((4,), (2,)) == PARTLY
+    assert mp.verdict_imf_selection((), (2,)) == NOT_REPRODUCED
+    assert mp.verdict_band(20992.0, 1024.0, 20992.0, 1024.0) == REPRODUCED
+    assert mp.verdict_band(21000.0, 4096.0, 20992.0, 1024.0) == PARTLY
+    assert mp.verdict_band(16384.0, 32768.0, 20992.0, 1024.0) == NOT_REPRODUCED
+    assert mp.verdict_band(31403.0, 2731.0, 20992.0, 1024.0) == NOT_REPRODUCED
 
 
 def test_visible_harmonics_uses_the_pipelines_line_test_up_to_the_range():
@@ -199,7 +195,7 @@ def test_visible_harmonics_uses_the_pipelines_line_test_up_to_the_range():
 
 
 def test_every_model_parameter_is_listed_with_its_source():
-    rows = mp.parameter_rows()
+    rows = parameter_rows()
     names = {r[0] for r in rows}
     assert {'rpm', 'pair.mesh_damping_ratio', 'pair.te_amplitude_m',
             'pair.pinion.bore_radius_m', 'spall.width_model'} <= names
@@ -210,12 +206,12 @@ def test_every_model_parameter_is_listed_with_its_source():
 
 
 def test_quick_run_writes_the_page_the_figures_and_a_verdict_for_every_claim(tmp_path):
-    ctx = mp.run(tmp_path, quick=True, progress=False)
+    ctx = run(tmp_path, quick=True, progress=False)
     page = (tmp_path / 'README.md').read_text(encoding='utf-8')
     for png in re.findall(r'!\[[^\]]*\]\(([^)]+\.png)\)', page):
         assert (tmp_path / png).stat().st_size > 5000, png
     assert len(ctx.figures) >= 12
-    verdicts = {mp.REPRODUCED, mp.PARTLY, mp.NOT_REPRODUCED}
+    verdicts = {REPRODUCED, PARTLY, NOT_REPRODUCED}
     assert len(ctx.claims) >= 20
     assert all(c['verdict'] in verdicts for c in ctx.claims)
     assert page.count('| **') >= len(ctx.claims)
