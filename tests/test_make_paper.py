@@ -213,7 +213,7 @@ def test_quick_run_writes_the_page_the_figures_and_a_verdict_for_every_claim(tmp
     assert len(ctx.figures) >= 12
     verdicts = {REPRODUCED, PARTLY, NOT_REPRODUCED}
     assert len(ctx.claims) >= 20
-    assert all(c['verdict'] in verdicts for c in ctx.claims)
+    assert all(c.verdict in verdicts for c in ctx.claims)
     assert page.count('| **') >= len(ctx.claims)
     # The paper's own values are quoted beside ours.
     for quoted in ('10.376', '17.098', '15.912', '20992', '0.019', '126.24'):
@@ -221,14 +221,14 @@ def test_quick_run_writes_the_page_the_figures_and_a_verdict_for_every_claim(tmp
     for png in ctx.figures:
         assert (tmp_path / png).stat().st_size < 250_000, png
     # The noise of the main record gives the paper's measured kurtosis (Table 2, EXPM).
-    assert ctx.values['diag']['main']['kurtosis'] == pytest.approx(3.189, abs=0.15)
+    assert ctx.diag.main.kurtosis == pytest.approx(3.189, abs=0.15)
     # Every verdict is the one its rule gives for the numbers on the page, e.g. the spacings.
-    spacing_claims = [c for c in ctx.claims if '(H+1) t_m apart' in c['claim']]
+    spacing_claims = [c for c in ctx.claims if '(H+1) t_m apart' in c.claim]
     assert len(spacing_claims) == 3
     for c, h in zip(spacing_claims, (0, 1, 2), strict=True):
-        s = ctx.values['signals'][f'H{h}']['spacing_s']
-        assert c['verdict'] == mp.verdict_spacing(s, (h + 1) * 0.0025, 0.0025)
+        s = ctx.signals.cases[f'H{h}'].spacing_s
+        assert c.verdict == mp.verdict_spacing(s, (h + 1) * 0.0025, 0.0025)
     # Kinematic claims hold for any sane model: (H + 1) t_m from the stiffness.
-    tv = ctx.values['tvms']
+    tv = ctx.tvms
     for h in (0, 1, 2):
-        assert tv[f'H{h}']['spacing_s'] == pytest.approx((h + 1) * tv['t_m'], rel=0.02)
+        assert tv.cases[f'H{h}'].spacing_s == pytest.approx((h + 1) * tv.t_m, rel=0.02)

@@ -43,17 +43,148 @@ from paper.measurements import (
 )
 
 
+@dataclass(frozen=True)
+class TvmsCase:
+    """Mesh-stiffness reduction of one case over a revolution."""
+
+    max_drop_rel: float  # largest k_m reduction relative to the healthy k_m
+    times_s: tuple[float, ...] = ()  # time of each reduction into the revolution, s
+    spacing_s: float | None = None  # two spalls: the shorter way round between them, s
+
+
+@dataclass(frozen=True, eq=False)
+class TvmsResult:
+    """TVMS of the five cases over one pinion revolution (Figs. 7-9, 13-14)."""
+
+    theta: np.ndarray  # pinion angle, rad
+    t_s: np.ndarray  # the same as time at 1500 rpm, s
+    k: dict[str, np.ndarray]  # k_m per case, N/m
+    summary: Any  # TvmsSummary of the healthy pair
+    t_m: float  # mesh period, s
+    cases: dict[str, TvmsCase]
+
+
+@dataclass(frozen=True, eq=False)
+class SpallSignal:
+    """The simulated a_py of one spalled case against the healthy one (Figs. 11-12, 15-16)."""
+
+    sidebands: list[tuple[float, float]]  # (Hz, m/s^2) of n f_m +- f_s, n <= N_SB_MAX
+    sideband_max: float
+    sb_per_n: list[float]
+    sideband_max_hz: float
+    off_grid_max: float
+    non_mesh_max_all: tuple[float, float]
+    resid: np.ndarray  # a_py minus the healthy a_py, m/s^2
+    profile: np.ndarray  # resid folded onto the pinion angle
+    resid_peak_over_healthy_peak: float
+    peaks: np.ndarray  # largest |a_py| per mesh period, m/s^2
+    peak_hi: float
+    peak_lo: float
+    peak_ref: float
+    period_s: float
+    times_s: tuple[float, ...]
+    spacing_s: float | None = None
+    second_over_first: float | None = None
+
+
+@dataclass(frozen=True, eq=False)
+class SignalsResult:
+    """Noise-free a_py of the five cases at 1500 rpm and the healthy spectrum's numbers."""
+
+    res: dict[str, Any]  # SimulationResult per case
+    shaft_hz: float
+    mesh_hz: float
+    t_m: float
+    z: int
+    spec: dict[str, np.ndarray]  # amplitude spectrum per case, m/s^2
+    freqs: np.ndarray
+    healthy_mesh_amp: float
+    span_hz: float
+    f_disp_hz: float
+    healthy_non_mesh_max: float
+    healthy_non_mesh_hz: float
+    healthy_mesh_max: float
+    healthy_non_mesh_span: tuple[float, float]
+    healthy_mesh_max_span: float
+    healthy_mesh_max_span_hz: float
+    healthy_sideband_max: float
+    healthy_peaks: np.ndarray
+    stop_edge_hz: float
+    stop_rms: dict[str, float]
+    control_non_mesh_max: float
+    control_mesh_max: float
+    control_samples_per_mesh: float
+    samples_per_mesh: float
+    beat_samples: int
+    beat_grid_hz: float
+    healthy_line_on_beat_grid: bool
+    cases: dict[str, SpallSignal]  # the spalled cases
+
+
+@dataclass(frozen=True, eq=False)
+class Table2Result:
+    """RMS, kurtosis, S_a of the H = 0 pinion at three speeds, noise-free and noisy."""
+
+    rows: dict[float, tuple[float, float, float]]
+    signals: dict[float, np.ndarray]
+    noisy: dict[float, tuple[float, float, float]]
+    snr_kurt_db: float
+    noise_std: float
+
+
+@dataclass(frozen=True, eq=False)
+class MethodAnalysis:
+    """One method's diagnosis of one record and what the page measures on it."""
+
+    d: Any  # gear_diag_node.dsp.result.Diagnosis
+    found: tuple[int, ...]
+    lines: tuple[float, ...]
+    imp: Any  # ImpulseAnalysis
+    env_period_s: float
+    order: list[int] | None
+    selected_1based: tuple[int, ...]
+    guard_samples: int
+    band_in_span: bool
+
+
+@dataclass(frozen=True, eq=False)
+class DiagRecord:
+    """One diagnosed record (noise-free or noisy) and its three diagnoses."""
+
+    snr_db: float
+    signal: np.ndarray
+    kurtosis: float
+    measured_snr_db: float
+    methods: dict[str, MethodAnalysis]
+
+
+@dataclass(frozen=True, eq=False)
+class DiagResult:
+    """Section 5 on the H = 0 record, noise-free and over the SNR sweep."""
+
+    records: dict[tuple[str, str], DiagRecord]
+    snr_kurt_db: float
+    snr_rms_db: float
+    clean_rms: float
+    main: DiagRecord
+    clean: DiagRecord
+    noise_std: float
+
+
 @dataclass
 class Context:
-    """Everything computed, for the figures and the page."""
+    """Everything computed, for the figures and the page (filled step by step)."""
 
     quick: bool
     progress: bool
     duration_s: float  # noise-free simulations (whole revolutions: 1 s = 25 at 1500 rpm)
     diag_duration_s: float  # the record diagnosed in Section 4 of the page
     out: Path
-    values: dict[str, Any] = dataclasses.field(default_factory=dict)
-    claims: list[dict[str, str]] = dataclasses.field(default_factory=list)
+    tvms: TvmsResult | None = None
+    signals: SignalsResult | None = None
+    table2: Table2Result | None = None
+    diag: DiagResult | None = None
+    claims: list[Any] = dataclasses.field(default_factory=list)  # claims.Claim
     figures: dict[str, str] = dataclasses.field(default_factory=dict)
 
 
@@ -92,7 +223,9 @@ def step_tvms(ctx: Context) -> None:
             entry['times_s'] = (float(np.argmax(drop)) * t_rev / n_pts,)
         out[name] = entry
     out['t_m'] = t_m
-    ctx.values['tvms'] = out
+    ctx.tvms = TvmsResult(theta=out['theta'], t_s=out['t_s'], k=out['k'],
+                          summary=out['summary'], t_m=out['t_m'],
+                          cases={name: TvmsCase(**out[name]) for name in CASES})
 
 
 def step_signals(ctx: Context) -> None:
@@ -194,7 +327,8 @@ def step_signals(ctx: Context) -> None:
         else:
             entry['times_s'] = (float(np.argmax(prof)) * t_rev / n_bins,)
         out[name] = entry
-    ctx.values['signals'] = out
+    cases = {name: SpallSignal(**out.pop(name)) for name in CASES if name != 'healthy'}
+    ctx.signals = SignalsResult(**out, cases=cases)
 
 
 def step_table2(ctx: Context) -> None:
@@ -219,8 +353,8 @@ def step_table2(ctx: Context) -> None:
     for rpm in SPEEDS_RPM:
         x = signals[rpm] + std * w
         noisy[rpm] = (rms(x), kurtosis(x), sa_parameter(x))
-    ctx.values['table2'] = {'rows': rows, 'signals': signals, 'noisy': noisy,
-                            'snr_kurt_db': snr, 'noise_std': std}
+    ctx.table2 = Table2Result(rows=rows, signals=signals, noisy=noisy, snr_kurt_db=snr,
+                              noise_std=std)
 
 
 def _diag_config(method: str) -> Any:
@@ -229,7 +363,7 @@ def _diag_config(method: str) -> Any:
     return config_from_parameter_file(DIAG_YAML, fs_hz=FS_HZ, rpm=RPM, method=method)
 
 
-def _analyse(x: np.ndarray, method: str) -> dict[str, Any]:
+def _analyse(x: np.ndarray, method: str) -> MethodAnalysis:
     from gear_diag_node.dsp.impulses import estimate_h
     from gear_diag_node.dsp.pipeline import diagnose
 
@@ -260,9 +394,9 @@ def _analyse(x: np.ndarray, method: str) -> dict[str, Any]:
     if order is not None:
         sel_1based = tuple(sorted(order.index(i) + 1 for i in d.selected_imfs))
     span = analysis_span_hz(_sim_config())
-    return {'d': d, 'found': found, 'lines': lines, 'imp': imp, 'env_period_s': period,
-            'order': order, 'selected_1based': sel_1based, 'guard_samples': guard,
-            'band_in_span': d.band_center_hz + d.band_width_hz / 2 <= span}
+    return MethodAnalysis(d=d, found=found, lines=lines, imp=imp, env_period_s=period,
+                          order=order, selected_1based=sel_1based, guard_samples=guard,
+                          band_in_span=d.band_center_hz + d.band_width_hz / 2 <= span)
 
 
 def _sim_config() -> Any:
@@ -286,11 +420,12 @@ def step_diagnosis(ctx: Context) -> None:
     from gear_sim_node.model import kurtosis, rms
 
     p = PAPER['table2'][RPM]
-    t2 = ctx.values['table2']
+    t2 = ctx.table2
+    assert t2 is not None
     n = int(round(ctx.diag_duration_s * FS_HZ))
-    clean = t2['signals'][RPM][:n]  # deterministic: the Table 2 run at 1500 rpm
+    clean = t2.signals[RPM][:n]  # deterministic: the Table 2 run at 1500 rpm
     clean_rms = rms(clean)
-    snr_kurt = t2['snr_kurt_db']
+    snr_kurt = t2.snr_kurt_db
     snr_rms = implied_snr_db(p[0], p[1])
     levels: dict[str, float] = {'30 dB': 30.0, '20 dB': 20.0, '10 dB': 10.0, '0 dB': 0.0,
                                 'kurtosis-matched': snr_kurt, 'RMS-implied': snr_rms}
@@ -298,7 +433,7 @@ def step_diagnosis(ctx: Context) -> None:
         levels = {k: levels[k] for k in ('kurtosis-matched',)}
     w = np.random.default_rng(SEED).standard_normal(n)
     noise = {'white': w, 'band-limited': band_limit(w, analysis_span_hz(_sim_config()), FS_HZ)}
-    records: dict[tuple[str, str], dict[str, Any]] = {}
+    records: dict[tuple[str, str], DiagRecord] = {}
     jobs = [(('none', 'noise-free'), clean)]
     for kind, draw in noise.items():
         if ctx.quick and kind == 'band-limited':
@@ -313,13 +448,12 @@ def step_diagnosis(ctx: Context) -> None:
     for key, x in tqdm(jobs, desc='diagnosis records', file=sys.stderr, unit='record',
                        leave=False, disable=not ctx.progress):
         snr = math.inf if key[0] == 'none' else levels.get(key[1], snr_kurt)
-        rec = {'snr_db': snr, 'signal': x, 'kurtosis': kurtosis(x),
-               'measured_snr_db': math.inf if key[0] == 'none' else
-               20 * math.log10(clean_rms / rms(x - clean))}
-        for method in ('vmd-fk', 'fk', 'emd-fk'):
-            rec[method] = _analyse(x, method)
-        records[key] = rec
-    ctx.values['diag'] = {'records': records, 'snr_kurt_db': snr_kurt, 'snr_rms_db': snr_rms,
-                          'clean_rms': clean_rms, 'main': records[MAIN],
-                          'clean': records[('none', 'noise-free')],
-                          'noise_std': clean_rms / 10 ** (snr_kurt / 20.0)}
+        records[key] = DiagRecord(
+            snr_db=snr, signal=x, kurtosis=kurtosis(x),
+            measured_snr_db=(math.inf if key[0] == 'none' else
+                             20 * math.log10(clean_rms / rms(x - clean))),
+            methods={method: _analyse(x, method) for method in ('vmd-fk', 'fk', 'emd-fk')})
+    ctx.diag = DiagResult(records=records, snr_kurt_db=snr_kurt, snr_rms_db=snr_rms,
+                          clean_rms=clean_rms, main=records[MAIN],
+                          clean=records[('none', 'noise-free')],
+                          noise_std=clean_rms / 10 ** (snr_kurt / 20.0))

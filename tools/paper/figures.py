@@ -42,33 +42,34 @@ def _save(ctx: Context, fig: Any, name: str) -> None:
 def fig_tvms(ctx: Context) -> None:
     """Figs. 7-9, 13-14: TVMS of the five cases over one revolution."""
     plt = _plt()
-    tv = ctx.values['tvms']
+    tv = ctx.tvms
     fig, axes = plt.subplots(len(CASES), 1, figsize=(8.5, 9.5), sharex=True, sharey=True)
-    t_ms = tv['t_s'] * 1e3
+    t_ms = tv.t_s * 1e3
     for ax, name in zip(axes, CASES, strict=True):
         if name != 'healthy':
-            ax.plot(t_ms, tv['k']['healthy'] / 1e8, color='0.65', lw=0.8, label='healthy')
-        ax.plot(t_ms, tv['k'][name] / 1e8, lw=0.9, color='tab:blue', label=name)
-        for tt in tv[name].get('times_s', ()):
+            ax.plot(t_ms, tv.k['healthy'] / 1e8, color='0.65', lw=0.8, label='healthy')
+        ax.plot(t_ms, tv.k[name] / 1e8, lw=0.9, color='tab:blue', label=name)
+        for tt in tv.cases[name].times_s:
             ax.axvline(tt * 1e3, color='tab:red', ls='--', lw=0.7)
         title = CASE_TITLE[name]
-        if 'spacing_s' in tv[name]:
-            t1, t2 = sorted(tv[name]['times_s'])
+        if tv.cases[name].spacing_s is not None:
+            t1, t2 = sorted(tv.cases[name].times_s)
             y = 0.9
             ax.annotate('', xy=(t2 * 1e3, y), xytext=(t1 * 1e3, y),
                         arrowprops={'arrowstyle': '<->', 'color': 'tab:red', 'lw': 0.9})
-            ax.text(t2 * 1e3 + 0.4, y, f'{tv[name]["spacing_s"] * 1e3:.2f} ms = '
-                    f'{tv[name]["spacing_s"] / tv["t_m"]:.2f} t_m', color='tab:red',
+            ax.text(t2 * 1e3 + 0.4, y, f'{tv.cases[name].spacing_s * 1e3:.2f} ms = '
+                    f'{tv.cases[name].spacing_s / tv.t_m:.2f} t_m', color='tab:red',
                     fontsize=8, va='center')
         if name != 'healthy':
-            title += f': k_m lowered by up to {tv[name]["max_drop_rel"] * 100:.0f} % (red: dips)'
+            drop = tv.cases[name].max_drop_rel
+            title += f': k_m lowered by up to {drop * 100:.0f} % (red: dips)'
         ax.set_title(title, fontsize=9)
         ax.set_ylabel('k_m (10⁸ N/m)', fontsize=8)
         ax.tick_params(labelsize=7)
     axes[0].set_ylim(0.8, 2.25)
     axes[1].legend(fontsize=7, loc='lower right', ncol=2)
     axes[-1].set_xlabel('time (ms) at 1500 rpm: one pinion revolution '
-                        f'(t_m = {tv["t_m"] * 1e3:g} ms per tooth)')
+                        f'(t_m = {tv.t_m * 1e3:g} ms per tooth)')
     _save(ctx, fig, 'tvms.png')
 
 
@@ -78,12 +79,12 @@ def _pitch_times_ms(ctx: Context, name: str, t_end_s: float, rpm: float = RPM) -
     These are the TVMS dips (tooth 0 entering contact at t = 0), repeated every revolution up
     to ``t_end_s``.
     """
-    tv = ctx.values['tvms']
+    tv = ctx.tvms
     t_rev = 60.0 / rpm
     scale = RPM / rpm
     out = []
     for rev in range(int(t_end_s / t_rev) + 2):
-        for tt in tv[name].get('times_s', ()):
+        for tt in tv.cases[name].times_s:
             t = rev * t_rev + tt * scale
             if t <= t_end_s:
                 out.append(t * 1e3)
@@ -93,12 +94,12 @@ def _pitch_times_ms(ctx: Context, name: str, t_end_s: float, rpm: float = RPM) -
 def fig_signals(ctx: Context) -> None:
     """Figs. 10-12, 15-16: raw a_py, fault response and spectrum per case."""
     plt = _plt()
-    sg = ctx.values['signals']
-    t_m, shaft, mesh = sg['t_m'], sg['shaft_hz'], sg['mesh_hz']
+    sg = ctx.signals
+    t_m, shaft, mesh = sg.t_m, sg.shaft_hz, sg.mesh_hz
     t_rev = 1.0 / shaft
-    f = sg['freqs']
+    f = sg.freqs
     for name in CASES:
-        r = sg['res'][name]
+        r = sg.res[name]
         t = r.time_s
         n_show = int(round(2 * t_rev * FS_HZ))
         t_end = float(t[n_show - 1])
@@ -111,37 +112,37 @@ def fig_signals(ctx: Context) -> None:
             top = float(np.max(np.abs(r.a_py[:n_show])))
             for x_ms in _pitch_times_ms(ctx, name, t_end):
                 ax.plot(x_ms, 1.08 * top, 'v', color='tab:red', ms=5)
-            e = sg[name]
+            e = sg.cases[name]
             title += (f'\n▼ spalled tooth at the pitch point; largest |a_py| per mesh period: '
-                      f'{e["peak_lo"]:.2f}-{e["peak_hi"]:.2f} x the median '
-                      f'({e["peak_ref"]:.0f} m/s²)')
+                      f'{e.peak_lo:.2f}-{e.peak_hi:.2f} x the median '
+                      f'({e.peak_ref:.0f} m/s²)')
             ax.set_ylim(-1.2 * top, 1.2 * top)
         ax.set_title(title, fontsize=9)
         ax.set_xlabel('time (ms)', fontsize=8)
         ax.set_ylabel('a_py (m/s²)', fontsize=8)
         if name != 'healthy':
-            e = sg[name]
+            e = sg.cases[name]
             ax = axes[1]
-            y = e['resid'][:n_show]
+            y = e.resid[:n_show]
             ax.plot(t[:n_show] * 1e3, y, lw=0.4, color='tab:purple')
             top = float(np.max(np.abs(y)))
             times = [x for x in (np.array([rev * t_rev + tt for rev in range(3)
-                                           for tt in e['times_s']]) * 1e3)
+                                           for tt in e.times_s]) * 1e3)
                      if 0 <= x <= t_end * 1e3]
             for x_ms in times:
                 ax.axvline(x_ms, color='tab:red', ls='--', lw=0.6)
-            first = sorted(e['times_s'])
-            if 'spacing_s' in e:
+            first = sorted(e.times_s)
+            if e.spacing_s is not None:
                 x1, x2 = first[0] * 1e3, first[1] * 1e3
                 ax.annotate('', xy=(x2, 1.1 * top), xytext=(x1, 1.1 * top),
                             arrowprops={'arrowstyle': '<->', 'color': 'tab:red', 'lw': 0.9})
-                ax.text(x2 + 0.6, 1.1 * top, f'(H+1) t_m: {e["spacing_s"] * 1e3:.2f} ms = '
-                        f'{e["spacing_s"] / t_m:.2f} t_m', color='tab:red', fontsize=8,
+                ax.text(x2 + 0.6, 1.1 * top, f'(H+1) t_m: {e.spacing_s * 1e3:.2f} ms = '
+                        f'{e.spacing_s / t_m:.2f} t_m', color='tab:red', fontsize=8,
                         va='center')
             x1 = first[0] * 1e3
-            ax.annotate('', xy=(x1 + e['period_s'] * 1e3, -1.1 * top), xytext=(x1, -1.1 * top),
+            ax.annotate('', xy=(x1 + e.period_s * 1e3, -1.1 * top), xytext=(x1, -1.1 * top),
                         arrowprops={'arrowstyle': '<->', 'color': 'tab:green', 'lw': 0.9})
-            ax.text(x1 + e['period_s'] * 500, -1.1 * top, f't_s: {e["period_s"] * 1e3:.1f} ms',
+            ax.text(x1 + e.period_s * 500, -1.1 * top, f't_s: {e.period_s * 1e3:.1f} ms',
                     color='tab:green', fontsize=8, ha='center', va='bottom',
                     bbox={'fc': 'white', 'ec': 'none', 'pad': 0.5})
             ax.set_ylim(-1.3 * top, 1.3 * top)
@@ -150,26 +151,26 @@ def fig_signals(ctx: Context) -> None:
             ax.set_xlabel('time (ms)', fontsize=8)
             ax.set_ylabel('Δa_py (m/s²)', fontsize=8)
         ax = axes[-1]
-        amp = sg['spec'][name]
-        sel = f <= sg['f_disp_hz']
+        amp = sg.spec[name]
+        sel = f <= sg.f_disp_hz
         ax.semilogy(f[sel], np.maximum(amp[sel], 1e-9), lw=0.6)
         for n in range(1, N_SB_MAX + 1):
             ax.axvline(n * mesh, color='tab:green', lw=0.6, alpha=0.6)
         letter = 'b' if name == 'healthy' else 'c'
         if name != 'healthy':
-            for fr, a in sg[name]['sidebands']:
+            for fr, a in sg.cases[name].sidebands:
                 ax.plot(fr, a * 1.6, 'v', color='tab:red', ms=4)
             ax.set_title(f'({letter}) amplitude spectrum: mesh harmonics n·{mesh:.0f} Hz '
                          f'(green), sidebands n·{mesh:.0f} ± {shaft:.0f} Hz (▼);\nlargest '
-                         f'sideband {sg[name]["sideband_max"]:.4f} m/s² at '
-                         f'{sg[name]["sideband_max_hz"]:.0f} Hz', fontsize=9)
+                         f'sideband {sg.cases[name].sideband_max:.4f} m/s² at '
+                         f'{sg.cases[name].sideband_max_hz:.0f} Hz', fontsize=9)
         else:
             ax.set_title(f'({letter}) amplitude spectrum: mesh harmonics (green);\nlargest '
-                         f'other line below {sg["f_disp_hz"]:.0f} Hz: '
-                         f'{sg["healthy_non_mesh_max"]:.1e} m/s² at '
-                         f'{sg["healthy_non_mesh_hz"]:.0f} Hz'
-                         + (f' (on the {sg["beat_grid_hz"]:g} Hz sampling-beat grid)'
-                            if sg['healthy_line_on_beat_grid'] else ''),
+                         f'other line below {sg.f_disp_hz:.0f} Hz: '
+                         f'{sg.healthy_non_mesh_max:.1e} m/s² at '
+                         f'{sg.healthy_non_mesh_hz:.0f} Hz'
+                         + (f' (on the {sg.beat_grid_hz:g} Hz sampling-beat grid)'
+                            if sg.healthy_line_on_beat_grid else ''),
                          fontsize=9)
         ax.set_ylim(1e-5, 2.0)
         ax.set_xlabel('frequency (Hz)', fontsize=8)
@@ -182,11 +183,11 @@ def fig_signals(ctx: Context) -> None:
 def fig_sidebands(ctx: Context) -> None:
     """Sideband maxima and ratios against H = 0, ours, paper and two-impulse prediction."""
     plt = _plt()
-    sg = ctx.values['signals']
-    z = sg['z']
+    sg = ctx.signals
+    z = sg.z
     names = ['single', 'H0', 'H1', 'H2']
-    ref = sg['H0']['sideband_max']
-    ours = [sg[n]['sideband_max'] / ref for n in names]
+    ref = sg.cases['H0'].sideband_max
+    ours = [sg.cases[n].sideband_max / ref for n in names]
     paper = [math.nan] + [PAPER['sideband_max'][n] / PAPER['sideband_max']['H0']
                           for n in names[1:]]
     g0 = two_impulse_gain(0, z)
@@ -205,9 +206,9 @@ def fig_sidebands(ctx: Context) -> None:
     ax = axes[1]
     n = np.arange(1, N_SB_PLOT + 1)
     colors = {'single': 'tab:blue', 'H1': 'tab:green', 'H2': 'tab:red'}
-    h0 = np.asarray(sg['H0']['sb_per_n'])
+    h0 = np.asarray(sg.cases['H0'].sb_per_n)
     for name, k in zip(('single', 'H1', 'H2'), (kin[0], kin[2], kin[3]), strict=True):
-        ax.plot(n, np.asarray(sg[name]['sb_per_n']) / h0, 'o-', ms=3, color=colors[name],
+        ax.plot(n, np.asarray(sg.cases[name].sb_per_n) / h0, 'o-', ms=3, color=colors[name],
                 label=f'{name} / H0')
         ax.axhline(k, color=colors[name], ls=':', lw=0.9)
     for name in ('H1', 'H2'):
@@ -225,8 +226,8 @@ def fig_sidebands(ctx: Context) -> None:
 def fig_table2(ctx: Context) -> None:
     """Table 2 as curves over speed, and the simulated a_py at the three speeds (cf. Fig. 17)."""
     plt = _plt()
-    t2 = ctx.values['table2']
-    rows, noisy = t2['rows'], t2['noisy']
+    t2 = ctx.table2
+    rows, noisy = t2.rows, t2.noisy
     fig, axes = plt.subplots(1, 3, figsize=(10.5, 3.4))
     rpm = np.array(SPEEDS_RPM)
     for j, (ax, label) in enumerate(zip(axes, ('RMS', 'kurtosis', 'S_a'), strict=True)):
@@ -245,12 +246,12 @@ def fig_table2(ctx: Context) -> None:
                               ' (Eq. 17)'), fontsize=9)
         ax.set_xticks(rpm)
     axes[0].legend(fontsize=7)
-    fig.suptitle(f'Table 2, H = 0; "ours + noise": white noise of {t2["noise_std"]:.0f} m/s² '
-                 f'(SNR {t2["snr_kurt_db"]:.1f} dB at 1500 rpm, matched to the EXPM kurtosis '
+    fig.suptitle(f'Table 2, H = 0; "ours + noise": white noise of {t2.noise_std:.0f} m/s² '
+                 f'(SNR {t2.snr_kurt_db:.1f} dB at 1500 rpm, matched to the EXPM kurtosis '
                  'there) at every speed', fontsize=9)
     _save(ctx, fig, 'table2.png')
 
-    sig = t2['signals']
+    sig = t2.signals
     fig, axes = plt.subplots(3, 1, figsize=(8.5, 6.5), sharex=True)
     for ax, r in zip(axes, SPEEDS_RPM, strict=True):
         n = int(round(0.08 * FS_HZ))
@@ -272,20 +273,20 @@ def fig_table2(ctx: Context) -> None:
 def _record_title(rec: dict[str, Any], key: tuple[str, str]) -> str:
     if key[0] == 'none':
         return 'noise-free'
-    return f'{key[0]} noise, SNR {rec["snr_db"]:.1f} dB (kurtosis {rec["kurtosis"]:.2f})'
+    return f'{key[0]} noise, SNR {rec.snr_db:.1f} dB (kurtosis {rec.kurtosis:.2f})'
 
 
 def fig_diagnosis(ctx: Context) -> None:
     """Figs. 19-24 for the noise-free and the main noisy record."""
     plt = _plt()
-    dg = ctx.values['diag']
-    main, clean = dg['main'], dg['clean']
+    dg = ctx.diag
+    main, clean = dg.main, dg.clean
     pairs = ((('none', 'noise-free'), clean), (MAIN, main))
-    x = main['signal']
+    x = main.signal
     t = np.arange(x.shape[0]) / FS_HZ
-    v = main['vmd-fk']
-    d = v['d']
-    order = v['order']
+    v = main.methods['vmd-fk']
+    d = v.d
+    order = v.order
     alpha = _diag_config('vmd-fk').vmd_alpha
     fig, axes = plt.subplots(len(order) + 1, 1, figsize=(8.5, 1.15 * (len(order) + 1)),
                              sharex=True)
@@ -308,9 +309,9 @@ def fig_diagnosis(ctx: Context) -> None:
     for ax, method in zip(axes, ('vmd-fk', 'emd-fk'), strict=True):
         for off, (key, rec), color in zip((-0.2, 0.2), pairs, ('tab:blue', 'tab:orange'),
                                           strict=True):
-            a = rec[method]
-            rr = np.asarray(a['d'].imf_correlations)[a['order']]
-            sel = set(a['selected_1based'])
+            a = rec.methods[method]
+            rr = np.asarray(a.d.imf_correlations)[a.order]
+            sel = set(a.selected_1based)
             xs = np.arange(1, rr.shape[0] + 1) + off
             ax.bar(xs, rr, 0.4, color=color, label=f'{_record_title(rec, key)}: summed '
                    f'{sorted(sel)}', edgecolor=['k' if i + 1 in sel else color
@@ -328,7 +329,7 @@ def fig_diagnosis(ctx: Context) -> None:
     span = analysis_span_hz(_sim_config())
     fig, axes = plt.subplots(2, 1, figsize=(8.5, 7.2))
     for ax, (key, rec) in zip(axes, pairs, strict=True):
-        dd = rec['vmd-fk']['d']
+        dd = rec.methods['vmd-fk'].d
         kg = dd.kurtogram
         min_bw = _diag_config('vmd-fk').fk_min_bandwidth_hz
         min_bw = dd.mesh_hz if min_bw is None else min_bw
@@ -365,8 +366,8 @@ def fig_diagnosis(ctx: Context) -> None:
     fig, axes = plt.subplots(2, 1, figsize=(8.5, 5.8))
     t_rev = 1.0 / d.shaft_hz
     for ax, (key, rec) in zip(axes, pairs, strict=True):
-        a = rec['vmd-fk']
-        dd = a['d']
+        a = rec.methods['vmd-fk']
+        dd = a.d
         i0 = int(round(min(0.1, 0.4 * ctx.diag_duration_s) * FS_HZ))
         n = int(round(2 * t_rev * FS_HZ))
         tt = t[i0:i0 + n] * 1e3
@@ -377,9 +378,9 @@ def fig_diagnosis(ctx: Context) -> None:
             if x_ms >= tt[0]:
                 ax.plot(x_ms, 1.1 * top, 'v', color='k', ms=4)
         ax.set_ylim(-1.25 * top, 1.25 * top)
-        imp = a['imp']
+        imp = a.imp
         ax.set_title(f'VMD-FK, {_record_title(rec, key)}: band {dd.band_center_hz:.0f} ± '
-                     f'{dd.band_width_hz / 2:.0f} Hz; envelope period {a["env_period_s"]:.4f} s;'
+                     f'{dd.band_width_hz / 2:.0f} Hz; envelope period {a.env_period_s:.4f} s;'
                      f' impulses per revolution: {imp.kind}'
                      + (f', {imp.impulse_interval_s * 1e3:.2f} ms apart'
                         if imp.kind == 'double' else '') + '\n▼ spalled tooth at the pitch '
@@ -393,14 +394,14 @@ def fig_diagnosis(ctx: Context) -> None:
     fig, axes = plt.subplots(3, 2, figsize=(11, 7.8))
     for col, (key, rec) in enumerate(pairs):
         for row, method in enumerate(('vmd-fk', 'fk', 'emd-fk')):
-            _envelope_panel(axes[row, col], rec[method], d.shaft_hz,
+            _envelope_panel(axes[row, col], rec.methods[method], d.shaft_hz,
                             f'{method.upper()} (cf. {METHOD_FIG[method]}), '
                             f'{_record_title(rec, key)}')
     _save(ctx, fig, 'envelope_spectra.png')
 
 
 def _envelope_panel(ax: Any, a: dict[str, Any], shaft_hz: float, title: str) -> None:
-    d = a['d']
+    d = a.d
     f, amp = d.spectrum.freqs_hz, d.spectrum.amplitude
     f_max = PAPER['envelope_range_hz']
     sel = (f > 0) & (f <= f_max)
@@ -408,7 +409,7 @@ def _envelope_panel(ax: Any, a: dict[str, Any], shaft_hz: float, title: str) -> 
     scale = sel & (f >= 0.5 * shaft_hz)  # the DC remainder of the envelope would set the scale
     top = float(amp[scale].max()) if scale.any() else 1.0
     for k in range(1, int(f_max / shaft_hz) + 1):
-        found = k in a['found']
+        found = k in a.found
         ax.axvline(k * shaft_hz, color='tab:red', ls='--', lw=0.6 if found else 0.4,
                    alpha=0.9 if found else 0.15)
         if found:
@@ -416,7 +417,7 @@ def _envelope_panel(ax: Any, a: dict[str, Any], shaft_hz: float, title: str) -> 
     ax.set_ylim(0, 1.18 * top)
     ax.set_title(f'{title}\nband {d.band_center_hz:.0f} / {d.band_width_hz:.0f} Hz; '
                  f'▼ pinion harmonics >= {_diag_config(d.method).min_line_snr:g}x floor: '
-                 f'{len(a["found"])}; detected: {"yes" if d.fault_detected else "no"}'
+                 f'{len(a.found)}; detected: {"yes" if d.fault_detected else "no"}'
                  + (f', H = {d.h_estimate}' if d.h_estimate is not None else ''), fontsize=7.5)
     ax.set_xlabel('frequency (Hz)', fontsize=7)
     ax.set_ylabel('envelope (m/s²)', fontsize=7)

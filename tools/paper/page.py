@@ -108,16 +108,16 @@ def _git_rev() -> str:
 
 def write_page(ctx: Context, elapsed_s: float) -> Path:
     """Write docs/paper/README.md from the computed values and claims."""
-    tv, sg, t2, dg = (ctx.values[k] for k in ('tvms', 'signals', 'table2', 'diag'))
-    t_m = sg['t_m']
+    tv, sg, t2, dg = ctx.tvms, ctx.signals, ctx.table2, ctx.diag
+    t_m = sg.t_m
     counts: dict[str, int] = {}
     for c in ctx.claims:
-        counts[c['verdict']] = counts.get(c['verdict'], 0) + 1
+        counts[c.verdict] = counts.get(c.verdict, 0) + 1
     headline = ', '.join(f'{counts.get(v, 0)} {v}' for v in
                          (REPRODUCED, PARTLY, NOT_REPRODUCED))
     mode = (f' (quick mode: {ctx.duration_s:g} s records, short SNR sweep)'
             if ctx.quick else '')
-    s = tv['summary']
+    s = tv.summary
     p = []
     p.append('# Reproducing Shi et al., "Dynamic characteristics of a gear system with '
              'double-teeth spalling fault and its fault feature analysis"\n')
@@ -128,12 +128,12 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
              'numbers by the rules stated in Section 5. Nothing was tuned to the paper.\n')
     p.append(f'**Claims: {headline}** (of {len(ctx.claims)}; table in Section 5).\n')
     p.append('Records: 65,536 Hz, '
-             f'{ctx.duration_s:g} s, pinion {RPM:.0f} rpm (f_s = {sg["shaft_hz"]:g} Hz, '
-             f'f_m = {sg["mesh_hz"]:g} Hz, t_m = {t_m * 1e3:g} ms) unless stated; spalled '
+             f'{ctx.duration_s:g} s, pinion {RPM:.0f} rpm (f_s = {sg.shaft_hz:g} Hz, '
+             f'f_m = {sg.mesh_hz:g} Hz, t_m = {t_m * 1e3:g} ms) unless stated; spalled '
              'teeth 0 (single), 0+1 (H = 0), 0+2 (H = 1), 0+3 (H = 2); spall r = 0.75 mm, '
              'h = 1 mm, s = 3 (Sec. 4.1). All signals are the pinion acceleration a_py along '
              'the line of action in m/s², band-limited by the simulated acquisition\'s '
-             f'anti-alias filter (-6 dB at {sg["span_hz"]:.0f} Hz = fs/2.56).\n')
+             f'anti-alias filter (-6 dB at {sg.span_hz:.0f} Hz = fs/2.56).\n')
 
     p.append('## Parameters the paper does not give, and what we chose\n')
     p.append('All fields of `SimConfig` at their defaults (the values used on this page), '
@@ -167,11 +167,11 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
              'paper prints no stiffness values.\n')
     rows = []
     for name in CASES:
-        e = tv[name]
-        rows.append((name, CASE_TITLE[name], str(len(e.get('times_s', ()))),
-                     f'{e["max_drop_rel"] * 100:.1f} %',
-                     f'{e["spacing_s"] * 1e3:.3f} ms = {e["spacing_s"] / t_m:.2f} t_m'
-                     if 'spacing_s' in e else '-'))
+        e = tv.cases[name]
+        rows.append((name, CASE_TITLE[name], str(len(e.times_s)),
+                     f'{e.max_drop_rel * 100:.1f} %',
+                     f'{e.spacing_s * 1e3:.3f} ms = {e.spacing_s / t_m:.2f} t_m'
+                     if e.spacing_s is not None else '-'))
     p.append(_table(('case', 'paper figure', 'dips per revolution', 'largest k_m reduction',
                      'dip spacing'), rows))
     p.append('\n![TVMS](tvms.png)\n')
@@ -179,45 +179,45 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
     p.append('## 2. Simulated signals and spectra (Figs. 10-12, 15-16)\n')
     p.append('Spectra: single-sided amplitude spectrum of the noise-free a_py, rectangular '
              f'window over the whole record ({ctx.duration_s:g} s = '
-             f'{ctx.duration_s * sg["shaft_hz"]:g} revolutions, so every pinion-order line '
+             f'{ctx.duration_s * sg.shaft_hz:g} revolutions, so every pinion-order line '
              'falls on a bin), amplitude = 2|X_k|/N in m/s². "Sideband" = the line '
              f'n·f_m ± f_s, n = 1..{N_SB_MAX} '
-             f'(0-{N_SB_MAX * sg["mesh_hz"] + sg["shaft_hz"]:.0f} Hz, our choice); the '
+             f'(0-{N_SB_MAX * sg.mesh_hz + sg.shaft_hz:.0f} Hz, our choice); the '
              'paper states neither its normalisation nor its range, so only ratios are '
              'compared. Impulse spacing: energy of the fault response (spalled minus healthy '
              'run, same start angle) averaged over pinion angle, two largest peaks at least '
              't_m/2 apart.\n')
     rows = []
     for name in ('single', 'H0', 'H1', 'H2'):
-        e = sg[name]
-        rows.append((name, f'{e["sideband_max"]:.4f} at {e["sideband_max_hz"]:.0f} Hz',
+        e = sg.cases[name]
+        rows.append((name, f'{e.sideband_max:.4f} at {e.sideband_max_hz:.0f} Hz',
                      f'{PAPER["sideband_max"][name]:.3f}' if name in PAPER['sideband_max']
-                     else '-', f'{e["off_grid_max"]:.4f}',
-                     f'{e["spacing_s"] * 1e3:.3f} ms' if 'spacing_s' in e
-                     else f'period {e["period_s"]:.4f} s',
+                     else '-', f'{e.off_grid_max:.4f}',
+                     f'{e.spacing_s * 1e3:.3f} ms' if e.spacing_s is not None
+                     else f'period {e.period_s:.4f} s',
                      f'{PAPER["impulse_spacing_s"][name] * 1e3:.1f} ms'
                      if name in PAPER['impulse_spacing_s'] else
                      f'period {PAPER["impulse_period_s"]} s',
-                     f'{e["peak_lo"]:.2f}-{e["peak_hi"]:.2f}'))
+                     f'{e.peak_lo:.2f}-{e.peak_hi:.2f}'))
     p.append(_table(('case', 'max sideband, ours (m/s²)', 'paper (no unit)',
-                     f'largest line off the 25 Hz grid below {sg["f_disp_hz"]:.0f} Hz (m/s²)',
+                     f'largest line off the 25 Hz grid below {sg.f_disp_hz:.0f} Hz (m/s²)',
                      'impulse spacing, ours', 'paper',
                      'raw |a_py| peak per mesh period / median'), rows))
-    a_sp, f_sp = sg['healthy_non_mesh_span']
-    p.append(f'\nHealthy: 400 Hz line {sg["healthy_mesh_amp"]:.4f} m/s²; largest non-mesh line '
-             f'{sg["healthy_non_mesh_max"]:.1e} m/s² (at {sg["healthy_non_mesh_hz"]:.0f} Hz) '
-             f'up to {sg["f_disp_hz"]:.0f} Hz and {a_sp:.2f} m/s² (at {f_sp:.0f} Hz) up to '
-             f'{sg["span_hz"]:.0f} Hz, where the largest mesh line is '
-             f'{sg["healthy_mesh_max_span"]:.1f} m/s² at {sg["healthy_mesh_max_span_hz"]:.0f} '
+    a_sp, f_sp = sg.healthy_non_mesh_span
+    p.append(f'\nHealthy: 400 Hz line {sg.healthy_mesh_amp:.4f} m/s²; largest non-mesh line '
+             f'{sg.healthy_non_mesh_max:.1e} m/s² (at {sg.healthy_non_mesh_hz:.0f} Hz) '
+             f'up to {sg.f_disp_hz:.0f} Hz and {a_sp:.2f} m/s² (at {f_sp:.0f} Hz) up to '
+             f'{sg.span_hz:.0f} Hz, where the largest mesh line is '
+             f'{sg.healthy_mesh_max_span:.1f} m/s² at {sg.healthy_mesh_max_span_hz:.0f} '
              'Hz (the mesh harmonics near the model\'s modes, docs/model.md, dominate a_py). '
              'The largest non-mesh line is '
-             f'{"on" if sg["healthy_line_on_beat_grid"] else "off"} a '
-             f'{sg["beat_grid_hz"]:g} Hz grid: at {FS_HZ:g} Hz a mesh period is '
-             f'{sg["samples_per_mesh"]:g} samples and the sampling pattern of the stiffness '
-             f'jumps repeats every {sg["beat_samples"]} samples. The same healthy run at '
-             f'{FS_CONTROL_HZ:g} Hz ({sg["control_samples_per_mesh"]:g} samples per mesh '
-             f'period) has none: {sg["control_non_mesh_max"]:.1e} m/s² against a largest mesh '
-             f'line of {sg["control_mesh_max"]:.2f} m/s² below {sg["f_disp_hz"]:.0f} Hz.\n')
+             f'{"on" if sg.healthy_line_on_beat_grid else "off"} a '
+             f'{sg.beat_grid_hz:g} Hz grid: at {FS_HZ:g} Hz a mesh period is '
+             f'{sg.samples_per_mesh:g} samples and the sampling pattern of the stiffness '
+             f'jumps repeats every {sg.beat_samples} samples. The same healthy run at '
+             f'{FS_CONTROL_HZ:g} Hz ({sg.control_samples_per_mesh:g} samples per mesh '
+             f'period) has none: {sg.control_non_mesh_max:.1e} m/s² against a largest mesh '
+             f'line of {sg.control_mesh_max:.2f} m/s² below {sg.f_disp_hz:.0f} Hz.\n')
     p.append('![sidebands](sidebands.png)\n')
     for name in CASES:
         p.append(f'![{name}](signal_{name}.png)\n')
@@ -225,8 +225,8 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
     p.append('## 3. Table 2: effect of speed (H = 0)\n')
     rows = []
     for r in SPEEDS_RPM:
-        o = t2['rows'][r]
-        nz = t2['noisy'][r]
+        o = t2.rows[r]
+        nz = t2.noisy[r]
         q = PAPER['table2'][r]
         rows.append((f'{r:.0f}', f'{q[0]:g}', f'{q[1]:g}', f'{o[0]:.1f}', f'{nz[0]:.1f}',
                      f'{q[2]:g}', f'{q[3]:g}', f'{o[1]:.3f}', f'{nz[1]:.3f}',
@@ -238,8 +238,8 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
              '(`gear_sim_node.model.rms/kurtosis/sa_parameter`) on the whole noise-free '
              f'{ctx.duration_s:g} s record, RMS in m/s². Ours+noise: the same records plus '
              'white Gaussian noise of '
-             f'one standard deviation, {t2["noise_std"]:.1f} m/s², at all three speeds; its '
-             f'level (SNR {t2["snr_kurt_db"]:.2f} dB at 1500 rpm) is the one that turns our '
+             f'one standard deviation, {t2.noise_std:.1f} m/s², at all three speeds; its '
+             f'level (SNR {t2.snr_kurt_db:.2f} dB at 1500 rpm) is the one that turns our '
              f'kurtosis into the EXPM kurtosis at 1500 rpm (independent Gaussian noise: '
              'u = sqrt((K_s - 3)/(K_t - 3)) - 1). That one number is fitted; everything else '
              'in the ours+noise columns is a prediction. The figure compares RMS normalised '
@@ -248,14 +248,14 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
     p.append('![speeds](speeds.png)\n')
 
     p.append('## 4. Feature extraction: VMD-FK, FK, EMD-FK (Figs. 19-24)\n')
-    snr_k, snr_r = dg['snr_kurt_db'], dg['snr_rms_db']
-    main = dg['main']
+    snr_k, snr_r = dg.snr_kurt_db, dg.snr_rms_db
+    main = dg.main
     p.append(f'The paper diagnoses its measured record; we diagnose the simulated H = 0 '
              f'record ({RPM:.0f} rpm, {ctx.diag_duration_s:g} s, speed given as from a '
              'tachometer) noise-free and with noise. Main record: white Gaussian noise '
-             f'(seed {SEED}) of std {dg["noise_std"]:.1f} m/s², SNR {snr_k:.2f} dB (measured '
-             f'{main["measured_snr_db"]:.2f} dB): the level at which the record\'s kurtosis '
-             f'({main["kurtosis"]:.3f}) is the paper\'s measured {PAPER["table2"][RPM][3]:g} '
+             f'(seed {SEED}) of std {dg.noise_std:.1f} m/s², SNR {snr_k:.2f} dB (measured '
+             f'{main.measured_snr_db:.2f} dB): the level at which the record\'s kurtosis '
+             f'({main.kurtosis:.3f}) is the paper\'s measured {PAPER["table2"][RPM][3]:g} '
              '(Table 2, EXPM, 1500 rpm), added after the anti-alias filter like a DAQ\'s own '
              'noise floor (the model\'s `SensorNoise` stage). The paper\'s Table 2 implies '
              f'a second estimate: {snr_r:.1f} dB if EXPM RMS² = SIM RMS² + noise² '
@@ -267,19 +267,19 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
              'pedestal resonance, and taking it from their FK band would make the Fig. 21 '
              'comparison circular.\n')
     rows = []
-    for key, rec in (((('none', 'noise-free')), dg['clean']), (MAIN, main)):
+    for key, rec in (((('none', 'noise-free')), dg.clean), (MAIN, main)):
         for m in ('vmd-fk', 'fk', 'emd-fk'):
-            a = rec[m]
-            d = a['d']
+            a = rec.methods[m]
+            d = a.d
             rows.append((_record_title(rec, key), m, 'yes' if d.fault_detected else 'no',
                          d.fault_kind, '-' if d.h_estimate is None else str(d.h_estimate),
                          f'{d.band_center_hz:.0f} / {d.band_width_hz:.0f}',
-                         'yes' if a['band_in_span'] else '**no**', f'{d.band_kurtosis:.2f}',
-                         str(list(a['found'])),
-                         str(list(a['selected_1based'])) if m != 'fk' else '-',
+                         'yes' if a.band_in_span else '**no**', f'{d.band_kurtosis:.2f}',
+                         str(list(a.found)),
+                         str(list(a.selected_1based)) if m != 'fk' else '-',
                          f'{d.processing_time_s * 1e3:.0f} ms'))
     p.append(_table(('record', 'method', 'fault detected', 'kind', 'H',
-                     'FK band centre / width (Hz)', f'band inside {sg["span_hz"]:.0f} Hz span',
+                     'FK band centre / width (Hz)', f'band inside {sg.span_hz:.0f} Hz span',
                      'band SK', 'pinion harmonics visible (0-500 Hz)', 'IMFs summed',
                      'time'), rows))
     p.append('\n"Visible" = at least '
@@ -289,9 +289,9 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
              'span lies in the anti-alias filter\'s transition and stop band, where a real '
              'analyser shows nothing; a detection there would not survive a real '
              'acquisition\'s noise floor. Above the stop-band edge '
-             f'({sg["stop_edge_hz"]:.0f} Hz, < -90 dB) the noise-free H0 record keeps '
-             f'{sg["stop_rms"]["H0"]:.3f} m/s² RMS, the healthy one '
-             f'{sg["stop_rms"]["healthy"]:.3f} m/s²: the spall adds content the anti-alias '
+             f'({sg.stop_edge_hz:.0f} Hz, < -90 dB) the noise-free H0 record keeps '
+             f'{sg.stop_rms["H0"]:.3f} m/s² RMS, the healthy one '
+             f'{sg.stop_rms["healthy"]:.3f} m/s²: the spall adds content the anti-alias '
              'filter does not band-limit (it treats the contact-change jumps of k_m; the pit '
              'edges, where Eq. 8 gives k_m an infinite slope, apparently are not). The '
              'diagnosis does not offer kurtogram bands above the span '
@@ -304,16 +304,16 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
     p.append('![envelope spectra](envelope_spectra.png)\n')
     p.append('### SNR sweep (same record, same noise draw, noise scaled)\n')
     rows = []
-    for key, rec in dg['records'].items():
+    for key, rec in dg.records.items():
         for m in ('vmd-fk', 'fk', 'emd-fk'):
-            a = rec[m]
-            d = a['d']
+            a = rec.methods[m]
+            d = a.d
             rows.append((key[0], key[1] if key[0] != 'none' else '-',
-                         f'{rec["snr_db"]:.1f}', f'{rec["kurtosis"]:.2f}', m,
+                         f'{rec.snr_db:.1f}', f'{rec.kurtosis:.2f}', m,
                          'yes' if d.fault_detected else 'no', d.fault_kind,
                          '-' if d.h_estimate is None else str(d.h_estimate),
                          f'{d.band_center_hz:.0f} / {d.band_width_hz:.0f}',
-                         'yes' if a['band_in_span'] else '**no**', str(len(a['found']))))
+                         'yes' if a.band_in_span else '**no**', str(len(a.found))))
     p.append(_table(('noise', 'level', 'SNR (dB)', 'kurtosis', 'method', 'detected', 'kind',
                      'H', 'band (Hz)', 'band in span', 'harmonics visible'), rows))
 
@@ -327,7 +327,7 @@ def write_page(ctx: Context, elapsed_s: float) -> Path:
              'claims are '
              'checked on the main noisy record (the paper\'s are on its measured one).\n')
     p.append(_table(('claim', 'paper', 'ours', 'verdict', 'where we differ, why'),
-                    [(c['claim'], c['paper'], c['ours'], f'**{c["verdict"]}**', c['why'])
+                    [(c.claim, c.paper, c.ours, f'**{c.verdict}**', c.why)
                      for c in ctx.claims]))
     p.append('')
     page = ctx.out / 'README.md'

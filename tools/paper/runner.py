@@ -52,7 +52,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ctx = run(args.out, quick=args.quick, progress=not args.no_progress)
     counts: dict[str, int] = {}
     for c in ctx.claims:
-        counts[c['verdict']] = counts.get(c['verdict'], 0) + 1
+        counts[c.verdict] = counts.get(c.verdict, 0) + 1
     print(f'wrote {args.out / "README.md"} and {len(ctx.figures)} figures in '
           f'{time.perf_counter() - t0:.1f} s; claims: {counts}')
     return 0
