@@ -46,7 +46,8 @@ def test_a_gear_sim_synth_bag_replays_with_its_speed_teeth_and_rate(tmp_path):
         'rpm': 3000.0, 'teeth_pinion': 16, 'teeth_gear': 24}
 
 
-def test_a_gear_sim_import_bag_replays_with_the_stated_speed_teeth_and_rate(tmp_path):
+def gear_sim_import(tmp_path: Path, *flags: str) -> dict[str, str]:
+    """Run ``gear-sim import`` on a CSV at 25.6 kHz; return the bag's metadata."""
     from gear_sim_node import import_cli
 
     csv = tmp_path / 'run.csv'
@@ -54,24 +55,21 @@ def test_a_gear_sim_import_bag_replays_with_the_stated_speed_teeth_and_rate(tmp_
     parser = argparse.ArgumentParser()
     import_cli.add_parser(parser.add_subparsers(dest='command'))
     args = parser.parse_args(['import', str(csv), str(tmp_path / 'bag'), '--fs', '25600',
-                              '--rpm', '1200', '--teeth-pinion', '20', '--teeth-gear', '31',
-                              '--no-progress'])
+                              '--no-progress', *flags])
     assert import_cli.run(args) == 0
     rec = read_frames_bag(tmp_path / 'bag')
-    assert replay_view(rec.metadata) == (1200.0, 20, 31) and rec.fs_hz == 25600.0
+    assert rec.fs_hz == 25600.0
+    return rec.metadata
+
+
+def test_a_gear_sim_import_bag_replays_with_the_stated_speed_teeth_and_rate(tmp_path):
+    meta = gear_sim_import(tmp_path, '--rpm', '1200', '--teeth-pinion', '20',
+                           '--teeth-gear', '31')
+    assert replay_view(meta) == (1200.0, 20, 31)
 
 
 def test_an_import_without_speed_or_teeth_replays_without_a_tachometer(tmp_path):
-    from gear_sim_node import import_cli
-
-    csv = tmp_path / 'run.csv'
-    np.savetxt(csv, np.sin(np.arange(2000) / 7.0)[:, None], header='acc', comments='')
-    parser = argparse.ArgumentParser()
-    import_cli.add_parser(parser.add_subparsers(dest='command'))
-    args = parser.parse_args(['import', str(csv), str(tmp_path / 'bag'), '--fs', '25600',
-                              '--no-progress'])
-    assert import_cli.run(args) == 0
-    assert replay_view(read_frames_bag(tmp_path / 'bag').metadata) == (None, None, None)
+    assert replay_view(gear_sim_import(tmp_path)) == (None, None, None)
 
 
 def test_the_make_bags_simulated_catalog_replays_with_its_speed_teeth_and_rate(

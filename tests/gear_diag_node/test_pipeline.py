@@ -167,7 +167,7 @@ def test_the_library_does_not_read_minus_one_as_automatic():
 
 
 @pytest.mark.parametrize(('text', 'match'), [
-    ('- 1\n- 2\n', 'expected a YAML mapping of DiagnosisConfig fields'),
+    ('- 1\n- 2\n', 'expected a YAML mapping'),
     ('rpm: [\n', 'cannot read the diagnosis configuration'),
     ('rpm: 1500\n', 'fs_hz is required'),
 ])

@@ -19,8 +19,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from gear_diag_node.dsp.config import DiagnosisConfig
-from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.config import DiagnosisConfig, read_yaml_mapping
 
 __all__ = ['NONE_AS_MINUS_ONE', 'config_from_parameter_file', 'config_from_parameters',
            'default_config_path', 'parameter_defaults', 'read_parameter_file']
@@ -77,16 +76,7 @@ def read_parameter_file(path: str | Path) -> dict[str, Any]:
     DiagnosisError
         If the file cannot be read or holds no YAML mapping.
     """
-    import yaml
-
-    try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        msg = f'{path}: cannot read the diagnosis configuration ({exc})'
-        raise DiagnosisError(msg) from None
-    if not isinstance(data, dict):
-        msg = f'{path}: expected a YAML mapping'
-        raise DiagnosisError(msg)
+    data = read_yaml_mapping(path)
     for value in data.values():
         if isinstance(value, dict) and 'ros__parameters' in value:
             return dict(value['ros__parameters'])

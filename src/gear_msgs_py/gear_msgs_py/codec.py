@@ -54,6 +54,7 @@ __all__ = [
     'decode_frame',
     'encode_frame',
     'LaserScanFields',
+    'check_full_scale',
     'format_frame_id',
     'laser_scan_fields',
     'parse_frame_id',
@@ -151,13 +152,18 @@ def validate_samples(samples: object, *, full_scale_ms2: float = math.inf) -> np
     if not (isinstance(full_scale_ms2, float | int) and full_scale_ms2 > 0):
         msg = f'full_scale_ms2={full_scale_ms2!r} must be > 0 (inf when unknown)'
         raise FrameError(msg)
+    check_full_scale(out, full_scale_ms2)
+    return out
+
+
+def check_full_scale(samples: np.ndarray, full_scale_ms2: float) -> None:
+    """Raise :class:`FrameError` naming the first largest sample beyond +/-``full_scale_ms2``."""
     if math.isfinite(full_scale_ms2):
-        peak = int(np.argmax(np.abs(out)))
-        if abs(float(out[peak])) > full_scale_ms2:
-            msg = (f'samples[{peak}] = {out[peak]} m/s^2 exceeds the full-scale range '
+        peak = int(np.argmax(np.abs(samples)))
+        if abs(float(samples[peak])) > full_scale_ms2:
+            msg = (f'samples[{peak}] = {samples[peak]} m/s^2 exceeds the full-scale range '
                    f'+/-{full_scale_ms2} m/s^2')
             raise FrameError(msg)
-    return out
 
 
 def _validate_stamp(stamp_ns: object) -> int:

@@ -18,7 +18,7 @@ from typing import Any, Literal
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.families import DEFAULT_FAMILIES, FaultFamily, parse_family
 
-__all__ = ['METHODS', 'DiagnosisConfig', 'Method']
+__all__ = ['METHODS', 'DiagnosisConfig', 'Method', 'read_yaml_mapping']
 
 Method = Literal['vmd-fk', 'fk', 'emd-fk']
 METHODS: tuple[str, ...] = ('vmd-fk', 'fk', 'emd-fk')
@@ -246,14 +246,25 @@ class DiagnosisConfig:
         DiagnosisError
             If the file cannot be read, is not a mapping, or a value is out of range.
         """
-        import yaml
+        return cls.from_mapping(read_yaml_mapping(path), **overrides)
 
-        try:
-            data = yaml.safe_load(Path(path).read_text())
-        except (OSError, yaml.YAMLError) as exc:
-            msg = f'{path}: cannot read the diagnosis configuration ({exc})'
-            raise DiagnosisError(msg) from None
-        if not isinstance(data, dict):
-            msg = f'{path}: expected a YAML mapping of DiagnosisConfig fields'
-            raise DiagnosisError(msg)
-        return cls.from_mapping(data, **overrides)
+
+def read_yaml_mapping(path: str | Path) -> dict[str, Any]:
+    """The top-level mapping of a YAML configuration file.
+
+    Raises
+    ------
+    DiagnosisError
+        If the file cannot be read, is not YAML or holds no mapping.
+    """
+    import yaml
+
+    try:
+        data = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        msg = f'{path}: cannot read the diagnosis configuration ({exc})'
+        raise DiagnosisError(msg) from None
+    if not isinstance(data, dict):
+        msg = f'{path}: expected a YAML mapping'
+        raise DiagnosisError(msg)
+    return data

@@ -16,8 +16,25 @@ from gear_msgs_py.metadata import value_of
 __all__ = ['BagInfo', 'RecordedSignal', 'metadata_float']
 
 
+class _MetadataReader:
+    """Typed access to the ``metadata`` text of a bag."""
+
+    metadata: dict[str, str]
+
+    def get_float(self, key: str) -> float | None:
+        """Return contract key ``key`` as a float (legacy spellings too), ``None`` when absent.
+
+        Raises
+        ------
+        MetadataError
+            When ``key`` is not a numeric key of :data:`gear_msgs_py.metadata.KEYS`, or its
+            value is not a number.
+        """
+        return metadata_float(self.metadata, key)
+
+
 @dataclass(frozen=True)
-class BagInfo:
+class BagInfo(_MetadataReader):
     """What a bag holds, read from its metadata without decoding the frames.
 
     Attributes
@@ -57,20 +74,9 @@ class BagInfo:
         """Duration of the recording N/fs in s."""
         return self.n_samples / self.fs_hz
 
-    def get_float(self, key: str) -> float | None:
-        """Return contract key ``key`` as a float (legacy spellings too), ``None`` when absent.
-
-        Raises
-        ------
-        MetadataError
-            When ``key`` is not a numeric key of :data:`gear_msgs_py.metadata.KEYS`, or its
-            value is not a number.
-        """
-        return metadata_float(self.metadata, key)
-
 
 @dataclass(frozen=True)
-class RecordedSignal:
+class RecordedSignal(_MetadataReader):
     """A whole bag read back: samples, sample rate, metadata and the frames themselves.
 
     Attributes
@@ -116,17 +122,6 @@ class RecordedSignal:
     def time_s(self) -> np.ndarray:
         """Time of each sample relative to the first one, s (float64)."""
         return np.arange(self.n_samples) / self.fs_hz
-
-    def get_float(self, key: str) -> float | None:
-        """Return contract key ``key`` as a float (legacy spellings too), ``None`` when absent.
-
-        Raises
-        ------
-        MetadataError
-            When ``key`` is not a numeric key of :data:`gear_msgs_py.metadata.KEYS`, or its
-            value is not a number.
-        """
-        return metadata_float(self.metadata, key)
 
 
 def metadata_float(metadata: Mapping[str, str], key: str) -> float | None:

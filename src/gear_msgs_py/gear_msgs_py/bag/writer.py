@@ -26,7 +26,7 @@ from gear_msgs_py.bag.layout import (
     OFFERED_QOS,
     ROSBAG2_VERSION,
 )
-from gear_msgs_py.codec import MAX_FRAME_SAMPLES, Frame, FrameStamper
+from gear_msgs_py.codec import MAX_FRAME_SAMPLES, Frame, FrameStamper, check_full_scale
 from gear_msgs_py.contract import UNIT
 from gear_msgs_py.errors import BagError, FrameError, MetadataError
 from gear_msgs_py.metadata import WRITER_KEYS, format_value, metadata_text
@@ -131,12 +131,7 @@ def write_frames_bag(
     # Validates fs, start, channel, full scale once, with the codec's messages.
     probe = Frame(samples=data[:1], stamp_ns=start_ns, fs_hz=fs_hz, channel=channel,
                   full_scale_ms2=full_scale_ms2)
-    if math.isfinite(full_scale_ms2):
-        peak = int(np.argmax(np.abs(data)))
-        if abs(float(data[peak])) > full_scale_ms2:
-            msg = (f'samples[{peak}] = {data[peak]} m/s^2 exceeds the full-scale range '
-                   f'+/-{full_scale_ms2} m/s^2')
-            raise FrameError(msg)
+    check_full_scale(data, full_scale_ms2)
 
     if path.exists() or path.is_symlink():
         if not overwrite:
