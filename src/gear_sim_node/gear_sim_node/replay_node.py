@@ -50,15 +50,12 @@ from gear_msgs_py.contract import FRAMES_TOPIC, METADATA_TOPIC, TACHO_TOPIC
 from gear_msgs_py.errors import GearError
 from gear_msgs_py.metadata import metadata_to_status, nominal_rpm
 from gear_msgs_py.qos import frames_qos, metadata_qos, tacho_qos
+from gear_sim_node.errors import ReplayError
 
 __all__ = ['ReplayNode', 'main']
 
 EXIT_BAD_BAG = 2
 EXIT_BAD_PARAMETER = 3
-
-
-class ReplayError(GearError, ValueError):
-    """The replay cannot start: bad parameter or unreadable bag."""
 
 
 def _float_param(lo: float, hi: float, text: str) -> ParameterDescriptor:
