@@ -66,7 +66,8 @@ def real_signal(
     if n < min_length:
         msg = f'{name} has {n} samples, need at least {min_length}'
         raise error(msg)
-    out = np.ascontiguousarray(arr, dtype=dtype)
+    with np.errstate(over='ignore'):  # out of range for dtype: inf, refused just below
+        out = np.ascontiguousarray(arr, dtype=dtype)
     finite = np.isfinite(out)
     if not finite.all():
         bad = np.flatnonzero(~finite)
