@@ -237,7 +237,9 @@ def load_recording(path: str | Path, *, fs_hz: float | None = None,
         # (SyntaxError from the npy header literal, zlib and struct errors from MAT streams,
         # UnboundLocalError and ZeroDivisionError from wavfile) on a damaged file.
         text = ' '.join(str(exc).split())[:200]
-        msg = f'{path}: not a readable {suffix} file ({type(exc).__name__}: {text})'
+        what = {'.npy': 'numeric .npy array', '.wav': 'WAV file', '.mat': 'MAT file'}.get(
+            suffix, 'numeric table')
+        msg = f'{path}: not a readable {what} ({type(exc).__name__}: {text})'
         raise RecordingError(msg) from None
     if fs_hz is None:
         msg = f'{path}: the sample rate is not stored in {suffix} files; give fs_hz'
