@@ -495,3 +495,209 @@ def fixed_point_modes(
         inv = 1.0 / total
         for k in range(k_modes):
             u[k, j] = gk_all[k] * inv * f[j]
+
+
+# Bins per block of the fixed-point map: its 2 K + 2 rows of scratch stay in L1/L2 cache.
+_FP_BLOCK = 1024
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH, error_model='numpy')
+def fixed_point_map(
+    power: np.ndarray,
+    freq: np.ndarray,
+    omega: np.ndarray,
+    alpha: float,
+    dc: bool,
+    out: np.ndarray,
+    work: np.ndarray,
+) -> float:
+    """One majorise-minimise step of the reduced VMD problem; returns its objective at ``omega``.
+
+    For tau = 0 and fixed centre frequencies the mode update has the closed-form fixed point
+    ``u_k = f g_k / (1 + S)``, ``g_k = 1 / a_k``, ``a_k = alpha (nu_j - omega_k)^2``,
+    ``S = sum_k g_k`` on bin j at frequency ``nu_j`` (see :func:`fixed_point_modes`). This kernel
+    evaluates, in one pass over the bins, the centroids of those modes,
+    ``out_k = sum_j nu_j u_k^2 / sum_j u_k^2`` (what the next ADMM sweep would set ``omega_k``
+    to; ``omega_0`` is kept when ``dc``), and the reduced objective
+    ``Phi(omega) = sum_j f_j^2 / (1 + S_j)``, the VMD functional
+    ``sum_j (f - sum_k u_k)^2 + sum_k a_k u_k^2`` minimised over the modes. ``Phi`` does not
+    increase from ``omega`` to ``out`` (the centroids minimise the functional for fixed modes),
+    and the fixed points of the map are the stationary points of ``Phi``.
+
+    Both depend on the spectrum only through its power ``f_j^2``, so the bins are given as
+    ``power`` (``f_j^2``) and ``freq`` (``nu_j = j / T``): the same kernel runs on a coarser
+    grid of aggregated bins (power sums at their power-weighted mean frequencies).
+
+    ``u_k^2 = f^2 P_k^2 / (P + sum_i P_i)^2`` with ``P = prod_i a_i`` and
+    ``P_k = prod_{i != k} a_i``: one division per bin instead of K + 1 (the division dominates
+    the loop), and the bin at ``omega_k`` itself (``a_k = 0``) goes to mode k without a special
+    case. The caller guarantees that the products cannot overflow (``K log10(alpha / 4) < 250``).
+
+    ``work`` is float64 (2 K + 2, ``_FP_BLOCK``) scratch. Every loop runs over one row (a 1-D
+    array) with an unsigned index, so LLVM vectorises it.
+    """
+    k_modes = omega.shape[0]
+    m_bins = power.shape[0]
+    num = np.zeros(k_modes)
+    den = np.zeros(k_modes)
+    phi = 0.0
+    acc = work[2 * k_modes]  # running prefix, then suffix product, then p / (P + sum P_k)^2
+    tot = work[2 * k_modes + 1]  # P + sum_k P_k
+    for b0 in range(0, m_bins, _FP_BLOCK):
+        nb = min(_FP_BLOCK, m_bins - b0)
+        fr = freq[b0:b0 + nb]
+        pw = power[b0:b0 + nb]
+        for jj in range(np.uint64(0), np.uint64(nb)):
+            acc[jj] = 1.0
+        for k in range(k_modes):
+            a = work[k]
+            pk = work[k_modes + k]
+            w = omega[k]
+            for jj in range(np.uint64(0), np.uint64(nb)):
+                d = fr[jj] - w
+                ak = alpha * d * d
+                a[jj] = ak
+                pk[jj] = acc[jj]  # prod_{i < k} a_i
+                acc[jj] *= ak
+        for jj in range(np.uint64(0), np.uint64(nb)):
+            tot[jj] = acc[jj]  # P
+            acc[jj] = 1.0
+        for k in range(k_modes - 1, -1, -1):
+            a = work[k]
+            pk = work[k_modes + k]
+            for jj in range(np.uint64(0), np.uint64(nb)):
+                p = pk[jj] * acc[jj]  # prod_{i != k} a_i
+                pk[jj] = p
+                tot[jj] += p
+                acc[jj] *= a[jj]
+        # The suffix loop left acc = P again.
+        for jj in range(np.uint64(0), np.uint64(nb)):
+            c = pw[jj] / tot[jj]
+            phi += c * acc[jj]  # f^2 / (1 + S) = f^2 P / (P + sum_k P_k)
+            acc[jj] = c / tot[jj]
+        for k in range(k_modes):
+            pk = work[k_modes + k]
+            nk = 0.0
+            dk = 0.0
+            for jj in range(np.uint64(0), np.uint64(nb)):
+                q = pk[jj]
+                e = q * q * acc[jj]  # u_k^2
+                nk += fr[jj] * e
+                dk += e
+            num[k] += nk
+            den[k] += dk
+    for k in range(k_modes):
+        if dc and k == 0:
+            out[k] = omega[k]
+        elif den[k] > 0.0:
+            out[k] = num[k] / den[k]
+        else:
+            out[k] = omega[k]
+    return phi
+
+
+def coarse_bins(power: np.ndarray, freq: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Aggregate ``width`` consecutive bins: power sums at their power-weighted mean frequencies.
+
+    :func:`fixed_point_map` weighs the power with functions of the frequency that vary on the
+    scale of the modes' bandwidth ``1 / sqrt(alpha)``; at the power-weighted mean frequency of a
+    group the first-order error of evaluating them once per group cancels.
+    """
+    m_c = power.shape[0] // width
+    p = power[: m_c * width].reshape(m_c, width)
+    fr = freq[: m_c * width].reshape(m_c, width)
+    pc = p.sum(axis=1)
+    mc = (p * fr).sum(axis=1)
+    frc = np.where(pc > 0.0, mc / np.where(pc > 0.0, pc, 1.0), fr.mean(axis=1))
+    if m_c * width < power.shape[0]:
+        tail_p = power[m_c * width:]
+        tail_f = freq[m_c * width:]
+        pc = np.append(pc, tail_p)
+        frc = np.append(frc, tail_f)
+    return np.ascontiguousarray(pc), np.ascontiguousarray(frc)
+
+
+@njit(cache=True, nogil=True, error_model='numpy')
+def anderson_fixed_point(
+    power: np.ndarray,
+    freq: np.ndarray,
+    omega: np.ndarray,
+    alpha: float,
+    dc: bool,
+    depth: int,
+    tol: float,
+    max_evals: int,
+) -> tuple[int, bool]:
+    """Solve ``omega = G(omega)`` (:func:`fixed_point_map`) by safeguarded Anderson mixing.
+
+    Anderson acceleration of depth ``depth`` (Walker & Ni 2011, type II, mixing parameter 1):
+    from the last ``depth + 1`` iterates ``x_i`` and residuals ``r_i = G(x_i) - x_i`` the next
+    iterate is ``G(x) - (dX + dR) gamma`` with ``gamma`` the least-squares solution of
+    ``dR gamma = r`` (differences of consecutive iterates and residuals). Two safeguards keep it
+    on the descent path of the plain map (the one the ADMM sweeps follow), so that it converges
+    to the same fixed point: a candidate is used only if it keeps the centre frequencies in
+    [0, 1/2] and in the order of the plain step, and only if the reduced objective ``Phi`` does
+    not increase; otherwise the plain step ``G(x)`` is taken (the majorise-minimise step, which
+    never increases ``Phi``) and the history is kept.
+
+    ``omega`` is updated in place to ``G`` of the last iterate. Returns the number of
+    evaluations of ``G`` and whether ``max |G(x) - x| <= tol`` (cycles/sample) was reached within
+    ``max_evals`` of them.
+    """
+    k_modes = omega.shape[0]
+    work = np.empty((2 * k_modes + 2, _FP_BLOCK))
+    xs = np.zeros((depth + 1, k_modes))
+    rs = np.zeros((depth + 1, k_modes))
+    n_hist = 0
+    w = omega.copy()
+    gw = np.empty(k_modes)
+    g2 = np.empty(k_modes)
+    phi = fixed_point_map(power, freq, w, alpha, dc, gw, work)
+    n_evals = 1
+    while True:
+        r = gw - w
+        if n_hist == depth + 1:
+            for i in range(depth):
+                xs[i] = xs[i + 1]
+                rs[i] = rs[i + 1]
+            n_hist = depth
+        xs[n_hist] = w
+        rs[n_hist] = r
+        n_hist += 1
+        if np.max(np.abs(r)) <= tol:
+            omega[:] = gw
+            return n_evals, True
+        if n_evals >= max_evals:
+            omega[:] = gw
+            return n_evals, False
+        cand = gw.copy()
+        accelerated = False
+        if n_hist >= 2:
+            d_r = np.empty((k_modes, n_hist - 1))
+            d_x = np.empty((k_modes, n_hist - 1))
+            for i in range(n_hist - 1):
+                d_r[:, i] = rs[i + 1] - rs[i]
+                d_x[:, i] = xs[i + 1] - xs[i]
+            gamma = np.linalg.lstsq(d_r, r, rcond=1e-12)[0]
+            trial = gw - (d_x + d_r) @ gamma
+            order = np.argsort(gw)
+            ok = bool(np.all(np.isfinite(trial)))
+            for i in range(k_modes):
+                if not (0.0 <= trial[i] <= 0.5):
+                    ok = False
+            for i in range(k_modes - 1):
+                if not trial[order[i]] < trial[order[i + 1]]:
+                    ok = False
+            if ok:
+                phi2 = fixed_point_map(power, freq, trial, alpha, dc, g2, work)
+                n_evals += 1
+                # Rounding slack: near the fixed point Phi changes by O(|r|^2) only.
+                if phi2 <= phi + 1e-13 * abs(phi):
+                    cand = trial
+                    accelerated = True
+        if not accelerated:
+            phi2 = fixed_point_map(power, freq, cand, alpha, dc, g2, work)
+            n_evals += 1
+        w = cand
+        phi = phi2
+        gw[:] = g2

@@ -37,7 +37,12 @@ from typing import Literal
 import numpy as np
 import scipy.fft
 
-from gear_diag_node.dsp._vmd_kernels import admm_sweeps, fixed_point_modes
+from gear_diag_node.dsp._vmd_kernels import (
+    admm_sweeps,
+    anderson_fixed_point,
+    coarse_bins,
+    fixed_point_modes,
+)
 from gear_msgs_py.errors import GearError
 
 __all__ = [
@@ -56,7 +61,19 @@ VMD_MIN_LENGTH = 16
 #: vmdpy 0.2 hard-codes ``Niter = 500`` and loops ``while n < Niter - 1``: at most 499 sweeps.
 _VMDPY_NITER = 500
 
+#: solver='anderson': ADMM sweeps run first, on the references' own path, before the
+#: acceleration takes over (they break the symmetry of init=0 and set the modes' competition).
+ANDERSON_FIRST_SWEEPS = 10
+#: solver='anderson': bins aggregated per bin of the coarse first phase of the acceleration.
+ANDERSON_COARSE = 16
+#: solver='anderson': depth (history length) of the Anderson mixing.
+ANDERSON_DEPTH = 6
+#: solver='anderson': stop when no centre frequency moves by more than this (cycles/sample) in
+#: one step of the fixed-point map, 0.7 uHz at fs = 65,536 Hz.
+ANDERSON_OMEGA_TOL = 1e-11
+
 Backend = Literal['native', 'vmdpy']
+Solver = Literal['admm', 'anderson']
 
 
 class VMDError(GearError, ValueError):
@@ -130,6 +147,9 @@ class VMDResult:
         over the mirrored length ``T``; NaN for the vmdpy backend (not exposed by vmdpy).
     backend : str
         ``'native'`` or ``'vmdpy'``.
+    n_map_evals : int
+        ``solver='anderson'``: evaluations of the fixed-point map of the centre frequencies (each
+        one pass over the bins, about a third of a sweep); 0 for ``solver='admm'``.
     """
 
     modes: np.ndarray
@@ -138,6 +158,7 @@ class VMDResult:
     converged: bool
     u_diff: float = math.nan
     backend: str = 'native'
+    n_map_evals: int = 0
 
     def __post_init__(self) -> None:
         for name in ('modes', 'center_freqs'):
@@ -196,6 +217,7 @@ def vmd(
     seed: int | None = None,
     relative_tol: bool = False,
     init_modes: Literal['zero', 'fixed_point'] = 'zero',
+    solver: Solver = 'admm',
 ) -> VMDResult:
     r"""Decompose a real signal into K band-limited modes (Dragomiretskiy & Zosso 2014).
 
@@ -270,6 +292,17 @@ def vmd(
         only have to move the centre frequencies. A tracking VMD warm-started from the
         previous window's centre frequencies this way needs no time-domain modes (no
         alignment of shifted windows, no zero-filled new samples). Native backend only.
+    solver : {'admm', 'anderson'}, optional
+        ``'admm'`` (default): the references' sweeps until ``u_diff <= tol`` or ``max_iter``.
+        ``'anderson'`` (tau = 0 only): the fixed point of those sweeps, found in far fewer
+        passes over the spectrum (see Notes): :data:`ANDERSON_FIRST_SWEEPS` ADMM sweeps, then
+        safeguarded Anderson acceleration of the centre frequencies' fixed-point map (at most
+        ``max_iter`` evaluations) until no centre frequency moves by more than
+        :data:`ANDERSON_OMEGA_TOL`, then the modes of that fixed point and one more ADMM sweep,
+        whose ``u_diff`` is reported and tested against ``tol``: it is the references' own
+        stopping test, evaluated at the returned iterate. Where the references converge
+        (``u_diff <= tol`` within their 499 sweeps), their iterate is a point on the way to
+        this fixed point and agrees with it to their ``tol``. Native backend only.
 
     Returns
     -------
@@ -300,6 +333,16 @@ def vmd(
     whose solution is :math:`\hat u_k = \hat f\, g_k / (1 + \sum_j g_j)` with
     :math:`g_k = w_k / (1 - w_k) = 1 / (\alpha (\omega - \omega_k)^2)` (the bin at
     :math:`\omega_k` goes to mode k entirely).
+
+    Accelerated solver: with tau = 0 the modes at a fixed point are the closed form above for
+    the fixed point's centre frequencies, so the fixed point is the K-dimensional solution of
+    :math:`\omega = G(\omega)`, G the centroids of the closed-form modes. G is one
+    majorise-minimise step of :math:`\Phi(\omega) = \sum_j \hat f_j^2 / (1 + \sum_k g_k)`,
+    the VMD functional minimised over the modes, and ADMM sweeps near convergence follow G's
+    slow iteration. Anderson acceleration (Walker & Ni 2011) of G, used only where it keeps the
+    order of the centre frequencies and does not increase :math:`\Phi`, reaches the same fixed
+    point in tens of evaluations instead of hundreds of sweeps
+    (:func:`~gear_diag_node.dsp._vmd_kernels.anderson_fixed_point`).
 
     Memory: the mode spectra (N x K real amplitudes: the mirrored signal's spectra all carry one
     known phase per bin), four length-N real work vectors, the (K, N) output and one complex
@@ -344,11 +387,18 @@ def vmd(
     if init_modes not in ('zero', 'fixed_point'):
         msg = f"init_modes={init_modes!r} must be 'zero' or 'fixed_point'."
         raise VMDParameterError(msg)
+    if solver not in ('admm', 'anderson'):
+        msg = f"solver={solver!r} must be 'admm' or 'anderson'."
+        raise VMDParameterError(msg)
+    if solver == 'anderson' and tau != 0.0:
+        msg = (f"solver='anderson' needs tau=0 (got tau={tau!r}): its fixed-point map is that "
+               'of the tau = 0 mode update.')
+        raise VMDParameterError(msg)
 
     if backend == 'vmdpy':
-        if relative_tol or init_modes != 'zero':
-            msg = ('relative_tol and init_modes are not supported by the vmdpy backend (it '
-                   'starts from zero modes and its test is absolute).')
+        if relative_tol or init_modes != 'zero' or solver != 'admm':
+            msg = ('relative_tol, init_modes and solver are not supported by the vmdpy backend '
+                   '(it starts from zero modes, sweeps, and its test is absolute).')
             raise VMDParameterError(msg)
         if warm_start is not None:
             msg = 'warm_start is not supported by the vmdpy backend (it always starts cold).'
@@ -361,7 +411,7 @@ def vmd(
             raise VMDParameterError(msg)
         return _vmd_vmdpy(x, alpha, tau, k_modes, dc, init, tol, seed)
     return _vmd_native(x, alpha, tau, k_modes, dc, init, tol, max_iter, warm_start, seed,
-                       bool(relative_tol), init_modes == 'fixed_point')
+                       bool(relative_tol), init_modes == 'fixed_point', solver == 'anderson')
 
 
 def _mirror(x: np.ndarray) -> tuple[np.ndarray, int]:
@@ -412,6 +462,12 @@ def _amplitude(spec: np.ndarray, phase: np.ndarray) -> np.ndarray:
         spec.real * phase.real + spec.imag * phase.imag, dtype=np.float64)
 
 
+def _nyquist_cos(m_bins: int, left: int, t_len: int) -> float:
+    """Real part of the mirror phase on the highest positive bin (exact angle reduction)."""
+    turns = ((m_bins - 1) * (2 * left - 1)) % (2 * t_len)
+    return math.cos(math.pi * turns / t_len)
+
+
 def _vmd_native(
     x: np.ndarray,
     alpha: float,
@@ -425,26 +481,22 @@ def _vmd_native(
     seed: int | None,
     relative_tol: bool = False,
     fixed_point: bool = False,
+    anderson: bool = False,
 ) -> VMDResult:
     n = x.shape[0]
     t_len = 2 * n
     m_bins = n  # non-negative bins 0 .. T/2 - 1 (the references zero the rest)
-    mirrored, left = _mirror(x)
-    # scipy's pocketfft, one batched call for the warm-start modes: about 2x numpy's loop.
-    f_hat = scipy.fft.rfft(mirrored, workers=1)[:m_bins]
-    del mirrored
-    # The mirror is symmetric about sample left - 1/2, so every spectrum here is phase * (real
-    # amplitude); the kernel works on the amplitudes (see _vmd_kernels).
-    phase = _mirror_phase(m_bins, left, t_len)
-    f = _amplitude(f_hat, phase)
-    del f_hat
+    left = n // 2
+    inv_t = 1.0 / t_len
+    # The mirror (_mirror) is the even extension [x, flip(x)] rotated by `left` samples, so its
+    # DFT on bin j is the mirror phase (_mirror_phase) times the DCT-II of x: the kernels work
+    # on those real amplitudes, and one length-N DCT replaces the length-2N FFT and the rotation.
+    f = scipy.fft.dct(x, type=2, workers=1)
 
     if warm_start is not None:
         omega = np.array(warm_start.center_freqs, dtype=np.float64)
         if warm_start.modes is not None:
-            modes_hat = scipy.fft.rfft(_mirror(warm_start.modes)[0], axis=-1, workers=1)
-            u = _amplitude(modes_hat[:, :m_bins], phase)
-            del modes_hat
+            u = scipy.fft.dct(warm_start.modes, type=2, axis=-1, workers=1)
         else:
             u = np.zeros((k_modes, m_bins))
     else:
@@ -453,41 +505,62 @@ def _vmd_native(
     if dc:
         omega[0] = 0.0
     if fixed_point and (warm_start is None or warm_start.modes is None):
-        fixed_point_modes(f, omega, alpha, 1.0 / t_len, u)
+        fixed_point_modes(f, omega, alpha, inv_t, u)
     # The accumulator enters the first sweep as the sum of modes 0..K-2 (see the kernel); for a
     # cold start that is exactly zero, like the references' scalar start.
     s = u[: k_modes - 1].sum(axis=0) if k_modes > 1 else np.zeros(m_bins)
     lam = np.zeros(m_bins)
     if relative_tol:
         # u_diff of a change by the whole signal: the scale of the relative test.
-        tol = tol * float(np.dot(f, f)) / t_len
+        tol = tol * float(np.dot(f, f)) * inv_t
     g = f.copy()  # f_hat - lambda/2 with lambda = 0
 
     n_iter = 0
+    n_evals = 0
     if fixed_point and (warm_start is None or warm_start.modes is None):
         # The first sweep leaves modes at their fixed point unchanged (u_diff ~ eps) and only
         # then moves the centre frequencies: never stop on it.
-        n_iter, u_diff = admm_sweeps(
-            f, g, u, s, lam, omega, alpha, tau, dc, -1.0, 1, 1.0 / t_len,
-        )  # fmt: skip
-    if n_iter < max_iter:
-        more, u_diff = admm_sweeps(
-            f, g, u, s, lam, omega, alpha, tau, dc, tol, max_iter - n_iter, 1.0 / t_len,
-        )  # fmt: skip
+        n_iter, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0, 1, inv_t)
+    # The products of K penalties a_k <= alpha / 4 in the fixed-point map must not overflow.
+    accelerate = anderson and k_modes * math.log10(max(alpha / 4.0, 1.0)) < 250.0
+    if accelerate:
+        first = max(0, min(ANDERSON_FIRST_SWEEPS, max_iter - 1) - n_iter)
+        if first:
+            more, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0, first,
+                                       inv_t)
+            n_iter += more
+        power = f * f
+        freq = np.arange(m_bins) * inv_t  # exactly the sweeps' j / T
+        # Most of the way on bins aggregated by ANDERSON_COARSE (cheap, and a fixed point a
+        # little off the exact one), then on the exact bins from there.
+        coarse_p, coarse_f = coarse_bins(power, freq, ANDERSON_COARSE)
+        n_coarse, _ = anderson_fixed_point(coarse_p, coarse_f, omega, alpha, dc, ANDERSON_DEPTH,
+                                           ANDERSON_OMEGA_TOL, max_iter)
+        del coarse_p, coarse_f
+        n_evals, _ = anderson_fixed_point(power, freq, omega, alpha, dc, ANDERSON_DEPTH,
+                                          ANDERSON_OMEGA_TOL, max_iter)
+        del power, freq
+        # The modes of that fixed point, and one ADMM sweep from them: the references' own
+        # stopping test evaluated at the returned iterate.
+        fixed_point_modes(f, omega, alpha, inv_t, u)
+        s = u[: k_modes - 1].sum(axis=0) if k_modes > 1 else np.zeros(m_bins)
+        more, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0, 1, inv_t)
+        n_iter += more
+    elif n_iter < max_iter:
+        more, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, tol,
+                                   max_iter - n_iter, inv_t)
         n_iter += more
     del f, g, s, lam
 
-    # One mode at a time back to the time domain: only one complex row is alive besides u and the
-    # output (a batched irfft would hold all K spectra and their full-length inverses at once).
-    modes = np.empty((k_modes, n))
-    row = np.empty(m_bins + 1, dtype=np.complex128)
-    for k in range(k_modes):
-        np.multiply(u[k], phase, out=row[:m_bins])
-        # The references set the -1/2 bin to conj(highest positive bin); irfft keeps its real
-        # part, exactly what their real(ifft(...)) does with it.
-        row[m_bins] = np.conj(row[m_bins - 1])
-        modes[k] = scipy.fft.irfft(row, n=t_len, overwrite_x=True, workers=1)[left:left + n]
-    del u, row, phase
+    # Back to the time domain: irfft of phase * u over T = 2N, cut to the signal, is the DCT-III
+    # of u (scaled by 1/T) plus the references' Nyquist quirk (the -1/2 bin gets the conjugate
+    # of the highest positive bin: irfft keeps its real part, (-1)^n times the amplitude).
+    nyq = u[:, m_bins - 1] * _nyquist_cos(m_bins, left, t_len)
+    modes = scipy.fft.dct(u, type=3, axis=-1, overwrite_x=True, workers=1)
+    del u
+    sign = np.where((np.arange(n) + left) % 2 == 0, inv_t, -inv_t)
+    modes *= inv_t
+    modes += nyq[:, None] * sign
     return VMDResult(
         modes=modes,
         center_freqs=omega,
@@ -495,6 +568,7 @@ def _vmd_native(
         converged=bool(u_diff <= tol),
         u_diff=float(u_diff),
         backend='native',
+        n_map_evals=int(n_evals),
     )
 
 
