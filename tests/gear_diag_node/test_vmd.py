@@ -450,3 +450,153 @@ def test_fused_mode_updates_agree_with_the_per_mode_loop(k_modes: int) -> None:
     assert np.all(np.isfinite(u_big))
     np.testing.assert_array_equal(u_big, u_ref)
     np.testing.assert_array_equal(om_big, om_ref)
+
+
+# --- solver='anderson': the fixed point of the sweeps, reached by accelerating the centres ---
+
+
+def _fixed_point(x: np.ndarray, **kwargs: object) -> VMDResult:
+    """The sweeps' own fixed point: ADMM run until u_diff is at rounding level."""
+    res = vmd(x, tol=1e-28, max_iter=6000, **kwargs)
+    assert res.u_diff < 1e-12 * np.dot(x, x)
+    return res
+
+
+def _rel_err(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(a - b).max() / np.abs(b).max())
+
+
+def _gear_burst_signal(n_samples: int, seed: int) -> np.ndarray:
+    """Mesh harmonics with shaft AM, two resonance bursts per revolution, noise; fs 65,536 Hz."""
+    rng = np.random.default_rng(seed)
+    fs_hz = 65536.0
+    t_s = np.arange(n_samples) / fs_hz
+    x = (1.0 + 0.3 * np.cos(2 * np.pi * 25.0 * t_s)) * (
+        np.cos(2 * np.pi * 400.0 * t_s) + 0.4 * np.cos(2 * np.pi * 800.0 * t_s + 0.5))
+    for t0 in np.arange(0.003, t_s[-1], 0.04):
+        for lag in (0.0, 0.0025):
+            late = t_s >= t0 + lag
+            dt = t_s[late] - t0 - lag
+            x[late] += np.exp(-800.0 * dt) * (1.5 * np.sin(2 * np.pi * 3000.0 * dt)
+                                             + np.sin(2 * np.pi * 21000.0 * dt))
+    return x + 0.3 * rng.standard_normal(n_samples)
+
+
+ANDERSON_CASES = {
+    'tones_plus_noise': (_tones, {'K': 3}),
+    'tones_init0': (_tones, {'K': 3, 'init': 0}),
+    'am_and_fm_chirp': (_am_fm, {'K': 2}),
+    'impulsive_gear_like': (_gear_like, {'K': 4}),
+    'dc_mode_held': (lambda: _tones() + 2.0, {'K': 4, 'DC': True}),
+    'random_init_seeded': (_tones, {'K': 3, 'init': 2, 'seed': 3}),
+    'single_mode': (_tones, {'K': 1}),
+    'gear_bursts_k7': (lambda: _gear_burst_signal(N, 1), {'K': 7}),
+}
+
+
+@pytest.mark.parametrize('case', sorted(ANDERSON_CASES))
+def test_anderson_solver_lands_on_the_fixed_point_of_the_admm_sweeps(case: str) -> None:
+    make, kwargs = ANDERSON_CASES[case]
+    x = make()
+    fast = vmd(x, solver='anderson', **kwargs)
+    ref = _fixed_point(x, **kwargs)
+    np.testing.assert_allclose(fast.center_freqs, ref.center_freqs, rtol=0, atol=1e-9)
+    assert _rel_err(fast.modes, ref.modes) < 1e-7
+    # the returned iterate passes the references' own stopping test, in far fewer sweeps
+    assert fast.converged and fast.u_diff < 1e-12 * np.dot(x, x)
+    assert fast.n_iter <= 11 < ref.n_iter or ref.n_iter <= 11
+
+
+def test_anderson_solver_agrees_with_vmdpy_to_one_in_a_million_where_vmdpy_converges() -> None:
+    x = _gear_burst_signal(16384, 12)  # vmdpy: about 10 s on a quiet core
+    ref = vmd(x, K=7, backend='vmdpy')
+    assert ref.converged  # the comparison is with vmdpy's answer, not with its sweep cap
+    fast = vmd(x, K=7, solver='anderson')
+    for k in range(7):
+        assert _corr(fast.modes[k], ref.modes[k]) >= 0.999999, f'mode {k}'
+    np.testing.assert_allclose(fast.center_freqs, ref.center_freqs, rtol=1e-3)
+
+
+def test_anderson_solver_is_invariant_to_the_signal_gain_and_the_admm_stop_is_not() -> None:
+    x = _gear_burst_signal(N, 2)
+    a = vmd(x, K=7, solver='anderson')
+    b = vmd(1000.0 * x, K=7, solver='anderson')
+    np.testing.assert_allclose(b.center_freqs, a.center_freqs, rtol=0, atol=1e-10)
+    assert _rel_err(b.modes, 1000.0 * a.modes) < 1e-8
+    # the references' absolute test stops the louder signal at a different iterate
+    c, d = vmd(x, K=7), vmd(1000.0 * x, K=7)
+    assert c.n_iter != d.n_iter
+
+
+def test_anderson_solver_follows_the_references_path_from_init_zero() -> None:
+    """All centres start at 0: only the Gauss-Seidel sweeps break the symmetry."""
+    x = _tones()
+    res = vmd(x, K=3, init=0, solver='anderson')
+    assert np.all(np.diff(np.sort(res.center_freqs)) > 0.01)
+
+
+def test_fixed_point_map_is_a_descent_step_of_the_reduced_objective() -> None:
+    import scipy.fft  # noqa: PLC0415
+
+    from gear_diag_node.dsp._vmd_kernels import fixed_point_map, fixed_point_modes  # noqa: PLC0415
+
+    x = _gear_burst_signal(N, 3)
+    f = scipy.fft.dct(x, type=2)
+    inv_t = 1.0 / (2 * N)
+    freq = np.arange(N) * inv_t
+    omega = np.array([0.004, 0.02, 0.05, 0.1, 0.2, 0.3, 0.4])
+    alpha = 2000.0
+    work = np.empty((2 * omega.size + 2, 1024))
+    out = np.empty(omega.size)
+    phi = fixed_point_map(f * f, freq, omega, alpha, False, out, work)
+    # the closed-form modes, their centroids and the VMD functional, directly in numpy
+    u = np.empty((omega.size, N))
+    fixed_point_modes(f, omega, alpha, inv_t, u)
+    np.testing.assert_allclose(out, (u**2 @ freq) / (u**2).sum(axis=1), rtol=1e-12)
+    a = alpha * (freq[None, :] - omega[:, None]) ** 2
+    functional = np.sum((f - u.sum(axis=0)) ** 2) + np.sum(a * u**2)
+    assert phi == pytest.approx(functional, rel=1e-12)
+    out2 = np.empty_like(out)
+    assert fixed_point_map(f * f, freq, out, alpha, False, out2, work) < phi
+    out_dc = np.empty_like(out)
+    fixed_point_map(f * f, freq, np.r_[0.0, omega[1:]], alpha, True, out_dc, work)
+    assert out_dc[0] == 0.0
+
+
+def test_coarse_bins_keep_the_power_and_its_first_moment() -> None:
+    from gear_diag_node.dsp._vmd_kernels import coarse_bins  # noqa: PLC0415
+
+    rng = np.random.default_rng(0)
+    power = rng.random(1000) ** 4
+    power[100:140] = 0.0  # empty groups take their mean frequency
+    freq = np.arange(1000) / 2000.0
+    pc, fc = coarse_bins(power, freq, 16)
+    assert pc.size == 62 + 8  # 62 full groups and the 8 leftover bins as they are
+    assert pc.sum() == pytest.approx(power.sum(), rel=1e-13)
+    assert (pc * fc).sum() == pytest.approx((power * freq).sum(), rel=1e-13)
+    assert np.all(np.diff(fc) > 0)
+
+
+def test_signal_spectrum_is_the_dct_of_the_signal() -> None:
+    """The native code takes the mirrored spectrum's real amplitude as a DCT-II of length N."""
+    import scipy.fft  # noqa: PLC0415
+
+    from gear_diag_node.dsp.vmd import _amplitude, _mirror, _mirror_phase  # noqa: PLC0415
+
+    for n_samples in (4096, 4095):
+        x = _tones(n_samples)
+        mirrored, left = _mirror(x)
+        amp = _amplitude(scipy.fft.rfft(mirrored)[:n_samples],
+                         _mirror_phase(n_samples, left, 2 * n_samples))
+        dct = scipy.fft.dct(x, type=2)
+        assert np.abs(dct - amp).max() <= 1e-12 * np.abs(amp).max()
+
+
+@pytest.mark.parametrize(('kwargs', 'match'), [
+    ({'solver': 'newton'}, "solver='newton' must be 'admm' or 'anderson'"),
+    ({'solver': 'anderson', 'tau': 0.5}, "solver='anderson' needs tau=0"),
+    ({'solver': 'anderson', 'backend': 'vmdpy'}, 'solver are not supported by the vmdpy'),
+])
+def test_bad_solver_options_raise_naming_them(kwargs: dict, match: str) -> None:
+    with pytest.raises(VMDParameterError, match=match):
+        vmd(_tones(256), K=2, **kwargs)

@@ -624,66 +624,76 @@ def anderson_fixed_point(
     omega: np.ndarray,
     alpha: float,
     dc: bool,
-    depth: int,
     tol: float,
     max_evals: int,
-) -> tuple[int, bool]:
+    max_step: float,
+    hist_dx: np.ndarray,
+    hist_dr: np.ndarray,
+    n_hist: int,
+) -> tuple[int, bool, int]:
     """Solve ``omega = G(omega)`` (:func:`fixed_point_map`) by safeguarded Anderson mixing.
 
-    Anderson acceleration of depth ``depth`` (Walker & Ni 2011, type II, mixing parameter 1):
-    from the last ``depth + 1`` iterates ``x_i`` and residuals ``r_i = G(x_i) - x_i`` the next
-    iterate is ``G(x) - (dX + dR) gamma`` with ``gamma`` the least-squares solution of
-    ``dR gamma = r`` (differences of consecutive iterates and residuals). Two safeguards keep it
-    on the descent path of the plain map (the one the ADMM sweeps follow), so that it converges
-    to the same fixed point: a candidate is used only if it keeps the centre frequencies in
-    [0, 1/2] and in the order of the plain step, and only if the reduced objective ``Phi`` does
+    Anderson acceleration (Walker & Ni 2011, type II, mixing parameter 1): from the differences
+    ``dX``, ``dR`` of the last iterates ``x_i`` and their residuals ``r_i = G(x_i) - x_i``, the
+    next iterate is ``G(x) - (dX + dR) gamma`` with ``gamma`` the least-squares solution of
+    ``dR gamma = r``. Safeguards keep it on the descent path of the plain map (the one the ADMM
+    sweeps follow), so that it converges to the same fixed point: a candidate is used only if it
+    keeps the centre frequencies in [0, 1/2], in the order of the plain step and within
+    ``max_step`` (cycles/sample) of it (a trust region: an extrapolation must not carry a mode
+    over to another component of the spectrum), and only if the reduced objective ``Phi`` does
     not increase; otherwise the plain step ``G(x)`` is taken (the majorise-minimise step, which
     never increases ``Phi``) and the history is kept.
 
+    ``hist_dx``, ``hist_dr`` (depth, K) hold the last ``n_hist`` differences, oldest first, in
+    and out: a run on the exact bins can start from the secant information of a run on coarse
+    bins (their maps differ by a nearly constant offset, their differences hardly).
+
     ``omega`` is updated in place to ``G`` of the last iterate. Returns the number of
-    evaluations of ``G`` and whether ``max |G(x) - x| <= tol`` (cycles/sample) was reached within
-    ``max_evals`` of them.
+    evaluations of ``G``, whether ``max |G(x) - x| <= tol`` (cycles/sample) was reached within
+    ``max_evals`` of them, and the new ``n_hist``.
     """
     k_modes = omega.shape[0]
+    depth = hist_dx.shape[0]
     work = np.empty((2 * k_modes + 2, _FP_BLOCK))
-    xs = np.zeros((depth + 1, k_modes))
-    rs = np.zeros((depth + 1, k_modes))
-    n_hist = 0
     w = omega.copy()
     gw = np.empty(k_modes)
     g2 = np.empty(k_modes)
+    w_prev = np.empty(k_modes)
+    r_prev = np.empty(k_modes)
     phi = fixed_point_map(power, freq, w, alpha, dc, gw, work)
     n_evals = 1
+    have_prev = False
     while True:
         r = gw - w
-        if n_hist == depth + 1:
-            for i in range(depth):
-                xs[i] = xs[i + 1]
-                rs[i] = rs[i + 1]
-            n_hist = depth
-        xs[n_hist] = w
-        rs[n_hist] = r
-        n_hist += 1
+        if have_prev:
+            if n_hist == depth:
+                for i in range(depth - 1):
+                    hist_dx[i] = hist_dx[i + 1]
+                    hist_dr[i] = hist_dr[i + 1]
+                n_hist = depth - 1
+            hist_dx[n_hist] = w - w_prev
+            hist_dr[n_hist] = r - r_prev
+            n_hist += 1
+        w_prev[:] = w
+        r_prev[:] = r
+        have_prev = True
         if np.max(np.abs(r)) <= tol:
             omega[:] = gw
-            return n_evals, True
+            return n_evals, True, n_hist
         if n_evals >= max_evals:
             omega[:] = gw
-            return n_evals, False
+            return n_evals, False, n_hist
         cand = gw.copy()
         accelerated = False
-        if n_hist >= 2:
-            d_r = np.empty((k_modes, n_hist - 1))
-            d_x = np.empty((k_modes, n_hist - 1))
-            for i in range(n_hist - 1):
-                d_r[:, i] = rs[i + 1] - rs[i]
-                d_x[:, i] = xs[i + 1] - xs[i]
+        if n_hist >= 1:
+            d_r = np.ascontiguousarray(hist_dr[:n_hist].T)
+            d_x = np.ascontiguousarray(hist_dx[:n_hist].T)
             gamma = np.linalg.lstsq(d_r, r, rcond=1e-12)[0]
             trial = gw - (d_x + d_r) @ gamma
             order = np.argsort(gw)
             ok = bool(np.all(np.isfinite(trial)))
             for i in range(k_modes):
-                if not (0.0 <= trial[i] <= 0.5):
+                if not (0.0 <= trial[i] <= 0.5) or abs(trial[i] - gw[i]) > max_step:
                     ok = False
             for i in range(k_modes - 1):
                 if not trial[order[i]] < trial[order[i + 1]]:

@@ -66,6 +66,9 @@ _VMDPY_NITER = 500
 ANDERSON_FIRST_SWEEPS = 10
 #: solver='anderson': bins aggregated per bin of the coarse first phase of the acceleration.
 ANDERSON_COARSE = 16
+#: solver='anderson': an accelerated step may move a centre frequency by at most this many
+#: mode bandwidths 1/sqrt(alpha) from the plain step (0.0022 cycles/sample for alpha = 2000).
+ANDERSON_MAX_STEP = 0.1
 #: solver='anderson': depth (history length) of the Anderson mixing.
 ANDERSON_DEPTH = 6
 #: solver='anderson': stop when no centre frequency moves by more than this (cycles/sample) in
@@ -534,11 +537,20 @@ def _vmd_native(
         # Most of the way on bins aggregated by ANDERSON_COARSE (cheap, and a fixed point a
         # little off the exact one), then on the exact bins from there.
         coarse_p, coarse_f = coarse_bins(power, freq, ANDERSON_COARSE)
-        n_coarse, _ = anderson_fixed_point(coarse_p, coarse_f, omega, alpha, dc, ANDERSON_DEPTH,
-                                           ANDERSON_OMEGA_TOL, max_iter)
+        max_step = ANDERSON_MAX_STEP / math.sqrt(alpha)
+        hist_dx = np.zeros((ANDERSON_DEPTH, k_modes))
+        hist_dr = np.zeros((ANDERSON_DEPTH, k_modes))
+        n_coarse, _, n_hist = anderson_fixed_point(
+            coarse_p, coarse_f, omega, alpha, dc, ANDERSON_OMEGA_TOL, max_iter, max_step,
+            hist_dx, hist_dr, 0,
+        )  # fmt: skip
         del coarse_p, coarse_f
-        n_evals, _ = anderson_fixed_point(power, freq, omega, alpha, dc, ANDERSON_DEPTH,
-                                          ANDERSON_OMEGA_TOL, max_iter)
+        # On the exact bins, starting with the coarse run's secant history.
+        n_evals, _, _ = anderson_fixed_point(
+            power, freq, omega, alpha, dc, ANDERSON_OMEGA_TOL, max_iter, max_step,
+            hist_dx, hist_dr, n_hist,
+        )  # fmt: skip
+        n_evals += n_coarse
         del power, freq
         # The modes of that fixed point, and one ADMM sweep from them: the references' own
         # stopping test evaluated at the returned iterate.
