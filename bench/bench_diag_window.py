@@ -18,6 +18,12 @@ Two parts, each measured side by side in one run on one core (os.sched_setaffini
    (H + 1) t_m apart, noise): the same two configurations, VMD-FK cold at the paper's
    tol = 1e-6, and FK alone.
 
+Per-stage breakdown: every window's time is split into the stages of the chain (mesh residual,
+VMD, IMF selection, Fast Kurtogram, envelope (band-pass, Hilbert, envelope spectrum), families
+and H, the statistics), measured by wrapping those library functions wherever the diagnosis
+imports them (the same code path, one timer per call); "other" is the rest of ``diagnose``.
+Printed as p50 / p95 per window, wall and thread CPU time.
+
 The first window of every run is left out of the distributions (it pays imports, JIT caches
 and, for streaming, the cold start that every run and every gap begins with; its time is
 printed apart).
@@ -29,9 +35,13 @@ Usage: python bench/bench_diag_window.py [--windows 12] [--rpm 1500] [--noise 0.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import importlib
 import os
+import sys
 import time
-from dataclasses import dataclass
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -69,6 +79,70 @@ def simulated(spalled: tuple[int, ...], duration_s: float, rpm: float, noise: fl
     return np.asarray(simulate(cfg).a_py, dtype=np.float64)
 
 
+#: Stage -> (module, function) of the library functions it consists of.
+STAGES: dict[str, tuple[tuple[str, str], ...]] = {
+    'residual': (('gear_diag_node.dsp.residual', 'mesh_residual'),),
+    'VMD': (('gear_diag_node.dsp.vmd', 'vmd'),),
+    'selection': (('gear_diag_node.dsp.selection', 'select_imfs'),),
+    'kurtogram': (('gear_diag_node.dsp.kurtogram', 'fast_kurtogram'),),
+    'envelope': (('gear_diag_node.dsp.envelope', 'bandpass_analytic'),
+                 ('gear_diag_node.dsp.envelope', 'envelope_spectrum')),
+    'families/H': (('gear_diag_node.dsp.families', 'match_families'),
+                   ('gear_diag_node.dsp.impulses', 'estimate_h')),
+    'stats': (('gear_diag_node.dsp.stats', 'signal_stats'),
+              ('gear_diag_node.dsp.stats', 'time_synchronous_average')),
+}
+
+
+@dataclass
+class StageClock:
+    """Wall and thread-CPU seconds per stage, accumulated over one window."""
+
+    wall: dict[str, float] = field(default_factory=dict)
+    cpu: dict[str, float] = field(default_factory=dict)
+    depth: int = 0  # a stage called from inside another is counted in the outer one only
+
+    def reset(self) -> None:
+        self.wall = dict.fromkeys(STAGES, 0.0)
+        self.cpu = dict.fromkeys(STAGES, 0.0)
+
+
+@contextlib.contextmanager
+def stage_timers(clock: StageClock) -> Iterator[None]:
+    """Wrap the stage functions in every loaded ``gear_diag_node`` module that imported them."""
+    patched: list[tuple[object, str, Callable]] = []
+
+    def wrap(stage: str, fn: Callable) -> Callable:
+        def timed_call(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+            if clock.depth:
+                return fn(*args, **kwargs)
+            clock.depth += 1
+            c0, t0 = time.thread_time(), time.perf_counter()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                clock.wall[stage] += time.perf_counter() - t0
+                clock.cpu[stage] += time.thread_time() - c0
+                clock.depth -= 1
+        return timed_call
+
+    importlib.import_module('gear_diag_node.dsp.pipeline')
+    for stage, funcs in STAGES.items():
+        for module_name, name in funcs:
+            original = getattr(importlib.import_module(module_name), name)
+            wrapper = wrap(stage, original)
+            for mod in list(sys.modules.values()):
+                if (getattr(mod, '__name__', '').startswith('gear_diag_node')
+                        and getattr(mod, name, None) is original):
+                    patched.append((mod, name, original))
+                    setattr(mod, name, wrapper)
+    try:
+        yield
+    finally:
+        for mod, name, original in patched:
+            setattr(mod, name, original)
+
+
 @dataclass
 class Run:
     label: str
@@ -77,6 +151,8 @@ class Run:
     first_s: float
     iters: list[int]
     verdicts: list[tuple]
+    stage_wall: dict[str, np.ndarray] = field(default_factory=dict)  # s per window, 1..
+    stage_cpu: dict[str, np.ndarray] = field(default_factory=dict)
 
 
 def verdict(d) -> tuple:  # noqa: ANN001 - Diagnosis
@@ -102,20 +178,43 @@ def run(label: str, x: np.ndarray, n_windows: int, cfg, *, streaming: bool) -> R
 
     win, hop = int(WINDOW_S * FS), int(HOP_S * FS)
     times, cpu, iters, verdicts = [], [], [], []
+    stage_wall: dict[str, list[float]] = {k: [] for k in STAGES}
+    stage_cpu: dict[str, list[float]] = {k: [] for k in STAGES}
+    clock = StageClock()
     state = None
-    for w in range(n_windows):
-        seg = x[w * hop:w * hop + win]
-        c0 = time.thread_time()
-        t0 = time.perf_counter()
-        warm = shift_warm_start(state, hop) if streaming and state is not None else None
-        keep_modes = streaming and cfg.vmd_warm_modes == 'shifted'
-        d = diagnose(seg, cfg, warm_start=warm, next_hop_samples=0 if keep_modes else None)
-        times.append(time.perf_counter() - t0)
-        cpu.append(time.thread_time() - c0)
-        state = d.vmd_warm_start
-        iters.append(d.vmd_n_iter or 0)
-        verdicts.append(verdict(d))
-    return Run(label, np.array(times[1:]), np.array(cpu[1:]), times[0], iters, verdicts)
+    with stage_timers(clock):
+        for w in range(n_windows):
+            seg = x[w * hop:w * hop + win]
+            clock.reset()
+            c0 = time.thread_time()
+            t0 = time.perf_counter()
+            warm = shift_warm_start(state, hop) if streaming and state is not None else None
+            keep_modes = streaming and cfg.vmd_warm_modes == 'shifted'
+            d = diagnose(seg, cfg, warm_start=warm, next_hop_samples=0 if keep_modes else None)
+            times.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
+            for k in STAGES:
+                stage_wall[k].append(clock.wall[k])
+                stage_cpu[k].append(clock.cpu[k])
+            state = d.vmd_warm_start
+            iters.append(d.vmd_n_iter or 0)
+            verdicts.append(verdict(d))
+    wall_t, cpu_t = np.array(times), np.array(cpu)
+    sw = {k: np.array(v[1:]) for k, v in stage_wall.items()}
+    sc = {k: np.array(v[1:]) for k, v in stage_cpu.items()}
+    sw['other'] = wall_t[1:] - sum(sw.values())
+    sc['other'] = cpu_t[1:] - sum(sc.values())
+    return Run(label, wall_t[1:], cpu_t[1:], times[0], iters, verdicts, sw, sc)
+
+
+def show_stages(r: Run) -> None:
+    """Per-stage p50 / p95 per window (ms), wall and thread CPU."""
+    parts = []
+    for k in r.stage_wall:
+        w, c = r.stage_wall[k], r.stage_cpu[k]
+        parts.append(f'{k} {np.percentile(w, 50) * 1e3:.1f}/{np.percentile(w, 95) * 1e3:.1f}'
+                     f' ({np.percentile(c, 50) * 1e3:.1f}/{np.percentile(c, 95) * 1e3:.1f})')
+    print(f'   stages of {r.label!r}, ms p50/p95 wall (cpu): ' + ', '.join(parts), flush=True)
 
 
 def show(r: Run, reference: Run | None = None, truth: tuple | None = None) -> None:
@@ -182,6 +281,9 @@ def main() -> None:
         stream = run(f'streaming {name}', x, n, node_cfg, streaming=True)
         show(ref, truth=TRUTH[spalled])
         show(stream, ref, truth=TRUTH[spalled])
+        if spalled == (0, 2):
+            show_stages(ref)
+            show_stages(stream)
         if spalled == (0, 2):
             shifted = node_cfg.replace(vmd_warm_modes='shifted', vmd_warm_max_iter=40,
                                        vmd_warm_rel_tol=2e-6)

@@ -1,8 +1,12 @@
 """Benchmark: native VMD vs vmdpy 0.2, side by side in one run, on the same signals.
 
-Issue 4 target: N = 65,536 samples, K = 7, alpha = 2000, cold start, at least 100x faster than
-vmdpy. vmdpy needs about 80 s and 8 GB there, so by default the reference runs at N = 16,384 (and
-the native code at both sizes); ``--full`` also runs vmdpy once at N = 65,536.
+Issue 12 target: N = 65,536 samples, K = 7, alpha = 2000, cold start, at least 1000x faster than
+vmdpy with the same result (per-mode correlation >= 0.999999). Both native solvers are timed:
+``solver='admm'`` (the references' sweeps) and ``solver='anderson'`` (their fixed point by
+accelerated centre frequencies). vmdpy needs 20-80 s and 8 GB there, so by default the reference
+runs at N = 16,384 (and the native code at both sizes); ``--full`` also runs vmdpy at
+N = 65,536. ``--runs R`` repeats the whole side-by-side measurement R times and prints the spread
+of the ratios (the machine is shared: single runs are noisy).
 
 The signal is a synthetic gear-like vibration at fs = 65,536 Hz (the paper's rate): a 400 Hz mesh
 tone with two harmonics, 25 Hz sidebands, two bursts per pinion revolution (double-teeth spalling,
@@ -12,6 +16,7 @@ Usage::
 
     .venv/bin/python bench/bench_vmd.py            # ratio at N = 16,384 (about 5 s of vmdpy)
     .venv/bin/python bench/bench_vmd.py --full     # plus vmdpy at N = 65,536 (about 80 s, 8 GB)
+    .venv/bin/python bench/bench_vmd.py --full --runs 3 --no-sliding
 """
 
 from __future__ import annotations
@@ -83,10 +88,41 @@ def agreement(ours: VMDResult, ref: VMDResult) -> tuple[float, float]:
     return corr, rel
 
 
+def check_fixed_points() -> int:
+    """solver='anderson' against the sweeps run until u_diff is at rounding level."""
+    print("solver='anderson' vs 6000 ADMM sweeps (tol 1e-28): max |d omega| (cycles/sample), "
+          'max |d mode| / max |mode|')
+    bad = 0
+    for n in (16384, 65536):
+        for seed in range(5):
+            x = gear_like_signal(n, seed=seed)
+            for init in (0, 1, 2):
+                kw = {'K': K, 'alpha': ALPHA, 'init': init, 'seed': 1 if init == 2 else None}
+                fp = vmd(x, tol=1e-28, max_iter=6000, **kw)
+                fast = vmd(x, solver='anderson', **kw)
+                dw = float(np.abs(fast.center_freqs - fp.center_freqs).max())
+                err = float(np.abs(fast.modes - fp.modes).max() / np.abs(fp.modes).max())
+                ok = dw <= 1e-9 and err <= 1e-7
+                bad += not ok
+                print(f'N {n:6d} seed {seed} init {init}: sweeps to rounding {fp.n_iter:5d} '
+                      f'(u_diff {fp.u_diff:.1e}); anderson {fast.n_iter} sweeps + '
+                      f'{fast.n_map_evals:3d} map evaluations: d omega {dw:.1e}, '
+                      f'd mode {err:.1e} {"same" if ok else "DIFFERENT"}', flush=True)
+    print(f'{bad} different')
+    return int(bad > 0)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--full', action='store_true', help='also run vmdpy at N = 65,536')
-    parser.add_argument('--repeats', type=int, default=3, help='native repeats (best is kept)')
+    parser.add_argument('--repeats', type=int, default=5, help='native repeats (best is kept)')
+    parser.add_argument('--runs', type=int, default=1,
+                        help='side-by-side measurements (vmdpy runs once in each)')
+    parser.add_argument('--fixed-points', action='store_true',
+                        help="only check that solver='anderson' lands on the fixed point of the "
+                             'sweeps (run to rounding level) for several signals and inits')
+    parser.add_argument('--no-sliding', action='store_true',
+                        help='skip the memory and sliding-window parts')
     parser.add_argument('--all-cores', action='store_true',
                         help='let vmdpy use every core (numpy/BLAS threads); default: the whole '
                              'process, both implementations, on one core')
@@ -94,33 +130,61 @@ def main(argv: list[str] | None = None) -> int:
     print(f'CPUs used: {sorted(os.sched_getaffinity(0))}' if hasattr(os, 'sched_getaffinity')
           else 'CPUs used: all')
 
+    if args.fixed_points:
+        return check_fixed_points()
     t0 = time.perf_counter()
     vmd(gear_like_signal(1024), K=2)
+    vmd(gear_like_signal(1024), K=2, solver='anderson')
     print(f'first call (numba compile or cache load): {time.perf_counter() - t0:.2f} s')
 
     sizes = [16384, 65536]
     ref_sizes = {16384} | ({65536} if args.full else set())
     print(f'K = {K}, alpha = {ALPHA:g}, tau = 0, init = 1, tol = 1e-7, cold start')
-    print('times: wall-clock s (CPU s); ratio = vmdpy / native, wall (CPU)')
-    print(f'{"N":>6} {"native":>15} {"sweeps":>6} {"vmdpy":>15} {"sweeps":>6} '
-          f'{"ratio":>13} {"min corr":>9} {"max dF/F":>9}')  # fmt: skip
-    for n in sizes:
-        x = gear_like_signal(n)
-        t_nat, c_nat, nat = timed(lambda x=x: vmd(x, K=K, alpha=ALPHA), args.repeats)
-        if n in ref_sizes:
-            if n >= 65536:
-                print(f'running vmdpy at N = {n} (about 80 s, 8 GB) ...', file=sys.stderr)
-            t_ref, c_ref, ref = timed(lambda x=x: vmd(x, K=K, alpha=ALPHA, backend='vmdpy'), 1)
-            corr, rel = agreement(nat, ref)
-            # vmdpy computes ref.n_iter + 1 sweeps and returns the iterate before the last.
-            print(f'{n:6d} {t_nat:6.3f} ({c_nat:6.3f}) {nat.n_iter:6d} '
-                  f'{t_ref:6.2f} ({c_ref:6.2f}) {ref.n_iter + 1:6d} '
-                  f'{t_ref / t_nat:5.0f}x ({c_ref / c_nat:4.0f}x) '
-                  f'{corr:9.6f} {rel:9.1e}')  # fmt: skip
-        else:
-            print(f'{n:6d} {t_nat:6.3f} ({c_nat:6.3f}) {nat.n_iter:6d} {"-":>15} {"-":>6}')
+    print('times: best of the native repeats, wall-clock s (CPU s); ratios = vmdpy / native, '
+          'by CPU time; agreement with vmdpy: min per-mode correlation, max |dF/F|')
+    ratios: dict[tuple[int, str], list[float]] = {}
+    for run_i in range(args.runs):
+        if args.runs > 1:
+            print(f'-- run {run_i + 1} of {args.runs} (load average {os.getloadavg()[0]:.2f})')
+        print(f'{"N":>6} {"solver":>8} {"native":>15} {"sweeps":>6} {"evals":>5} '
+              f'{"vmdpy":>15} {"sweeps":>6} {"ratio":>13} {"min corr":>10} {"max dF/F":>9}')
+        for n in sizes:
+            x = gear_like_signal(n)
+            nat = {}
+            for solver in ('admm', 'anderson'):
+                nat[solver] = timed(lambda x=x, solver=solver: vmd(x, K=K, alpha=ALPHA,
+                                                                   solver=solver), args.repeats)
+            ref = None
+            if n in ref_sizes:
+                if n >= 65536:
+                    print(f'running vmdpy at N = {n} (20-80 s, 8 GB) ...', file=sys.stderr)
+                ref = timed(lambda x=x: vmd(x, K=K, alpha=ALPHA, backend='vmdpy'), 1)
+            for solver, (t_nat, c_nat, res) in nat.items():
+                line = (f'{n:6d} {solver:>8} {t_nat:6.4f} ({c_nat:6.4f}) {res.n_iter:6d} '
+                        f'{res.n_map_evals:5d} ')
+                if ref is not None:
+                    t_ref, c_ref, rres = ref
+                    corr, rel = agreement(res, rres)
+                    ratios.setdefault((n, solver), []).append(c_ref / c_nat)
+                    # vmdpy computes rres.n_iter + 1 sweeps and returns the iterate before.
+                    cap = ' ' if rres.converged else '*'
+                    line += (f'{t_ref:6.2f} ({c_ref:6.2f}) {rres.n_iter + 1:5d}{cap} '
+                             f'{t_ref / t_nat:5.0f}x ({c_ref / c_nat:5.0f}x) '
+                             f'{corr:10.7f} {rel:9.1e}')
+                else:
+                    line += f'{"-":>15} {"-":>6}'
+                print(line, flush=True)
+    print('* vmdpy stopped at its sweep cap, not converged: its answer is not a fixed point, and '
+          "solver='anderson' returns the fixed point of the same sweeps")
     if not args.full:
-        print('(vmdpy at N = 65536 skipped; pass --full. Its reported time there is ~80 s.)')
+        print('(vmdpy at N = 65536 skipped; pass --full.)')
+    if ratios:
+        print('ratio vmdpy / native by CPU time over the runs: min / median / max')
+        for (n, solver), r in sorted(ratios.items()):
+            print(f'{n:6d} {solver:>8} {min(r):7.0f}x {float(np.median(r)):7.0f}x '
+                  f'{max(r):7.0f}x  ({len(r)} run(s))')
+    if args.no_sliding:
+        return 0
 
     n = 65536
     x = gear_like_signal(n)

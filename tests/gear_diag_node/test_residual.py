@@ -78,3 +78,44 @@ def test_a_healthy_simulated_gear_leaves_only_the_sensor_noise():
 def test_bad_arguments_are_rejected_naming_the_problem(n, fs, mesh, field):
     with pytest.raises(DiagnosisError, match=field):
         mesh_residual(np.ones(n), fs, mesh)
+
+
+def _reference_residual(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
+    """The residual as computed before the window geometry was cached (every step per call)."""
+    from gear_diag_node.dsp.residual import PHASE_GRID  # noqa: PLC0415
+
+    y = x - x.mean()
+    n = y.shape[0]
+    n_harm = int(np.floor((fs_hz / 2 - mesh_hz / 2) / mesh_hz))
+    u = np.mod(np.arange(n) * (mesh_hz / fs_hz), 1.0) * PHASE_GRID
+    cell = np.minimum(np.floor(u).astype(np.int64), PHASE_GRID - 1)
+    frac = u - cell
+    w = np.hanning(n)
+    wy = w * y
+    grid = (np.bincount(cell, weights=wy * (1.0 - frac), minlength=PHASE_GRID)
+            + np.roll(np.bincount(cell, weights=wy * frac, minlength=PHASE_GRID), 1))
+    resp = np.sinc(np.arange(1, n_harm + 1) / PHASE_GRID) ** 2
+    coeffs = np.fft.rfft(grid)[1:n_harm + 1] / (resp * w.sum())
+    c = np.zeros(PHASE_GRID // 2 + 1, dtype=complex)
+    c[1:n_harm + 1] = coeffs / resp * PHASE_GRID
+    periodic = np.fft.irfft(c, PHASE_GRID)
+    nxt = np.where(cell + 1 == PHASE_GRID, 0, cell + 1)
+    return y - ((1.0 - frac) * periodic[cell] + frac * periodic[nxt])
+
+
+def test_reused_window_geometry_gives_bitwise_the_residual_computed_from_scratch():
+    rng = np.random.default_rng(5)
+    t = np.arange(65536) / FS
+    for mesh_hz in (400.0, 400.0, 437.3, 400.0):  # cached, cached, new, cached again
+        x = _periodic(t, mesh_hz, seed=int(rng.integers(100))) + rng.standard_normal(t.size)
+        np.testing.assert_array_equal(mesh_residual(x, FS, mesh_hz),
+                                      _reference_residual(x, FS, mesh_hz))
+
+
+def test_cached_window_geometry_cannot_be_modified_by_a_caller():
+    from gear_diag_node.dsp.residual import _window_geometry  # noqa: PLC0415
+
+    cell, frac, nxt, w, _ = _window_geometry(4096, FS, 400.0)
+    for arr in (cell, frac, nxt, w):
+        with pytest.raises(ValueError, match='read-only'):
+            arr[0] = 0

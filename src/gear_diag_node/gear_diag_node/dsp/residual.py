@@ -25,12 +25,15 @@ samples are spread onto a grid of 16,384 points per mesh period by linear
 interpolation (adjoint), one FFT of the grid gives every a_k at once, and the periodic part is
 read back by linear interpolation from its inverse FFT; both steps are corrected for the
 interpolation's response sinc^2(k/M), which leaves errors ~ (k/M)^2 ~ 1e-5 of each harmonic.
-About 10 ms for 65,536 samples.
+The grid positions and the Hann window depend only on (N, fs, f_m) and are kept for the next
+window with the same ones (a stream at a constant speed): about 1 ms instead of 3 ms for
+65,536 samples (``bench/bench_diag_window.py``, stage "residual").
 """
 
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 
 import numpy as np
 
@@ -48,6 +51,22 @@ def _phase_positions(n: int, fs_hz: float, mesh_hz: float) -> tuple[np.ndarray, 
     u = np.mod(np.arange(n) * (mesh_hz / fs_hz), 1.0) * PHASE_GRID
     cell = np.minimum(np.floor(u).astype(np.int64), PHASE_GRID - 1)
     return cell, u - cell
+
+
+@lru_cache(maxsize=8)
+def _window_geometry(n: int, fs_hz: float, mesh_hz: float
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """(cell, fraction, next cell, Hann window, its sum) for N samples: read-only, cached.
+
+    They depend on (N, fs, f_m) only, and computing them (a modulo, a floor and a cosine per
+    sample) is two thirds of the residual's cost; a stream at constant speed reuses them.
+    """
+    cell, frac = _phase_positions(n, fs_hz, mesh_hz)
+    nxt = np.where(cell + 1 == PHASE_GRID, 0, cell + 1)
+    w = np.hanning(n)
+    for arr in (cell, frac, nxt, w):
+        arr.setflags(write=False)
+    return cell, frac, nxt, w, float(w.sum())
 
 
 def _kernel_response(n_harm: int) -> np.ndarray:
@@ -75,16 +94,15 @@ def _check(x: np.ndarray, fs_hz: float, mesh_hz: float) -> int:
 
 
 def _amplitudes(y: np.ndarray, fs_hz: float, mesh_hz: float
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(a_k, grid cell, fraction) of the mean-removed ``y``: the projection of the docstring."""
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(a_k, grid cell, fraction, next cell) of the mean-removed ``y``: see the docstring."""
     n_harm = _check(y, fs_hz, mesh_hz)
-    w = np.hanning(y.shape[0])
-    cell, frac = _phase_positions(y.shape[0], fs_hz, mesh_hz)
+    cell, frac, nxt, w, w_sum = _window_geometry(y.shape[0], fs_hz, mesh_hz)
     wy = w * y
     grid = (np.bincount(cell, weights=wy * (1.0 - frac), minlength=PHASE_GRID)
             + np.roll(np.bincount(cell, weights=wy * frac, minlength=PHASE_GRID), 1))
     spectrum = np.fft.rfft(grid)[1:n_harm + 1]
-    return spectrum / (_kernel_response(n_harm) * w.sum()), cell, frac
+    return spectrum / (_kernel_response(n_harm) * w_sum), cell, frac, nxt
 
 
 def mesh_harmonic_amplitudes(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
@@ -146,9 +164,8 @@ def mesh_residual(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
     """
     y = np.asarray(x, dtype=float)
     y = y - y.mean()
-    coeffs, cell, frac = _amplitudes(y, float(fs_hz), float(mesh_hz))
+    coeffs, cell, frac, nxt = _amplitudes(y, float(fs_hz), float(mesh_hz))
     c = np.zeros(PHASE_GRID // 2 + 1, dtype=complex)
     c[1:coeffs.shape[0] + 1] = coeffs / _kernel_response(coeffs.shape[0]) * PHASE_GRID
     periodic = np.fft.irfft(c, PHASE_GRID)
-    nxt = np.where(cell + 1 == PHASE_GRID, 0, cell + 1)
     return y - ((1.0 - frac) * periodic[cell] + frac * periodic[nxt])
