@@ -491,6 +491,7 @@ ANDERSON_CASES = {
     'random_init_seeded': (_tones, {'K': 3, 'init': 2, 'seed': 3}),
     'single_mode': (_tones, {'K': 1}),
     'gear_bursts_k7': (lambda: _gear_burst_signal(N, 1), {'K': 7}),
+    'odd_length': (lambda: _tones(4095), {'K': 3}),
 }
 
 
