@@ -601,3 +601,16 @@ def test_signal_spectrum_is_the_dct_of_the_signal() -> None:
 def test_bad_solver_options_raise_naming_them(kwargs: dict, match: str) -> None:
     with pytest.raises(VMDParameterError, match=match):
         vmd(_tones(256), K=2, **kwargs)
+
+
+def test_fixed_point_map_leaves_out_a_bin_shared_by_two_centres_instead_of_nan() -> None:
+    from gear_diag_node.dsp._vmd_kernels import fixed_point_map  # noqa: PLC0415
+
+    power = np.ones(64)
+    freq = np.arange(64) / 128.0
+    out = np.empty(3)
+    work = np.empty((8, 1024))
+    # two centres exactly on bin 0, the third elsewhere
+    phi = fixed_point_map(power, freq, np.array([0.0, 0.0, 0.3]), 2000.0, False, out, work)
+    assert np.isfinite(phi) and np.all(np.isfinite(out))
+    assert out[0] == out[1] > 0.0  # both pulled by the power above bin 0

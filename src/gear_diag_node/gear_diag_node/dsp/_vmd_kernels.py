@@ -572,9 +572,12 @@ def fixed_point_map(
                 acc[jj] *= a[jj]
         # The suffix loop left acc = P again.
         for jj in range(np.uint64(0), np.uint64(nb)):
-            c = pw[jj] / tot[jj]
+            # tot = 0 only where two centres sit exactly on this bin (e.g. init=0 at bin 0
+            # before any sweep): the bin's share is undefined, and it is left out.
+            t = tot[jj] if tot[jj] > 0.0 else np.inf
+            c = pw[jj] / t
             phi += c * acc[jj]  # f^2 / (1 + S) = f^2 P / (P + sum_k P_k)
-            acc[jj] = c / tot[jj]
+            acc[jj] = c / t
         for k in range(k_modes):
             pk = work[k_modes + k]
             nk = 0.0

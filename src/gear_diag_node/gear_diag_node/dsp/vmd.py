@@ -151,8 +151,9 @@ class VMDResult:
     backend : str
         ``'native'`` or ``'vmdpy'``.
     n_map_evals : int
-        ``solver='anderson'``: evaluations of the fixed-point map of the centre frequencies (each
-        one pass over the bins, about a third of a sweep); 0 for ``solver='admm'``.
+        ``solver='anderson'``: evaluations of the fixed-point map of the centre frequencies, on
+        the coarse bins (1/16 of the bins) and then on the exact ones (one pass over all bins,
+        about 2.5 sweeps' time); 0 for ``solver='admm'``.
     """
 
     modes: np.ndarray
