@@ -143,6 +143,7 @@ def main(argv: list[str] | None = None) -> int:
     print('times: best of the native repeats, wall-clock s (CPU s); ratios = vmdpy / native, '
           'by CPU time; agreement with vmdpy: min per-mode correlation, max |dF/F|')
     ratios: dict[tuple[int, str], list[float]] = {}
+    corrs: dict[tuple[int, str], list[float]] = {}
     for run_i in range(args.runs):
         if args.runs > 1:
             print(f'-- run {run_i + 1} of {args.runs} (load average {os.getloadavg()[0]:.2f})')
@@ -166,6 +167,7 @@ def main(argv: list[str] | None = None) -> int:
                     t_ref, c_ref, rres = ref
                     corr, rel = agreement(res, rres)
                     ratios.setdefault((n, solver), []).append(c_ref / c_nat)
+                    corrs.setdefault((n, solver), []).append(corr)
                     # vmdpy computes rres.n_iter + 1 sweeps and returns the iterate before.
                     cap = ' ' if rres.converged else '*'
                     line += (f'{t_ref:6.2f} ({c_ref:6.2f}) {rres.n_iter + 1:5d}{cap} '
@@ -183,18 +185,27 @@ def main(argv: list[str] | None = None) -> int:
         for (n, solver), r in sorted(ratios.items()):
             print(f'{n:6d} {solver:>8} {min(r):7.0f}x {float(np.median(r)):7.0f}x '
                   f'{max(r):7.0f}x  ({len(r)} run(s))')
+        key = (65536, 'anderson')
+        if key in ratios:
+            ok = min(ratios[key]) >= 1000.0 and min(corrs[key]) >= 0.999999
+            print(f"issue 12 target (N = 65536, solver='anderson', >= 1000x by CPU time in every "
+                  f'run, per-mode corr >= 0.999999): {"met" if ok else "MISSED"} (min ratio '
+                  f'{min(ratios[key]):.0f}x, min corr {min(corrs[key]):.7f})')
     if args.no_sliding:
         return 0
 
     n = 65536
     x = gear_like_signal(n)
-    tracemalloc.start()
-    vmd(x, K=K, alpha=ALPHA, max_iter=5)
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
+    peaks = {}
+    for solver, kw in (('admm', {'max_iter': 5}), ('anderson', {'solver': 'anderson'})):
+        tracemalloc.start()
+        vmd(x, K=K, alpha=ALPHA, **kw)
+        _, peaks[solver] = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
     hist = 500 * 2 * n * K * 16
-    print(f'memory at N = {n}: native peak {peak / 1e6:.1f} MB ({peak / (K * n * 16):.2f} K N '
-          f'complex128); vmdpy mode history alone {hist / 1e9:.1f} GB')
+    print(f'memory at N = {n}: native peak ' + ', '.join(
+        f'{s} {p / 1e6:.1f} MB ({p / (K * n * 16):.2f} K N complex128)' for s, p in peaks.items())
+        + f'; vmdpy mode history alone {hist / 1e9:.1f} GB')
 
     # Sliding windows (hop = N/4) on a continuous record: cold start vs warm start.
     hop = n // 4

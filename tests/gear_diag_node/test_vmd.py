@@ -239,7 +239,7 @@ def test_memory_is_order_k_n_and_does_not_grow_with_iterations() -> None:
     peak_many = _peak_bytes(x, K=k, max_iter=200, tol=1e-30)
     kn16 = k * n * 16  # one complex128 (K, N) array
     # real mode amplitudes (0.5), the float64 output (0.5), work vectors and one spectrum row:
-    # 1.43 measured (2.5 with complex modes and a batched inverse FFT)
+    # 1.07 measured with the DCTs (1.43 with the mirrored FFT, 2.5 with complex modes)
     assert peak_many <= 1.6 * kn16
     # No per-iteration history: 195 more sweeps cost (almost) nothing. vmdpy would hold
     # 500 x 2N x K complex spectra, i.e. 1000 * kn16.
