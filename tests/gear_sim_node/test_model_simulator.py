@@ -160,3 +160,12 @@ def test_simulate_reports_its_progress_in_samples_up_to_the_total() -> None:
     n = res.a_py.shape[0]
     assert calls[-1] == (n, n) and [c[1] for c in calls] == [n] * len(calls)
     assert [c[0] for c in calls] == sorted({c[0] for c in calls}) and len(calls) >= 2
+
+
+@pytest.mark.parametrize('n', [-1, 2.5, True, 'ten'])
+def test_step_refuses_a_sample_count_that_is_not_a_whole_number_naming_it(n):
+    from gear_sim_node.model import ModelConfigError, SimConfig, Simulator
+
+    sim = Simulator(SimConfig(rpm=1500.0))
+    with pytest.raises(ModelConfigError, match=r'n_samples=.* must be an integer >= 0'):
+        sim.step(n)

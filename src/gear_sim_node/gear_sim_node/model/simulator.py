@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
@@ -34,7 +35,13 @@ from gear_sim_node.model.antialias import (
     anti_alias_kernel,
     jump_tables,
 )
-from gear_sim_node.model.dynamics import N_STATES, SPLIT_LEVELS, LinearGearModel, build_tables
+from gear_sim_node.model.dynamics import (
+    N_STATES,
+    SPLIT_LEVELS,
+    DiscreteTables,
+    LinearGearModel,
+    build_tables,
+)
 from gear_sim_node.model.errors import ModelConfigError, ModelError
 from gear_sim_node.model.excitation import excitations_for
 from gear_sim_node.model.integrator import OutputCoefficients, integrate
@@ -206,15 +213,28 @@ class Simulator:
     # -- public API ------------------------------------------------------------------------
     def step(self, n_samples: int) -> np.ndarray:
         """Simulate the next ``n_samples`` output samples; return a_py in m/s^2 (float64)."""
-        n = int(n_samples)
-        if n < 0:
-            msg = f'n_samples={n_samples!r} must be >= 0'
-            raise ValueError(msg)
-        a, _, _ = self._produce(n)
+        return self.step_with_state(n_samples)[0]
+
+    def step_with_state(self, n_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Like :meth:`step`, with the pinion angle (rad) and k_m (N/m) at every sample.
+
+        Raises
+        ------
+        ModelConfigError
+            If ``n_samples`` is not an integer >= 0.
+        """
+        try:
+            n = operator.index(n_samples)
+        except TypeError:
+            n = -1
+        if n < 0 or isinstance(n_samples, bool):
+            msg = f'n_samples={n_samples!r} must be an integer >= 0'
+            raise ModelConfigError(msg)
+        a, angle, k = self._produce(n)
         for stage in self._stages:
             a = stage.process(a)
         self._index += n
-        return a
+        return a, angle, k
 
     def update(self, **changes: Any) -> None:
         """Change operating point or fault at run time, without restarting.
@@ -295,7 +315,7 @@ class Simulator:
                    f'{0.25 * gap:.4g} rad are supported (raise fs_hz or substeps)')
             raise ModelConfigError(msg)
 
-    def _tables_for(self, stiff: MeshStiffness):  # noqa: ANN202
+    def _tables_for(self, stiff: MeshStiffness) -> DiscreteTables:
         lo, hi = stiff.k_range
         current = getattr(self, '_tables', None)
         if current is not None and current.k0 <= 0.9 * lo and hi <= 0.9 * current.k_max:
@@ -500,10 +520,7 @@ def simulate(config: SimConfig, *,
     done = 0
     while done < n_total:
         n = min(chunk, n_total - done)
-        a, th, k = sim._produce(n)  # noqa: SLF001 - same module family
-        for stage in sim._stages:  # noqa: SLF001
-            a = stage.process(a)
-        sim._index += n  # noqa: SLF001
+        a, th, k = sim.step_with_state(n)
         parts.append(a)
         angles.append(th)
         stiff.append(k)
