@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Create the project virtualenv and install the pinned dependencies and the three
+# Create the project virtualenv and install the pinned dependencies and the four
 # packages (editable). Idempotent: re-running only installs what changed.
 set -euo pipefail
 venv=${1:-.venv}
@@ -13,7 +13,7 @@ fi
 pip=("$venv/bin/python" -m pip --disable-pip-version-check -q)
 echo "[bootstrap] installing pinned dependencies (requirements.txt, constraints.txt)"
 "${pip[@]}" install -r requirements.txt -c constraints.txt
-echo "[bootstrap] installing gear_msgs_py, gear_sim_node, gear_diag_node (editable)"
+echo "[bootstrap] installing gear_msgs_py, gear_sim_node, gear_diag_node, gear_model_gap (editable)"
 "${pip[@]}" install --no-build-isolation --no-deps \
-    -e src/gear_msgs_py -e src/gear_sim_node -e src/gear_diag_node
+    -e src/gear_msgs_py -e src/gear_sim_node -e src/gear_diag_node -e src/gear_model_gap
 echo "[bootstrap] done"

@@ -24,7 +24,7 @@ setup(
     description=(
                  '6-DOF spur-gear dynamic model with circular spalls on pinion teeth '
                  '(potential-energy TVMS), the simulator and bag-replay nodes, and the gear-sim '
-                 'and gear-model-gap tools.'),
+                 'tool.'),
     license='Apache-2.0',
     python_requires='>=3.10',
     entry_points={
@@ -32,7 +32,6 @@ setup(
             'sim_node = gear_sim_node.sim_node:main',
             'replay_node = gear_sim_node.replay_node:main',
             'gear-sim = gear_sim_node.cli:main',
-            'gear-model-gap = gear_sim_node.model_gap_cli:main',
         ],
     },
 )

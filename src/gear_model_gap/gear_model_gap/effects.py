@@ -1,0 +1,374 @@
+"""The effect library: physical extensions of the gear model, each with few parameters.
+
+Every effect has a stable id, a physical definition, parameters with units and physical
+bounds, and starting points for its fit. Two kinds:
+
+* **output** effects act between the mesh and the sensor and are applied to a simulated
+  record analytically (no new simulation): ``speed_fluctuation``, ``eccentricity``,
+  ``transfer_path``, ``noise_floor`` (applied in that order: the mesh motion is modulated,
+  then carried to the sensor, then measured with noise);
+* **dynamic** effects change the model itself and need a new simulation:
+  ``transmission_error``, ``extra_spall``, ``bearing_stiffness``, ``mesh_damping``.
+
+==================  ==========================================================================
+id                  definition (parameters)
+==================  ==========================================================================
+transfer_path       one structural mode between mesh and sensor:
+                    H(f) = 1 + g 2 j zeta r / (1 - r^2 + 2 j zeta r), r = f / f_n, so
+                    |H(f_n)| = 1 + g (f_n Hz, zeta, gain g). Another mode is a second step.
+noise_floor         additive Gaussian background / sensor noise, PSD proportional to
+                    (f / f_0)^(s / 3.01) (s dB per octave, f_0 the geometric centre of
+                    0.5 f_m .. 0.45 fs), standard deviation ``level`` x RMS of the model
+transmission_error  Eq. 13 amplitude scaled by ``te_scale`` plus 2x and 3x harmonics of the
+                    static transmission error (m), :mod:`gear_sim_node.model.
+                    effects_te_harmonics`
+eccentricity        once-per-revolution amplitude modulation of the mesh vibration by an
+                    eccentric wheel, y = x (1 + m cos(2 pi f_shaft t + phi)), on the pinion
+                    or the gear shaft (named in ``shaft``) (McFadden 1986)
+speed_fluctuation   periodic speed variation omega = omega_0 (1 + eps cos(2 pi f_v t)): the
+                    record is resampled at the warped time t + eps sin(2 pi f_v t) /
+                    (2 pi f_v) (f_v Hz, eps)
+extra_spall         a circular spall (Eqs. 8-10) on a pinion tooth the model does not have
+                    (tooth index, radius m; depth and count of the model's spall geometry)
+bearing_stiffness   both bearing stiffnesses times ``scale`` (Table 1: 3.5e9 N/m)
+mesh_damping        mesh damping ratio zeta_m of c_m = 2 zeta_m sqrt(k_m m_e)
+==================  ==========================================================================
+
+References: McFadden, P. D. (1986), Detecting fatigue cracks in gears by amplitude and phase
+demodulation of the meshing vibration, J. Vib. Acoust. 108: 165-170 (AM / PM of the mesh);
+Randall, R. B. (1982), A new method of modeling gear faults, J. Mech. Design 104: 259-267.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.interpolate
+
+from gear_sim_node.model import SimConfig
+
+__all__ = ['EFFECTS', 'EFFECT_IDS', 'Effect', 'EffectContext', 'ParamSpec', 'effect_by_id']
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """One fitted parameter: name (SI unit in the name), bounds, log or linear scale."""
+
+    name: str
+    lower: float
+    upper: float
+    log: bool = True
+
+
+@dataclass(frozen=True, eq=False)
+class EffectContext:
+    """What the effects need to know about the rig and the measurement."""
+
+    fs_hz: float
+    pinion_hz: float
+    gear_hz: float
+    mesh_hz: float
+    base: SimConfig
+    pm_peak_hz: float
+    seed: int = 12345
+
+    def white(self, n: int) -> np.ndarray:
+        """Unit white noise of length ``n``, the same on every call (a smooth fit)."""
+        return np.random.default_rng(self.seed).standard_normal(n)
+
+
+Bounds = Callable[[EffectContext], Sequence[ParamSpec]]
+Starts = Callable[[EffectContext, dict[str, float]], list[tuple[float, ...]]]
+
+
+@dataclass(frozen=True, eq=False)
+class Effect:
+    """One effect of the library.
+
+    Attributes
+    ----------
+    id : str
+        Stable id (report and JSON key).
+    description : str
+        Physics in one line.
+    kind : {'output', 'dynamic'}
+        Applied to a simulated record, or a change of the simulated model.
+    order : int
+        Position among the output effects (signal chain order).
+    params : callable
+        ``ctx -> ParamSpec list``.
+    starts : callable
+        ``(ctx, gap by feature) -> starting points``.
+    apply_signal : callable or None
+        ``(x, params, ctx) -> x`` for output effects.
+    apply_config : callable or None
+        ``(config, params, ctx) -> config`` for dynamic effects.
+    variant : str
+        Discrete choice fixed for this entry (the shaft of an eccentricity).
+    repeatable : bool
+        May be added more than once (another structural mode).
+    """
+
+    id: str
+    description: str
+    kind: str
+    order: int
+    params: Bounds
+    starts: Starts
+    apply_signal: Callable[[np.ndarray, tuple[float, ...], EffectContext], np.ndarray] | None
+    apply_config: Callable[[SimConfig, tuple[float, ...], EffectContext], SimConfig] | None
+    variant: str = ''
+    repeatable: bool = False
+
+    @property
+    def key(self) -> str:
+        """Id plus variant (unique in :data:`EFFECTS`)."""
+        return f'{self.id}:{self.variant}' if self.variant else self.id
+
+
+# --- output effects ----------------------------------------------------------------------
+
+def _tp_params(ctx: EffectContext) -> list[ParamSpec]:
+    return [ParamSpec('natural_hz', 0.5 * ctx.mesh_hz, 0.45 * ctx.fs_hz),
+            ParamSpec('damping_ratio', 0.005, 0.3), ParamSpec('gain', 0.05, 200.0)]
+
+
+def _tp_apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.ndarray:
+    fn, zeta, g = p
+    spec = np.fft.rfft(x)
+    r = np.fft.rfftfreq(x.size, 1.0 / ctx.fs_hz) / fn
+    h = 1.0 + g * (2j * zeta * r) / (1.0 - r * r + 2j * zeta * r)
+    return np.fft.irfft(spec * h, x.size)
+
+
+def _band_centres(gap: dict[str, float], prefix: str) -> list[tuple[int, float]]:
+    return sorted(((int(k.split('_')[1]), v) for k, v in gap.items()
+                   if k.startswith(prefix)), key=lambda kv: kv[0])
+
+
+def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+    # gap = measured - model: a mode lifts the bands around it. Start at the 3 bands most
+    # lifted, the gain from the lift.
+    edges = np.geomspace(0.5 * ctx.mesh_hz, 0.45 * ctx.fs_hz, 17)
+    bands = _band_centres(gap, 'bandmean_')
+    best = sorted(bands, key=lambda kv: -kv[1])[:3]
+    out = []
+    for k, lift in best:
+        fc = math.sqrt(edges[k] * edges[k + 1])
+        g = max(10.0 ** (max(lift, 1.0) / 20.0) - 1.0, 0.1)
+        out.append((fc, 0.05, min(g, 100.0)))
+    return out
+
+
+def _noise_params(ctx: EffectContext) -> list[ParamSpec]:
+    return [ParamSpec('level', 1e-5, 30.0), ParamSpec('slope_db_per_octave', -12.0, 6.0,
+                                                      log=False)]
+
+
+def _noise_apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.ndarray:
+    level, slope = p
+    w = np.fft.rfft(ctx.white(x.size))
+    f = np.fft.rfftfreq(x.size, 1.0 / ctx.fs_hz)
+    f0 = math.sqrt(0.5 * ctx.mesh_hz * 0.45 * ctx.fs_hz)
+    fc = np.maximum(f, 0.5 * ctx.mesh_hz)
+    n = np.fft.irfft(w * (fc / f0) ** (slope / (20.0 * math.log10(2.0))), x.size)
+    n *= level * float(np.std(x)) / max(float(np.std(n)), 1e-300)
+    return x + n
+
+
+def _noise_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+    floor_gap = max((v for k, v in gap.items() if k.startswith('bandmed_')), default=0.0)
+    # A floor lifted by D dB over most of the band needs noise of roughly that size.
+    del floor_gap
+    return [(1e-3, 0.0), (1e-2, 0.0), (1e-1, 0.0), (1.0, 0.0), (0.1, -6.0)]
+
+
+def _ecc_params(ctx: EffectContext) -> list[ParamSpec]:
+    depth = ParamSpec('depth', 1e-3, 1.0)
+    # The phase re the teeth matters only when a spall breaks the symmetry of the teeth.
+    if not ctx.base.spalled_teeth:
+        return [depth]
+    return [depth, ParamSpec('phase_rad', -math.pi, math.pi, log=False)]
+
+
+def _ecc_apply(shaft: str):  # noqa: ANN202
+    def apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.ndarray:
+        f = ctx.pinion_hz if shaft == 'pinion' else ctx.gear_hz
+        t = np.arange(x.size) / ctx.fs_hz
+        phase = p[1] if len(p) > 1 else 0.0
+        return x * (1.0 + p[0] * np.cos(2.0 * math.pi * f * t + phase))
+    return apply
+
+
+def _ecc_starts(shaft: str) -> Starts:
+    def starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+        s = 'p' if shaft == 'pinion' else 'g'
+        lift = max(gap.get(f'sb_{s}1_h1', 0.0), 0.0)
+        phases = (0.0, 0.5 * math.pi, math.pi, -0.5 * math.pi) if ctx.base.spalled_teeth \
+            else (None,)
+        out = []
+        for m in (0.03, 0.3, min(0.03 * 10.0 ** (lift / 40.0), 0.9)):
+            for ph in phases:
+                out.append((m,) if ph is None else (m, ph))
+        return out
+    return starts
+
+
+def _speed_params(ctx: EffectContext) -> list[ParamSpec]:
+    return [ParamSpec('frequency_hz', 0.2, 0.45 * ctx.mesh_hz), ParamSpec('depth', 1e-5, 0.1)]
+
+
+def _speed_apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.ndarray:
+    fv, eps = p
+    t = np.arange(x.size) / ctx.fs_hz
+    # Angle theta(t) = omega_0 (t + eps sin(2 pi f_v t) / (2 pi f_v)): the steady record read
+    # at the time where the steady machine had that angle. Cubic interpolation (the record is
+    # band-limited by the anti-alias filter).
+    tau = t + eps * np.sin(2.0 * math.pi * fv * t) / (2.0 * math.pi * fv)
+    spline = scipy.interpolate.make_interp_spline(t, x, k=3)
+    return spline(np.clip(tau, t[0], t[-1]))
+
+
+def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+    out = []
+    freqs = [ctx.pm_peak_hz] if ctx.pm_peak_hz > 0 else []
+    freqs += [2.0, ctx.gear_hz, ctx.pinion_hz]
+    # Phase modulation at harmonic 1 of std s needs eps = sqrt(2) s f_v / f_m.
+    for fv in freqs:
+        for s in (0.05, 0.5):
+            eps = math.sqrt(2.0) * s * fv / ctx.mesh_hz
+            out.append((fv, min(max(eps, 1.2e-5), 0.09)))
+    return out
+
+
+# --- dynamic effects ---------------------------------------------------------------------
+
+def _te_params(ctx: EffectContext) -> list[ParamSpec]:
+    return [ParamSpec('te_scale', 0.05, 20.0), ParamSpec('te_2x_m', 1e-9, 3e-5),
+            ParamSpec('te_3x_m', 1e-9, 3e-5)]
+
+
+def _te_apply(c: SimConfig, p: tuple[float, ...], ctx: EffectContext) -> SimConfig:
+    pair = dataclasses.replace(c.pair, te_amplitude_m=c.pair.te_amplitude_m * p[0])
+    ext = dataclasses.replace(c.extensions, te_harmonics_m=(float(p[1]), float(p[2])))
+    return c.replace(pair=pair, extensions=ext)
+
+
+def _te_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+    a1 = max(ctx.base.pair.te_amplitude_m, 1e-7)
+    # Fixed starting points (each is a new simulation, shared between calls on a rig).
+    return [(0.5, 0.2 * a1, 0.2 * a1), (2.0, 0.2 * a1, 0.2 * a1)]
+
+
+def _spall_params(ctx: EffectContext) -> list[ParamSpec]:
+    # The model has one spall geometry for every tooth: with spalls already in the model the
+    # extra one takes their geometry and only its tooth is chosen.
+    if ctx.base.spalled_teeth:
+        return []
+    return [ParamSpec('radius_m', 1e-4, 4e-3)]
+
+
+def _spall_apply(tooth_choice: str):  # noqa: ANN202
+    def apply(c: SimConfig, p: tuple[float, ...], ctx: EffectContext) -> SimConfig:
+        tooth = _extra_tooth(c, tooth_choice)
+        # The extra pit keeps the model's depth and count; its radius is fitted when the
+        # model has no spall of its own.
+        spall = dataclasses.replace(c.spall, radius_m=float(p[0])) if p else c.spall
+        return c.replace(spalled_teeth=(*c.spalled_teeth, tooth), spall=spall)
+    return apply
+
+
+def _extra_tooth(c: SimConfig, choice: str) -> int:
+    z = c.pair.pinion.teeth
+    have = set(c.spalled_teeth)
+    if not have:
+        return 0
+    first = min(have)
+    offset = {'next': 1, 'quarter': z // 4, 'opposite': z // 2}[choice]
+    for k in range(z):
+        t = (first + offset + k) % z
+        if t not in have:
+            return t
+    return first  # pragma: no cover - every tooth spalled
+
+
+def _spall_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+    if ctx.base.spalled_teeth:
+        return [()]
+    return [(0.5e-3,), (1.2e-3,)]
+
+
+def _bearing_params(ctx: EffectContext) -> list[ParamSpec]:
+    return [ParamSpec('scale', 0.02, 50.0)]
+
+
+def _bearing_apply(c: SimConfig, p: tuple[float, ...], ctx: EffectContext) -> SimConfig:
+    def scaled(g):  # noqa: ANN001, ANN202
+        b = dataclasses.replace(g.bearing, stiffness_n_per_m=min(
+            max(g.bearing.stiffness_n_per_m * p[0], 1e5), 1e12))
+        return dataclasses.replace(g, bearing=b)
+    pair = dataclasses.replace(c.pair, pinion=scaled(c.pair.pinion), gear=scaled(c.pair.gear))
+    return c.replace(pair=pair)
+
+
+def _bearing_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+    return [(0.2,), (5.0,)]
+
+
+def _damping_params(ctx: EffectContext) -> list[ParamSpec]:
+    return [ParamSpec('damping_ratio', 0.003, 0.6)]
+
+
+def _damping_apply(c: SimConfig, p: tuple[float, ...], ctx: EffectContext) -> SimConfig:
+    return c.replace(pair=dataclasses.replace(c.pair, mesh_damping_ratio=float(p[0])))
+
+
+def _damping_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+    z = ctx.base.pair.mesh_damping_ratio
+    return [(max(z / 3.0, 0.004),), (min(z * 2.5, 0.5),)]
+
+
+EFFECTS: tuple[Effect, ...] = (
+    Effect('transfer_path', 'a structural mode between mesh and sensor (frequency, damping, '
+           'gain)', 'output', 2, _tp_params, _tp_starts, _tp_apply, None, repeatable=True),
+    Effect('noise_floor', 'additive background / sensor noise (level re the model RMS, '
+           'spectral slope)', 'output', 3, _noise_params, _noise_starts, _noise_apply, None),
+    Effect('transmission_error', 'amplitude of the short-period transmission error and its '
+           '2x, 3x harmonics', 'dynamic', 0, _te_params, _te_starts, None, _te_apply),
+    Effect('eccentricity', 'once-per-revolution modulation by an eccentric pinion',
+           'output', 1, _ecc_params, _ecc_starts('pinion'), _ecc_apply('pinion'), None,
+           variant='pinion'),
+    Effect('eccentricity', 'once-per-revolution modulation by an eccentric gear',
+           'output', 1, _ecc_params, _ecc_starts('gear'), _ecc_apply('gear'), None,
+           variant='gear'),
+    Effect('speed_fluctuation', 'periodic speed variation (frequency, depth)', 'output', 0,
+           _speed_params, _speed_starts, _speed_apply, None),
+    Effect('extra_spall', 'a spall on a pinion tooth the model does not have (next tooth)',
+           'dynamic', 0, _spall_params, _spall_starts, None, _spall_apply('next'),
+           variant='next'),
+    Effect('extra_spall', 'a spall on a pinion tooth the model does not have (quarter turn)',
+           'dynamic', 0, _spall_params, _spall_starts, None, _spall_apply('quarter'),
+           variant='quarter'),
+    Effect('extra_spall', 'a spall on a pinion tooth the model does not have (half turn)',
+           'dynamic', 0, _spall_params, _spall_starts, None, _spall_apply('opposite'),
+           variant='opposite'),
+    Effect('bearing_stiffness', 'bearing stiffness of both shafts scaled', 'dynamic', 0,
+           _bearing_params, _bearing_starts, None, _bearing_apply),
+    Effect('mesh_damping', 'mesh damping ratio', 'dynamic', 0, _damping_params,
+           _damping_starts, None, _damping_apply),
+)
+
+#: The stable effect ids, in library order.
+EFFECT_IDS: tuple[str, ...] = tuple(dict.fromkeys(e.id for e in EFFECTS))
+
+
+def effect_by_id(effect_id: str) -> tuple[Effect, ...]:
+    """All entries (variants) of ``effect_id``; KeyError if unknown."""
+    out = tuple(e for e in EFFECTS if e.id == effect_id)
+    if not out:
+        raise KeyError(effect_id)
+    return out

@@ -1,0 +1,478 @@
+"""The model-gap workflow: which effect of the library the model lacks, fitted and scored.
+
+1. The model (:mod:`.rig`) is simulated and both records are reduced to the features of
+   :mod:`.features`. Per feature, z = (model - measured) / sqrt(e_m^2 + e_s^2 + r^2): the
+   difference in units of its estimation noise (standard errors e of both records) plus a
+   resolution r (:data:`RESOLUTION`), so deterministic features do not get infinite weight.
+2. **The gap** is sqrt(mean z^2): unit-free; about 1 when the model explains the record to
+   the noise of the features, larger by the factor the disagreement exceeds that noise.
+3. Greedy forward selection: every effect of :mod:`.effects` not yet in the model is
+   evaluated at its starting points; the best :data:`FULL_FITS` are fitted by least squares
+   (``scipy.optimize.least_squares``, trust region, on z) and scored with the Bayesian
+   information criterion BIC = chi^2 + k ln n (chi^2 = sum z^2, n features, k parameters;
+   Schwarz 1978). The best one is kept when it lowers the BIC by more than
+   :data:`BIC_EVIDENCE` (strong evidence, Kass & Raftery 1995); otherwise, or once the gap
+   is at the noise of the features (<= :data:`GAP_AT_NOISE`), the search stops.
+   Parameter uncertainties are the square roots of the diagonal of (J^T J)^-1 at the
+   optimum, scaled by the reduced chi^2 when that exceeds 1.
+4. Features still off by more than :data:`UNEXPLAINED_Z` are reported as the unexplained
+   residual with where they look (band, order, harmonic) and, for impulsive residuals, the
+   part of the pinion revolution (the envelope profiles aligned by circular correlation).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.optimize
+
+from gear_sim_node.model import SimConfig, simulate
+
+from gear_model_gap.effects import EFFECTS, Effect, EffectContext
+from gear_model_gap.errors import ModelGapError
+from gear_model_gap.features import (
+    FeatureSet,
+    compute_features,
+    feature_spec,
+    phase_modulation_peak_hz,
+)
+from gear_model_gap.rig import RigModel
+
+__all__ = ['BIC_EVIDENCE', 'RESOLUTION', 'GapResult', 'Step', 'run_model_gap']
+
+#: Resolution of a feature added to its noise (unit of the feature, by view prefix).
+RESOLUTION: dict[str, float] = {'line': 0.2, 'bandmean': 0.2, 'bandmed': 0.2, 'sb': 0.2,
+                                'am': 0.01, 'pm': 0.01, 'env': 0.2, 'stat': 0.01}
+#: BIC decrease an effect must bring (Kass & Raftery 1995: > 6 is strong evidence).
+BIC_EVIDENCE = 6.0
+#: Candidates fitted fully per step (the others are scored at their best starting point).
+FULL_FITS = 2
+#: |z| above which a feature is unexplained.
+UNEXPLAINED_Z = 3.0
+#: Longest simulated record, s.
+MAX_MODEL_S = 4.0
+#: Simulated records kept (a study passes one cache to every case of a rig).
+SIM_CACHE_SIZE = 160
+#: Gap at or below which the model is at the noise of the features.
+GAP_AT_NOISE = 2.0
+
+
+@dataclass(frozen=True)
+class Step:
+    """One effect added to the model.
+
+    Attributes
+    ----------
+    effect : str
+        Effect id.
+    variant : str
+        Discrete choice (the shaft of an eccentricity, the tooth of an extra spall).
+    description : str
+        Physics.
+    params : dict
+        Fitted values (SI names).
+    uncertainty : dict
+        One standard deviation of each fitted value.
+    gap_before, gap_after : float
+        The gap without and with the effect.
+    score : float
+        BIC decrease (positive: the effect is supported).
+    bic : float
+        BIC of the model with the effect.
+    competitors : dict
+        BIC decrease of the other candidates of this step.
+    """
+
+    effect: str
+    variant: str
+    description: str
+    params: dict[str, float]
+    uncertainty: dict[str, float]
+    gap_before: float
+    gap_after: float
+    score: float
+    bic: float
+    competitors: dict[str, float] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, object]:
+        """JSON-ready form."""
+        return {'effect': self.effect, 'variant': self.variant,
+                'description': self.description,
+                'params': {k: float(v) for k, v in self.params.items()},
+                'uncertainty': {k: float(v) for k, v in self.uncertainty.items()},
+                'gap_before': float(self.gap_before), 'gap_after': float(self.gap_after),
+                'score': float(self.score), 'bic': float(self.bic),
+                'competitors': {k: float(v) for k, v in self.competitors.items()}}
+
+
+@dataclass(frozen=True, eq=False)
+class GapResult:
+    """Result of :func:`run_model_gap`.
+
+    Attributes
+    ----------
+    gap_initial, gap_final : float
+        The gap of the plain model and of the model with every step.
+    steps : tuple of Step
+        Effects in the order found.
+    unexplained : tuple of dict
+        Residuals no effect explains: ``feature``, ``z``, ``where``, ``view``.
+    verdict : str
+        One sentence.
+    measured, initial, final : FeatureSet
+        Features of the record, the plain model, the final model.
+    z_initial, z_final : numpy.ndarray
+        Per-feature z before and after.
+    sources : tuple of str
+        Where the model's values came from.
+    simulations : int
+        Simulations run.
+    revolution : dict
+        Part of the pinion revolution of the largest envelope residual (when unexplained).
+    """
+
+    gap_initial: float
+    gap_final: float
+    steps: tuple[Step, ...]
+    unexplained: tuple[dict[str, object], ...]
+    verdict: str
+    measured: FeatureSet
+    initial: FeatureSet
+    final: FeatureSet
+    z_initial: np.ndarray
+    z_final: np.ndarray
+    sources: tuple[str, ...]
+    simulations: int
+    revolution: dict[str, float] = field(default_factory=dict)
+    stage_features: tuple[FeatureSet, ...] = ()
+
+    @property
+    def found(self) -> tuple[str, ...]:
+        """Effect ids in the order found."""
+        return tuple(s.effect for s in self.steps)
+
+    def to_dict(self) -> dict[str, object]:
+        """The report object (``report.json``, ``--json``)."""
+        return {
+            'gap_initial': float(self.gap_initial), 'gap_final': float(self.gap_final),
+            'gap_definition': 'sqrt(mean over the features of z^2), z = (model - measured) '
+                              '/ sqrt(noise_measured^2 + noise_model^2 + resolution^2); '
+                              '~1 = at the noise of the features',
+            'steps': [s.to_dict() for s in self.steps],
+            'unexplained': [dict(u) for u in self.unexplained],
+            'verdict': self.verdict,
+            'revolution': dict(self.revolution),
+            'sources': list(self.sources), 'simulations': int(self.simulations),
+            'features': {n: {'measured': float(m), 'model_initial': float(a),
+                             'model_final': float(b), 'z_initial': float(zi),
+                             'z_final': float(zf), 'where': w}
+                         for n, m, a, b, zi, zf, w in zip(
+                             self.measured.names, self.measured.values, self.initial.values,
+                             self.final.values, self.z_initial, self.z_final,
+                             self.measured.where, strict=True)},
+        }
+
+
+@dataclass(frozen=True)
+class _Applied:
+    effect: Effect
+    params: tuple[float, ...]
+
+
+class _Evaluator:
+    """Simulate (cached per configuration), apply output effects, compute z."""
+
+    def __init__(self, measured: FeatureSet, ctx: EffectContext, spec, base: SimConfig,  # noqa: ANN001
+                 sim_cache: dict[SimConfig, np.ndarray] | None) -> None:
+        self.measured = measured
+        self.ctx = ctx
+        self.spec = spec
+        self.base = base
+        self.runs = 0
+        self._sims: dict[SimConfig, np.ndarray] = {} if sim_cache is None else sim_cache
+        res = np.array([RESOLUTION[n.split('_')[0]] for n in measured.names])
+        self._res2 = res * res
+        self.n = len(measured.names)
+
+    def record(self, config: SimConfig) -> np.ndarray:
+        if config not in self._sims:
+            if len(self._sims) >= SIM_CACHE_SIZE:
+                self._sims.pop(next(iter(self._sims)))
+            self._sims[config] = simulate(config).a_py
+            self.runs += 1
+        return self._sims[config]
+
+    def signal(self, applied: Sequence[_Applied]) -> np.ndarray:
+        config = self.base
+        for a in applied:
+            if a.effect.kind == 'dynamic':
+                config = a.effect.apply_config(config, a.params, self.ctx)
+        x = self.record(config)
+        for a in sorted((a for a in applied if a.effect.kind == 'output'),
+                        key=lambda a: a.effect.order):
+            x = a.effect.apply_signal(x, a.params, self.ctx)
+        return x
+
+    def features(self, applied: Sequence[_Applied]) -> FeatureSet | None:
+        x = self.signal(applied)
+        if not np.all(np.isfinite(x)):
+            return None
+        try:
+            return compute_features(x, self.spec)
+        except ModelGapError:
+            return None
+
+    def z(self, feats: FeatureSet | None) -> np.ndarray:
+        if feats is None:
+            return np.full(self.n, 1e3)
+        m = self.measured
+        d = feats.values - m.values
+        return d / np.sqrt(m.errors ** 2 + feats.errors ** 2 + self._res2)
+
+
+def _gap(z: np.ndarray) -> float:
+    return float(np.sqrt(np.mean(z * z)))
+
+
+def _to_internal(specs, values) -> np.ndarray:  # noqa: ANN001
+    return np.array([math.log10(v) if s.log else v for s, v in zip(specs, values, strict=True)])
+
+
+def _to_physical(specs, u) -> tuple[float, ...]:  # noqa: ANN001
+    return tuple(float(10.0 ** x) if s.log else float(x) for s, x in zip(specs, u, strict=True))
+
+
+@dataclass
+class _Fit:
+    effect: Effect
+    params: tuple[float, ...]
+    z: np.ndarray
+    feats: FeatureSet | None
+    chi2: float
+    uncertainty: dict[str, float]
+
+
+def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[float, ...],
+         max_nfev: int) -> _Fit:
+    specs = list(eff.params(ev.ctx))
+    if not specs:
+        f = ev.features([*current, _Applied(eff, ())])
+        z = ev.z(f)
+        return _Fit(eff, (), z, f, float(z @ z), {})
+    lo = np.array([math.log10(s.lower) if s.log else s.lower for s in specs])
+    hi = np.array([math.log10(s.upper) if s.log else s.upper for s in specs])
+    u0 = np.clip(_to_internal(specs, start), lo + 1e-9, hi - 1e-9)
+
+    def resid(u: np.ndarray) -> np.ndarray:
+        return ev.z(ev.features([*current, _Applied(eff, _to_physical(specs, u))]))
+
+    sol = scipy.optimize.least_squares(resid, u0, bounds=(lo, hi), method='trf',
+                                       diff_step=1e-3 if eff.kind == 'output' else 2e-2,
+                                       max_nfev=max_nfev, x_scale='jac')
+    params = _to_physical(specs, sol.x)
+    f = ev.features([*current, _Applied(eff, params)])
+    z = ev.z(f)
+    chi2 = float(z @ z)
+    unc = {}
+    try:
+        jtj = sol.jac.T @ sol.jac
+        cov = np.linalg.pinv(jtj) * max(chi2 / max(ev.n - len(specs), 1), 1.0)
+        for s, u, var in zip(specs, sol.x, np.diag(cov), strict=True):
+            sd = math.sqrt(max(float(var), 0.0))
+            unc[s.name] = (10.0 ** u * math.log(10.0) * sd) if s.log else sd
+    except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - degenerate Jacobian
+        unc = {s.name: float('nan') for s in specs}
+    return _Fit(eff, params, z, f, chi2, unc)
+
+
+def _candidates(current: list[_Applied], allowed: set[str] | None, spalled: bool
+                ) -> list[Effect]:
+    used = {a.effect.id for a in current}
+    out = []
+    for e in EFFECTS:
+        if allowed is not None and e.id not in allowed:
+            continue
+        if e.id in used and not e.repeatable:
+            continue
+        if e.id == 'extra_spall' and not spalled and e.variant != 'next':
+            continue  # healthy teeth are all alike: one position is enough
+        if e.id == 'transfer_path' and sum(a.effect.id == 'transfer_path' for a in current) >= 2:
+            continue
+        out.append(e)
+    return out
+
+
+def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
+                  model_duration_s: float | None = None,
+                  effects: Sequence[str] | None = None,
+                  max_steps: int = 3, max_nfev: int = 6,
+                  progress: Callable[[str], None] | None = None,
+                  sim_cache: dict[SimConfig, np.ndarray] | None = None) -> GapResult:
+    """Compare a record with the model of its rig and name what the model lacks.
+
+    Parameters
+    ----------
+    signal : numpy.ndarray
+        The measured record (any unit).
+    fs_hz : float
+        Its sample rate, Hz (the model is simulated at this rate).
+    rig : RigModel
+        The model of the rig (:func:`~gear_model_gap.rig.rig_model`).
+    model_duration_s : float, optional
+        Simulated length, s; default the record's length up to :data:`MAX_MODEL_S` (the
+        same segments on both sides, so a noise-free model output compares exactly).
+    effects : sequence of str, optional
+        Effect ids allowed (default: the whole library).
+    max_steps : int
+        Effects added at most.
+    max_nfev : int
+        Function evaluations per least-squares fit.
+    progress : callable, optional
+        Called with a short message per step (UI stays in the caller).
+    sim_cache : dict, optional
+        Simulated records by configuration, shared between calls on the same rig.
+
+    Raises
+    ------
+    ModelGapError
+        If the record cannot be analysed at this rig's frequencies, or an effect id is
+        unknown.
+    """
+    known = {e.id for e in EFFECTS}
+    allowed = None if effects is None else set(effects)
+    if allowed is not None and not allowed <= known:
+        msg = (f'effects={sorted(allowed - known)} are not in the library (expected some of '
+               f'{sorted(known)})')
+        raise ModelGapError(msg)
+    x = np.asarray(signal, dtype=np.float64).ravel()
+    if model_duration_s is None:
+        model_duration_s = min(max(x.size / float(fs_hz), 0.5), MAX_MODEL_S)
+    if not 0.5 <= model_duration_s <= 60.0:
+        msg = f'model_duration_s={model_duration_s!r} is outside the expected range [0.5, 60]'
+        raise ModelGapError(msg)
+    cfg = rig.config.replace(fs_hz=float(fs_hz), duration_s=float(model_duration_s))
+    spec = feature_spec(fs_hz, cfg.shaft_hz, cfg.pair.pinion.teeth, cfg.pair.gear.teeth)
+    measured = compute_features(x, spec)
+    ctx = EffectContext(fs_hz=float(fs_hz), pinion_hz=spec.pinion_hz, gear_hz=spec.gear_hz,
+                        mesh_hz=spec.mesh_hz, base=cfg,
+                        pm_peak_hz=phase_modulation_peak_hz(x, spec))
+    say = progress or (lambda _msg: None)
+    ev = _Evaluator(measured, ctx, spec, cfg, sim_cache)
+    current: list[_Applied] = []
+    feats0 = ev.features(current)
+    if feats0 is None:
+        msg = 'the model of this rig gives no analysable record (check rpm, teeth, fs)'
+        raise ModelGapError(msg)
+    z0 = ev.z(feats0)
+    z_cur, feats_cur = z0, feats0
+    bic_cur = float(z0 @ z0)
+    n = ev.n
+    steps: list[Step] = []
+    stages = [feats0]
+    say(f'gap of the plain model {_gap(z0):.2f}')
+    for _ in range(int(max_steps)):
+        if _gap(z_cur) <= GAP_AT_NOISE:
+            break  # at the noise of the features: nothing left to name
+        gap_meas = dict(zip(measured.names, measured.values - feats_cur.values, strict=True))
+        scored = []
+        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth)):
+            best = None
+            for start in eff.starts(ctx, gap_meas):
+                specs = list(eff.params(ctx))
+                start = tuple(min(max(v, s.lower), s.upper) for v, s in
+                              zip(start, specs, strict=True)) if specs else ()
+                z = ev.z(ev.features([*current, _Applied(eff, start)]))
+                c = float(z @ z)
+                if best is None or c < best[0]:
+                    best = (c, start)
+            if best is not None:
+                k = len(eff.params(ctx))
+                scored.append((best[0] + k * math.log(n), eff, best[1]))
+        if not scored:
+            break
+        scored.sort(key=lambda s: s[0])
+        fits = []
+        for _, eff, start in scored[:FULL_FITS]:
+            nfev = max_nfev if eff.kind == 'output' else 2
+            fit = _fit(ev, current, eff, start, nfev)
+            fits.append((fit.chi2 + len(fit.params) * math.log(n), fit))
+        fits.sort(key=lambda f: f[0])
+        bic_new, fit = fits[0]
+        competitors = {f.effect.key: bic_cur - b for b, f in fits[1:]}
+        competitors.update({e.key: bic_cur - b for b, e, _ in scored[FULL_FITS:]})
+        say(f'best candidate {fit.effect.key}: BIC decrease {bic_cur - bic_new:.1f}')
+        if bic_cur - bic_new <= BIC_EVIDENCE or fit.feats is None:
+            break
+        specs = list(fit.effect.params(ctx))
+        steps.append(Step(
+            effect=fit.effect.id, variant=fit.effect.variant,
+            description=fit.effect.description,
+            params={s.name: v for s, v in zip(specs, fit.params, strict=True)},
+            uncertainty=fit.uncertainty, gap_before=_gap(z_cur), gap_after=_gap(fit.z),
+            score=bic_cur - bic_new, bic=bic_new, competitors=competitors))
+        current.append(_Applied(fit.effect, fit.params))
+        z_cur, feats_cur, bic_cur = fit.z, fit.feats, bic_new
+        stages.append(feats_cur)
+    unexplained = _unexplained(measured, z_cur)
+    revolution = {}
+    if any(str(u['view']) in ('env', 'stat') for u in unexplained):
+        revolution = _revolution_residual(measured, feats_cur)
+    verdict = _verdict(steps, unexplained, _gap(z_cur), revolution)
+    return GapResult(gap_initial=_gap(z0), gap_final=_gap(z_cur), steps=tuple(steps),
+                     unexplained=tuple(unexplained), verdict=verdict, measured=measured,
+                     initial=feats0, final=feats_cur, z_initial=z0, z_final=z_cur,
+                     sources=rig.sources, simulations=ev.runs, revolution=revolution,
+                     stage_features=tuple(stages))
+
+
+def _unexplained(measured: FeatureSet, z: np.ndarray) -> list[dict[str, object]]:
+    out = []
+    for name, zi, where in zip(measured.names, z, measured.where, strict=True):
+        if abs(zi) > UNEXPLAINED_Z:
+            out.append({'feature': name, 'z': float(zi), 'where': where,
+                        'view': name.split('_')[0],
+                        'sense': 'model below measurement' if zi < 0 else
+                                 'model above measurement'})
+    out.sort(key=lambda u: -abs(float(u['z'])))
+    return out
+
+
+def _revolution_residual(measured: FeatureSet, model: FeatureSet) -> dict[str, float]:
+    """Where in the pinion revolution the measured squared envelope exceeds the model's.
+
+    The record's start angle is unknown, so the model's profile is first rotated to its
+    best circular correlation with the measured one.
+    """
+    m, s = measured.envelope_profile, model.envelope_profile
+    corr = [float(np.dot(m, np.roll(s, k))) for k in range(m.size)]
+    r = m - np.roll(s, int(np.argmax(corr)))
+    i = int(np.argmax(r))
+    return {'angle_deg_from': 10.0 * i, 'angle_deg_to': 10.0 * (i + 1),
+            'excess_re_mean': float(r[i])}
+
+
+def _verdict(steps: Sequence[Step], unexplained: Sequence[dict[str, object]], gap: float,
+             revolution: dict[str, float]) -> str:
+    if not steps and gap <= GAP_AT_NOISE and not unexplained:
+        return 'no missing effect found: the model explains the record to the noise of ' \
+               'the features'
+    parts = []
+    if steps:
+        names = ', '.join(s.effect + (f' ({s.variant})' if s.variant else '') for s in steps)
+        parts.append(f'missing effects found: {names}')
+    else:
+        parts.append('no effect of the library explains the gap')
+    if unexplained:
+        views = sorted({str(u['view']) for u in unexplained})
+        where = '; '.join(str(u['where']) for u in unexplained[:3])
+        text = f'unexplained residual ({", ".join(views)}): {where}'
+        if revolution:
+            text += (f'; impulsive excess at pinion angle {revolution["angle_deg_from"]:.0f}-'
+                     f'{revolution["angle_deg_to"]:.0f} deg re the model')
+        parts.append(text)
+    elif steps:
+        parts.append('the rest is at the noise of the features')
+    return '; '.join(parts)
