@@ -4,7 +4,7 @@ This module is deliberately independent of ``gear_model_gap.effects`` (the code 
 fits): other parametrisations, other numerics, and physics the fitted effects simplify.
 
 * structural mode: a base-excited single-degree-of-freedom oscillator in the time domain
-  (state-space, zero-order hold via ``scipy.signal.cont2discrete``), its relative response
+  (state-space, first-order hold via ``scipy.signal.cont2discrete``), its relative response
   added to the direct path;
 * noise: white, pink (Voss-McCartney style sum of held random steps) or red (first-order
   low-pass) Gaussian noise at a signal-to-noise ratio;
@@ -46,7 +46,9 @@ def structural_mode(x: np.ndarray, fs_hz: float, natural_hz: float, damping: flo
     b = np.array([[0.0], [1.0]])
     c = np.array([[0.0, 2.0 * damping * w]])
     d = np.array([[0.0]])
-    ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a, b, c, d), 1.0 / fs_hz, method='bilinear')
+    # First-order hold (the record is band-limited): no frequency warping, unlike the
+    # bilinear transform without prewarping.
+    ad, bd, cd, dd, _ = scipy.signal.cont2discrete((a, b, c, d), 1.0 / fs_hz, method='foh')
     num, den = scipy.signal.ss2tf(ad, bd, cd, dd)
     return x + gain * scipy.signal.lfilter(num[0], den, x)
 

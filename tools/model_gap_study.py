@@ -32,6 +32,7 @@ import model_gap_hidden as hidden  # noqa: E402
 from gear_model_gap.effects import EFFECT_IDS  # noqa: E402
 from gear_model_gap.rig import RigModel  # noqa: E402
 from gear_model_gap.workflow import run_model_gap  # noqa: E402
+
 from gear_sim_node.model import SimConfig, simulate  # noqa: E402
 
 FS = 65536.0
@@ -262,7 +263,8 @@ def write_page(path: Path, summary: dict[str, object], rows: list[dict], command
         'eccentricity, FFT-upsampled time warp with speed-squared amplitude). Each case: '
         'Table 1 pair at 1500/3000/4500 rpm, healthy or with a spall on tooth 0 known to the '
         'model, measurement noise known to the model (0, 1 % or 5 % of the RMS; another '
-        'seed), a 2.2 s record (the model is simulated as long, with its own noise seed). Raw results: `docs/model_gap/study.json`.',
+        'seed), a 2.2 s record (the model is simulated as long, with its own noise seed). '
+        'Raw results: `docs/model_gap/study.json`.',
         '',
         '| target | result | target met |',
         '|---|---|---|',

@@ -151,15 +151,17 @@ def _band_centres(gap: dict[str, float], prefix: str) -> list[tuple[int, float]]
 
 
 def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
-    # gap = measured - model: a mode lifts the bands around it. Start at the 3 bands most
-    # lifted, the gain from the lift.
+    # gap = measured - model: a mode lifts the bands around it above the others (levels are
+    # re the mesh lines, which the mode lifts too, so the lift is taken re the median band).
+    # Start at the 3 bands most lifted, the gain from the lift.
     edges = np.geomspace(0.5 * ctx.mesh_hz, 0.45 * ctx.fs_hz, 17)
     bands = _band_centres(gap, 'bandmean_')
+    median = float(np.median([v for _, v in bands])) if bands else 0.0
     best = sorted(bands, key=lambda kv: -kv[1])[:3]
     out = []
     for k, lift in best:
         fc = math.sqrt(edges[k] * edges[k + 1])
-        g = max(10.0 ** (max(lift, 1.0) / 20.0) - 1.0, 0.1)
+        g = max(10.0 ** (max(lift - median, 1.0) / 20.0) - 1.0, 0.1)
         out.append((fc, 0.05, min(g, 100.0)))
     return out
 

@@ -1,7 +1,7 @@
 """Scale-free features of a gear-mesh vibration, each with its own estimation noise.
 
 A measurement and a simulation are compared on features that do not depend on the unit or
-the gain of the measurement chain: levels in dB re the 1x mesh line, modulation depths and
+the gain of the measurement chain: levels in dB re the mesh lines, modulation depths and
 moments. Every feature is computed on ``n`` non-overlapping Hann segments of ``segment_s``
 seconds; the feature is the mean over the segments and its noise is the standard error of
 that mean (scatter / sqrt(n)). The gap (:mod:`.gap`) weighs each difference by these noises,
@@ -11,8 +11,10 @@ another noise seed or another length is at the noise of the features.
 Views (the prefix of every feature name):
 
 ============  ==============================================================================
-``line``      mesh harmonics h = 2 .. H: power of the line (+-1 bin) re the 1x line, dB
-``bandmean``  mean PSD in log-spaced bands from 0.5 f_m to 0.45 fs times f_m, re 1x, dB:
+``line``      mesh harmonics h = 1 .. H: power of the line (+-1 bin) re the power of all
+              H mesh lines (the reference of every level), dB
+``bandmean``  mean PSD in log-spaced bands from 0.5 f_m to 0.45 fs times f_m, re the
+              reference, dB:
               the spectral envelope (lines and broadband, shaped by the transfer path)
 ``bandmed``   median PSD of the same bands, same scaling: the broadband floor between lines
 ``sb``        sidebands at h f_m +- k f_shaft (k = 1, 2; pinion ``p`` and gear ``g``;
@@ -40,9 +42,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 import scipy.signal
+
 from gear_diag_node.dsp.envelope import bandpass_analytic, envelope_spectrum
 from gear_diag_node.dsp.stats import crest_factor, kurtosis, sa
-
 from gear_model_gap.errors import ModelGapError
 
 __all__ = ['DYNAMIC_RANGE_DB', 'FeatureSet', 'FeatureSpec', 'compute_features',
@@ -197,8 +199,9 @@ def _segment_spectral(seg: np.ndarray, spec: FeatureSpec) -> tuple[list[float], 
     p = np.maximum(p, floor)
     fm = spec.mesh_hz
     lines = [_bin_power(p, df, h * fm) for h in range(1, spec.n_lines + 1)]
-    p1 = lines[0]
-    out = [10.0 * math.log10(v / p1) for v in lines[1:]]
+    # Reference: the power of all mesh lines together (the 1x line alone can be weak).
+    p1 = float(np.sum(lines))
+    out = [10.0 * math.log10(v / p1) for v in lines]
     f = np.arange(p.size) * df
     edges = spec.band_edges_hz()
     for k in range(N_BANDS):
@@ -219,7 +222,7 @@ def _segment_spectral(seg: np.ndarray, spec: FeatureSpec) -> tuple[list[float], 
 def _names_where(spec: FeatureSpec) -> tuple[list[str], list[str]]:
     names, where = [], []
     fm = spec.mesh_hz
-    for h in range(2, spec.n_lines + 1):
+    for h in range(1, spec.n_lines + 1):
         names.append(f'line_h{h}')
         where.append(f'mesh harmonic {h} ({h * fm:.0f} Hz)')
     edges = spec.band_edges_hz()

@@ -15,9 +15,8 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-from gear_sim_node.model import ModelConfigError, SimConfig, Simulator, load_config
-
 from gear_model_gap.errors import ModelGapError
+from gear_sim_node.model import ModelConfigError, SimConfig, Simulator, load_config
 
 __all__ = ['RigModel', 'rig_model']
 

@@ -29,8 +29,6 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
-from gear_sim_node.model import SimConfig, simulate
-
 from gear_model_gap.effects import EFFECTS, Effect, EffectContext
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.features import (
@@ -40,6 +38,7 @@ from gear_model_gap.features import (
     phase_modulation_peak_hz,
 )
 from gear_model_gap.rig import RigModel
+from gear_sim_node.model import SimConfig, simulate
 
 __all__ = ['BIC_EVIDENCE', 'RESOLUTION', 'GapResult', 'Step', 'run_model_gap']
 

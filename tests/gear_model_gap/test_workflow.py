@@ -1,0 +1,71 @@
+"""run_model_gap: negative control, hidden effects from the independent generator, errors.
+
+The hidden effects come from tools/model_gap_hidden.py (written from the physical
+definitions, not from gear_model_gap.effects). 4500 rpm keeps the simulations short.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from gear_model_gap.errors import ModelGapError
+from gear_model_gap.rig import RigModel
+from gear_model_gap.workflow import run_model_gap
+
+from gear_sim_node.model import SimConfig, simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'tools'))
+import model_gap_hidden as hidden  # noqa: E402
+
+FS = 65536.0
+RPM = 4500.0
+
+
+def _rig(noise: float = 0.0) -> RigModel:
+    return RigModel(config=SimConfig(rpm=RPM, fs_hz=FS, noise_std_ms2=noise, seed=1),
+                    sources=('test',))
+
+
+@pytest.fixture(scope='module')
+def clean():
+    return simulate(SimConfig(rpm=RPM, fs_hz=FS, duration_s=1.7)).a_py
+
+
+def test_the_models_own_output_with_another_seed_and_length_names_no_effect():
+    noise = 0.02 * float(np.std(simulate(SimConfig(rpm=RPM, duration_s=0.5)).a_py))
+    data = simulate(SimConfig(rpm=RPM, fs_hz=FS, duration_s=1.9, noise_std_ms2=noise,
+                              seed=77)).a_py
+    res = run_model_gap(data, FS, _rig(noise), model_duration_s=1.5)
+    assert res.steps == ()
+    assert res.gap_final < 2.0
+    assert res.verdict.startswith('no missing effect found')
+
+
+def test_a_hidden_structural_mode_is_named_first_with_its_frequency(clean):
+    data = hidden.structural_mode(clean, FS, 14_100.0, 0.04, 6.0)
+    res = run_model_gap(data, FS, _rig(), effects=['transfer_path', 'noise_floor',
+                                                   'eccentricity', 'speed_fluctuation'])
+    assert res.found[0] == 'transfer_path'
+    assert res.steps[0].params['natural_hz'] == pytest.approx(14_100.0, rel=0.1)
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+def test_a_hidden_gear_eccentricity_names_the_gear_shaft(clean):
+    data = hidden.eccentric_wheel(clean, FS, RPM / 60.0 * 16 / 24, RPM / 60.0 * 16, 0.3, 0.4)
+    res = run_model_gap(data, FS, _rig(), effects=['transfer_path', 'noise_floor',
+                                                   'eccentricity', 'speed_fluctuation'])
+    assert res.found[0] == 'eccentricity'
+    assert res.steps[0].variant == 'gear'
+    assert res.steps[0].params['depth'] == pytest.approx(0.3, rel=0.2)
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+def test_an_unknown_effect_id_is_refused_naming_the_library(clean):
+    with pytest.raises(ModelGapError, match=r"effects=\['runout'\] are not in the library"):
+        run_model_gap(clean, FS, _rig(), effects=['runout'])
+
+
+def test_a_model_duration_out_of_range_is_refused(clean):
+    with pytest.raises(ModelGapError, match=r'model_duration_s=0.1 is outside'):
+        run_model_gap(clean, FS, _rig(), model_duration_s=0.1)
