@@ -12,6 +12,7 @@ PACKAGES = {
     'gear_msgs_py': ['file_bridge'],
     'gear_sim_node': ['sim_node', 'replay_node'],
     'gear_diag_node': ['diag_node'],
+    'gear_model_gap': ['gear-model-gap'],
 }
 
 

@@ -38,7 +38,7 @@ from gear_model_gap.features import (
     phase_modulation_peak_hz,
 )
 from gear_model_gap.rig import RigModel
-from gear_sim_node.model import SimConfig, simulate
+from gear_sim_node.model import ModelConfigError, ModelError, SimConfig, simulate
 
 __all__ = ['BIC_EVIDENCE', 'RESOLUTION', 'GapResult', 'Step', 'run_model_gap']
 
@@ -216,7 +216,10 @@ class _Evaluator:
         return x
 
     def features(self, applied: Sequence[_Applied]) -> FeatureSet | None:
-        x = self.signal(applied)
+        try:
+            x = self.signal(applied)
+        except (ModelError, ModelConfigError):
+            return None  # a trial the model cannot take (a pit deeper than the tooth)
         if not np.all(np.isfinite(x)):
             return None
         try:
