@@ -29,10 +29,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import model_gap_hidden as hidden  # noqa: E402
+
 from gear_model_gap.effects import EFFECT_IDS  # noqa: E402
 from gear_model_gap.rig import RigModel  # noqa: E402
 from gear_model_gap.workflow import run_model_gap  # noqa: E402
-
 from gear_sim_node.model import SimConfig, simulate  # noqa: E402
 
 FS = 65536.0

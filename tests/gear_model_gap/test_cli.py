@@ -4,8 +4,8 @@ import json
 
 import numpy as np
 import pytest
-from gear_model_gap.cli import build_parser, command
 
+from gear_model_gap.cli import build_parser, command
 from gear_sim_node.model import SimConfig, simulate
 
 RIG = ['--fs', '65536', '--rpm', '4500', '--teeth-pinion', '16', '--teeth-gear', '24']

@@ -2,9 +2,9 @@
 
 import numpy as np
 import pytest
+
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.features import compute_features, feature_spec
-
 from gear_sim_node.model import SimConfig, simulate
 
 FS = 65536.0

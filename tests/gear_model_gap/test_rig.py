@@ -3,9 +3,9 @@
 import math
 
 import pytest
+
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.rig import rig_model
-
 from gear_sim_node.model import SimConfig
 
 

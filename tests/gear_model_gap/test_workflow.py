@@ -9,10 +9,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.rig import RigModel
 from gear_model_gap.workflow import run_model_gap
-
 from gear_sim_node.model import SimConfig, simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'tools'))
