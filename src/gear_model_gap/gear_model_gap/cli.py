@@ -15,6 +15,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+from gear_diag_node.dsp.errors import MissingSampleRateError
 from gear_msgs_py.errors import GearError
 
 __all__ = ['build_parser', 'command', 'main']
@@ -93,6 +94,9 @@ def command(args: argparse.Namespace) -> int:
         result = run_model_gap(sig.samples, float(sig.fs_hz), rig,
                                model_duration_s=args.model_duration, effects=effects,
                                progress=say)
+    except MissingSampleRateError as exc:
+        print(f'gear-model-gap: {exc}; give it with --fs HZ', file=sys.stderr)
+        return 2
     except (GearError, ModelConfigError, ValueError, OSError) as exc:
         print(f'gear-model-gap: {exc}', file=sys.stderr)
         return 2
