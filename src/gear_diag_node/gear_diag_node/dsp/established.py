@@ -1,0 +1,326 @@
+r"""The established bearing and gear diagnostic chain, beside the paper's VMD-FK.
+
+Two branches, because bearing and gear faults are different kinds of signal (Randall &
+Antoni 2011 [1]_, Sec. 3.1; Antoni & Randall 2006 [2]_):
+
+*Bearing branch* (every non-tooth family, e.g. BPFO/BPFI/BSF/FTF): a bearing fault is
+second-order cyclostationary (its impulses jitter with the slip), a gear's signal is
+deterministic. So the part synchronous with each shaft is removed (:func:`~.prewhiten.
+synchronous_residual`, the order-domain/TSA residual, speed known), the residual is
+cepstrally prewhitened (:func:`~.prewhiten.cepstral_prewhiten`, Sawalhi & Randall 2011),
+the Fast Kurtogram (Antoni 2007) selects the most impulsive band of the prewhitened signal
+among bands wide enough to hold the family's sidebands, and the squared envelope spectrum
+(SES) of that band is scored (:func:`~.candidates.score_candidates`). This is the chain that
+Smith & Randall 2015 [3]_ found to diagnose most of the CWRU records (their Method 2 with a
+prewhitened, SK-selected band).
+
+*Gear branch* (tooth families, order 1): a spalled tooth is periodic with its shaft, so the
+synchronous part must *not* be removed, only what all teeth do alike: the mesh harmonics
+(:func:`~.residual.mesh_residual`). The Fast Kurtogram on that residual selects the band
+(at least one mesh frequency wide, so impulses one mesh period apart stay resolved), the SES
+of the band is scored, and a tooth candidate needs an impulse once per revolution in the
+synchronous average of the envelope (:func:`~.impulses.estimate_h`), which also gives H.
+
+Band width. A line at ``f`` in the envelope comes from sidebands ``f_c +- f`` of a carrier
+``f_c``: both lie in the band only if it is at least ``2 f`` wide, so the narrowest band offered
+is twice the highest line scored (harmonic plus sideband, slip included).
+
+References
+----------
+.. [1] R. B. Randall, J. Antoni, "Rolling element bearing diagnostics - A tutorial",
+   Mechanical Systems and Signal Processing 25(2), 485-520, 2011.
+.. [2] J. Antoni, R. B. Randall, "The spectral kurtosis: application to the vibratory
+   surveillance and diagnostics of rotating machines", Mechanical Systems and Signal
+   Processing 20(2), 308-331, 2006.
+.. [3] W. A. Smith, R. B. Randall, "Rolling element bearing diagnostics using the Case
+   Western Reserve University data: A benchmark study", Mechanical Systems and Signal
+   Processing 64-65, 100-131, 2015.
+
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from gear_diag_node.dsp.candidates import Candidate, CandidateRanking, score_candidates
+from gear_diag_node.dsp.envelope import (
+    BandpassResult,
+    EnvelopeSpectrum,
+    band_edges,
+    bandpass_analytic,
+    envelope_spectrum,
+)
+from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.families import FaultFamily, ShaftSpeeds
+from gear_diag_node.dsp.impulses import ImpulseAnalysis, estimate_h
+from gear_diag_node.dsp.kurtogram import KurtogramBand, fast_kurtogram, max_level
+from gear_diag_node.dsp.prewhiten import cepstral_prewhiten, synchronous_residual
+from gear_diag_node.dsp.residual import mesh_residual
+
+__all__ = ['BAND_CHOICES', 'BranchResult', 'ChainParams', 'ChainResult', 'established_chain']
+
+Progress = Callable[[str, float], None]
+BandChoice = Literal['full', 'kurtogram']
+BAND_CHOICES: tuple[str, ...] = ('full', 'kurtogram')
+
+
+@dataclass(frozen=True)
+class ChainParams:
+    """Parameters of :func:`established_chain` (defaults: see ``config/diag.yaml``).
+
+    Attributes
+    ----------
+    bearing_band : {'full', 'kurtogram'}
+        Band whose SES the bearing branch scores: the whole analysis span below
+        ``fk_max_frequency_hz`` of the prewhitened signal (Borghesani et al. 2013; Smith &
+        Randall 2015, Sec. 3.2: prewhitening makes band selection largely unnecessary, and an
+        argmax over bands is what flips under small perturbations), or the Fast Kurtogram's
+        most impulsive band of it.
+    n_harmonics : int
+        Harmonics scored per family (Smith & Randall score the first three).
+    slip_tol, speed_tol, p_false, min_harmonics
+        See :func:`~gear_diag_node.dsp.candidates.score_candidates`.
+    fk_nlevel : int or None
+        Kurtogram depth (``None``: the deepest the window allows).
+    fk_max_frequency_hz : float or None
+        Highest band edge offered, Hz (``None``: ``fs / 2.56``).
+    band_transition : float
+        Raised-cosine edge of the band-pass, fraction of the band width.
+    h_min_peak_snr, h_min_second_ratio, h_min_second_over_third : float
+        Impulse detection for tooth candidates (see :func:`~.impulses.estimate_h`).
+
+    """
+
+    bearing_band: BandChoice = 'full'
+    n_harmonics: int = 3
+    slip_tol: float = 0.02
+    speed_tol: float = 0.005
+    p_false: float = 1e-3
+    min_harmonics: int = 2
+    fk_nlevel: int | None = None
+    fk_max_frequency_hz: float | None = None
+    band_transition: float = 0.1
+    h_min_peak_snr: float = 8.0
+    h_min_second_ratio: float = 0.3
+    h_min_second_over_third: float = 1.2
+
+
+@dataclass(frozen=True, eq=False)
+class BranchResult:
+    """One branch: the band it analysed, its SES and its candidates.
+
+    Attributes
+    ----------
+    name : {'bearing', 'gear'}
+        Which branch.
+    band : KurtogramBand
+        Band selected by the kurtogram.
+    bandpass : BandpassResult
+        The band-passed (prewhitened, for the bearing branch) signal and envelope.
+    spectrum : EnvelopeSpectrum
+        Squared envelope spectrum of the band.
+    ranking : CandidateRanking
+        Candidates of this branch's families.
+    impulses : dict of str to ImpulseAnalysis
+        Tooth candidates' impulse analysis, by family name.
+
+    """
+
+    name: str
+    band: KurtogramBand
+    bandpass: BandpassResult
+    spectrum: EnvelopeSpectrum
+    ranking: CandidateRanking
+    impulses: dict[str, ImpulseAnalysis]
+
+
+@dataclass(frozen=True, eq=False)
+class ChainResult:
+    """Outcome of :func:`established_chain`.
+
+    Attributes
+    ----------
+    candidates : tuple of Candidate
+        All families of both branches, ranked (eligible and confirmed first, then score).
+    best : Candidate or None
+        The diagnosis: the first candidate if it is eligible (and, for a tooth family, shows
+        an impulse per revolution), else ``None`` (healthy).
+    branch_of : dict of str to str
+        ``'bearing'`` or ``'gear'`` for each family name.
+    branches : tuple of BranchResult
+        The branches run (one or two).
+    impulses : ImpulseAnalysis or None
+        Impulse analysis of the best candidate (tooth families only).
+    notes : tuple of str
+        Why candidates were demoted.
+
+    """
+
+    candidates: tuple[Candidate, ...]
+    best: Candidate | None
+    branch_of: dict[str, str]
+    branches: tuple[BranchResult, ...]
+    impulses: ImpulseAnalysis | None
+    notes: tuple[str, ...]
+
+    def branch(self, family: str) -> BranchResult:
+        """The branch that scored ``family``."""
+        name = self.branch_of[family]
+        return next(b for b in self.branches if b.name == name)
+
+
+def _max_line_hz(fams: Sequence[FaultFamily], speeds: ShaftSpeeds, p: ChainParams) -> float:
+    top = 0.0
+    for f in fams:
+        f0 = f.order * speeds.shaft_hz(f.shaft)
+        # The highest harmonic plus a shaft-rate sideband (the largest modulation searched).
+        top = max(top, p.n_harmonics * f0 * (1.0 + p.slip_tol + p.speed_tol)
+                  + speeds.shaft_hz(f.shaft))
+    return top
+
+
+def _select_band(y: np.ndarray, fs: float, min_bw: float, f_max: float, nlevel: int
+                 ) -> KurtogramBand:
+    kg = fast_kurtogram(y, fs, nlevel=nlevel, min_bandwidth_hz=min_bw)
+    bands = kg.candidates(1, min_bandwidth_hz=min_bw, max_frequency_hz=f_max)
+    if not bands:
+        bands = kg.candidates(1, min_bandwidth_hz=min(min_bw, fs / 4.0))
+    if not bands:
+        bands = kg.candidates(1)
+    return bands[0]
+
+
+def _ses(y: np.ndarray, fs: float, band: KurtogramBand, transition: float
+         ) -> tuple[BandpassResult, EnvelopeSpectrum]:
+    lo, hi = band_edges(band.center_hz, band.bandwidth_hz, fs)
+    bp = bandpass_analytic(y, fs, lo, hi, transition=transition)
+    return bp, envelope_spectrum(bp.envelope * bp.envelope, fs)
+
+
+def established_chain(
+    x: np.ndarray,
+    fs_hz: float,
+    speeds: ShaftSpeeds,
+    families: Sequence[FaultFamily],
+    params: ChainParams | None = None,
+    *,
+    progress: Progress | None = None,
+) -> ChainResult:
+    """Run the bearing and gear branches (see the module docstring) on one window.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        Raw window, m/s^2 (any unit), sampled at ``fs_hz``.
+    fs_hz : float
+        Sample rate, Hz.
+    speeds : ShaftSpeeds
+        Shaft and mesh rates (known or estimated).
+    families : sequence of FaultFamily
+        Configured families: tooth families (order 1) go to the gear branch, the others to
+        the bearing branch.
+    params : ChainParams, optional
+        Parameters.
+    progress : callable, optional
+        Called as ``progress(step, fraction)`` after each step.
+
+    Returns
+    -------
+    ChainResult
+
+    Raises
+    ------
+    DiagnosisError
+        If the window is too short for the synchronous residual (8 revolutions of each shaft)
+        or the mesh residual (8 mesh periods), or no family is given.
+
+    """
+    p = params if params is not None else ChainParams()
+    if p.bearing_band not in BAND_CHOICES:
+        msg = f'bearing_band={p.bearing_band!r} must be one of {BAND_CHOICES}'
+        raise DiagnosisError(msg)
+    fams = tuple(families)
+    if not fams:
+        msg = 'families must hold at least one FaultFamily'
+        raise DiagnosisError(msg)
+    y = np.asarray(x, dtype=np.float64)
+    fs = float(fs_hz)
+    nlevel = p.fk_nlevel if p.fk_nlevel is not None else max_level(y.shape[0])
+    f_max = fs / 2.56 if p.fk_max_frequency_hz is None else float(p.fk_max_frequency_hz)
+    bearing = [f for f in fams if not f.is_tooth_family]
+    tooth = [f for f in fams if f.is_tooth_family]
+
+    def report(step: str, frac: float) -> None:
+        if progress is not None:
+            progress(step, frac)
+
+    branches: list[BranchResult] = []
+    branch_of: dict[str, str] = {}
+    score_kw = {'n_harmonics': p.n_harmonics, 'slip_tol': p.slip_tol,
+                'speed_tol': p.speed_tol, 'p_false': p.p_false,
+                'min_harmonics': p.min_harmonics}
+    if bearing:
+        r = synchronous_residual(y, fs, [speeds.pinion_hz, speeds.gear_hz])
+        w = cepstral_prewhiten(r)
+        report('prewhitened', 0.25)
+        top = _max_line_hz(bearing, speeds, p)
+        if p.bearing_band == 'full':
+            band = KurtogramBand(level=0.0, row=0, band=0, center_hz=f_max / 2.0,
+                                 bandwidth_hz=f_max, kurtosis=float('nan'), null_sd=0.0)
+        else:
+            band = _select_band(w, fs, 2.0 * top, f_max, int(nlevel))
+        bp, spec = _ses(w, fs, band, p.band_transition)
+        ranking = score_candidates(spec, bearing, speeds, max_freq_hz=band.bandwidth_hz / 2.0,
+                                   **score_kw)
+        branches.append(BranchResult('bearing', band, bp, spec, ranking, {}))
+        branch_of.update({f.name: 'bearing' for f in bearing})
+        report('bearing branch scored', 0.5)
+    if tooth:
+        r = mesh_residual(y, fs, speeds.mesh_hz)
+        band = _select_band(r, fs, speeds.mesh_hz, f_max, int(nlevel))
+        bp, spec = _ses(r, fs, band, p.band_transition)
+        ranking = score_candidates(spec, tooth, speeds, max_freq_hz=band.bandwidth_hz / 2.0,
+                                   **score_kw)
+        impulses: dict[str, ImpulseAnalysis] = {}
+        guard = max(8.0 / band.bandwidth_hz, 0.002)
+        for c in ranking.candidates:
+            if c.eligible:
+                sh = c.family.shaft
+                impulses[c.family.name] = estimate_h(
+                    bp.envelope, fs, speeds.shaft_hz(sh), speeds.teeth(sh),
+                    min_peak_snr=p.h_min_peak_snr, min_second_ratio=p.h_min_second_ratio,
+                    min_second_over_third=p.h_min_second_over_third, guard_s=guard)
+        branches.append(BranchResult('gear', band, bp, spec, ranking, impulses))
+        branch_of.update({f.name: 'gear' for f in tooth})
+        report('gear branch scored', 0.9)
+
+    notes: list[str] = []
+
+    def confirmed(c: Candidate) -> bool:
+        if not c.eligible:
+            return False
+        if c.family.is_tooth_family:
+            imp = branches[-1].impulses.get(c.family.name)
+            if imp is None or imp.kind == 'none':
+                return False
+        return True
+
+    everything = [c for b in branches for c in b.ranking.candidates]
+    for c in everything:
+        if c.eligible and not confirmed(c):
+            notes.append(f'{c.family.name}: shaft-rate lines but no impulse once per '
+                         'revolution in the synchronous average: modulation, not a tooth fault')
+        elif c.note and c.harmonics_found:
+            notes.append(f'{c.family.name}: {c.note}')
+    everything.sort(key=lambda c: (not confirmed(c), not c.eligible, -c.score))
+    best = everything[0] if everything and confirmed(everything[0]) else None
+    imp = None
+    if best is not None and best.family.is_tooth_family:
+        imp = branches[-1].impulses[best.family.name]
+    report('done', 1.0)
+    return ChainResult(candidates=tuple(everything), best=best, branch_of=branch_of,
+                       branches=tuple(branches), impulses=imp, notes=tuple(notes))
