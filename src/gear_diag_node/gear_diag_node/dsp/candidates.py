@@ -30,11 +30,14 @@ floor the SES magnitude of a bin is Rayleigh distributed, ``P(A > c med) = 2^{-c
 ``c = sqrt(log2(M / p_false))``: the threshold follows the frequency resolution instead of
 being a constant tuned to a record.
 
-Attribution. A line that is a lower harmonic of another configured family (or the first three
-harmonics of a shaft rate: unbalance, misalignment, run-out) is given to that explanation and
-not counted for a family that would need a higher harmonic number for it. An FTF family, whose
-eighth harmonic is BPFO on an 8-element bearing, therefore does not win on BPFO's lines; a
-tooth family whose only line is the 1x shaft line is not eligible (run-out, not a tooth fault).
+Attribution. The first three harmonics of each shaft rate (unbalance, misalignment, run-out)
+are not counted for another family that would need a higher harmonic number for them. A peak
+claimed by two families goes to the one that the rest of the spectrum supports best (the
+summed ``log10(snr)`` of its uncontested lines; ties to the lower harmonic number): an FTF
+family, whose eighth harmonic is BPFO on an 8-element bearing, does not win on BPFO's lines,
+and a BPFI family does not take the third BPFO harmonic lying 1 % from its second. A tooth
+family whose only line is the 1x shaft line is not eligible (run-out, not a tooth fault).
+Sidebands are searched only around the carriers found.
 
 Score. ``sum log10(snr)`` over the significant harmonics plus half of that over the
 significant sidebands; a family is *eligible* with at least ``min_harmonics`` significant
@@ -337,7 +340,6 @@ def score_candidates(
         snrs: list[float] = []
         found: list[int] = []
         line_hz: list[float] = []
-        sb_log = 0.0
         for k in ks:
             window_bins = max(1.0, k * f0 * tol / df)
             fk, snr, _ = _local(amp, df, k * f0 * (1.0 + slip), 2.0, floor_hz)
@@ -346,38 +348,50 @@ def score_candidates(
             if snr >= c and not shaft_line(fk, k, fam, 2.0 * df):
                 found.append(k)
                 line_hz.append(fk)
+        raw.append((fam, f0, slip, tuple(ks), tuple(snrs),
+                    dict(zip(found, line_hz, strict=True))))
+
+    # Attribution: a peak claimed by several families goes to the one that the rest of the
+    # spectrum supports best (score of its uncontested lines), ties to the lower harmonic.
+    claims = [(r[0].name, k, f, r[4][r[3].index(k)]) for r in raw for k, f in r[5].items()]
+
+    def contested(name: str, f: float) -> list[tuple[str, int]]:
+        return [(n, j) for n, j, g, _ in claims if n != name and abs(f - g) <= 2.0 * df]
+
+    support: dict[str, float] = {}
+    for fam, *_rest in raw:
+        support[fam.name] = sum(math.log10(s) for n, _, g, s in claims
+                                if n == fam.name and not contested(n, g))
+
+    cands: list[Candidate] = []
+    for fam, f0, slip, ks_t, snr_t, lines in raw:
+        kept: dict[int, float] = {}
+        for k, f in lines.items():
+            rivals = contested(fam.name, f)
+            mine = (support[fam.name], -k)
+            if any((support[n], -j) > mine for n, j in rivals):
+                continue
+            kept[k] = f
+        found = sorted(kept)
+        log_sum = sum(math.log10(snr_t[ks_t.index(k)]) for k in found)
         mod = modulation_hz(fam, fams, speeds)
         sidebands: list[str] = []
         if mod is not None:
-            carriers: list[tuple[int, float]]
+            # Sidebands only around carriers that are there: the family's own lines (or,
+            # for a tooth family, the mesh multiples in the band).
             if fam.is_tooth_family:
-                carriers = [(m, m * f_mesh) for m in range(1, 4)]
+                carriers = [(m, m * f_mesh) for m in range(1, 4)] if found else []
             else:
-                carriers = [(k, k * f0 * (1.0 + slip)) for k in ks]
+                carriers = [(k, kept[k]) for k in found]
             for k, fc in carriers:
                 for sign, label in ((-1.0, '-'), (1.0, '+')):
                     f_sb = fc + sign * mod
                     if f_sb <= 2.0 * df or f_sb + 2.0 * df > max_freq_hz:
                         continue
-                    fk, snr, _ = _local(amp, df, f_sb, 2.0, max(10.0 * df, 0.5 * mod))
+                    _, snr, _ = _local(amp, df, f_sb, 2.0, max(10.0 * df, 0.5 * mod))
                     if snr >= line_threshold(5, p_false):
                         sidebands.append(f'{k}{label}')
-                        sb_log += 0.5 * math.log10(snr)
-        raw.append((fam, f0, slip, tuple(ks), tuple(snrs), dict(zip(found, line_hz,
-                    strict=True)), tuple(sidebands), sb_log, mod))
-
-    # Attribution: a peak claimed by two families goes to the lower harmonic number.
-    claims = [(r[0].name, k, f) for r in raw for k, f in r[5].items()]
-    cands: list[Candidate] = []
-    for fam, f0, slip, ks_t, snr_t, lines, sidebands_t, sb_log, mod in raw:
-        kept: dict[int, float] = {}
-        for k, f in lines.items():
-            if any(name != fam.name and j < k and abs(f - g) <= 2.0 * df
-                   for name, j, g in claims):
-                continue
-            kept[k] = f
-        found = sorted(kept)
-        log_sum = sb_log + sum(math.log10(snr_t[ks_t.index(k)]) for k in found)
+                        log_sum += 0.5 * math.log10(snr)
         if found:
             kk = np.array(found, dtype=float)
             fundamental = float(np.sum(kk * np.array([kept[k] for k in found]))
@@ -396,7 +410,7 @@ def score_candidates(
             family=fam, nominal_hz=f0, fundamental_hz=fundamental,
             slip=fundamental / f0 - 1.0, harmonics_searched=ks_t,
             harmonics_found=tuple(found), harmonic_snr=snr_t,
-            sidebands_found=sidebands_t, modulation_hz=mod, score=float(log_sum),
+            sidebands_found=tuple(sidebands), modulation_hz=mod, score=float(log_sum),
             eligible=bool(eligible), note=note))
     cands.sort(key=lambda c: (not c.eligible, -c.score))
     return CandidateRanking(candidates=tuple(cands))

@@ -17,7 +17,8 @@ prewhitened, SK-selected band).
 *Gear branch* (tooth families, order 1): a spalled tooth is periodic with its shaft, so the
 synchronous part must *not* be removed, only what all teeth do alike: the mesh harmonics
 (:func:`~.residual.mesh_residual`). The Fast Kurtogram on that residual selects the band
-(at least one mesh frequency wide, so impulses one mesh period apart stay resolved), the SES
+(at least twice the mesh frequency wide: the envelope's time resolution ``1/B`` is then half
+a mesh period, so impulses one mesh period apart, H = 0, stay two resolution cells apart), the SES
 of the band is scored, and a tooth candidate needs an impulse once per revolution in the
 synchronous average of the envelope (:func:`~.impulses.estimate_h`), which also gives H.
 
@@ -40,6 +41,7 @@ References
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -90,6 +92,10 @@ class ChainParams:
         Highest band edge offered, Hz (``None``: ``fs / 2.56``).
     band_transition : float
         Raised-cosine edge of the band-pass, fraction of the band width.
+    min_band_kurtosis, min_kurtosis_z : float
+        Gear branch: the band must be impulsive (spectral kurtosis and its z-score against
+        Gaussian noise, as in :mod:`.pipeline`): a healthy mesh gives smooth modulation at
+        the shaft rates, whose envelope lines alone are no tooth fault (Antoni & Randall 2006).
     h_min_peak_snr, h_min_second_ratio, h_min_second_over_third : float
         Impulse detection for tooth candidates (see :func:`~.impulses.estimate_h`).
 
@@ -104,6 +110,8 @@ class ChainParams:
     fk_nlevel: int | None = None
     fk_max_frequency_hz: float | None = None
     band_transition: float = 0.1
+    min_band_kurtosis: float = 0.5
+    min_kurtosis_z: float = 6.0
     h_min_peak_snr: float = 8.0
     h_min_second_ratio: float = 0.3
     h_min_second_over_third: float = 1.2
@@ -181,6 +189,20 @@ def _max_line_hz(fams: Sequence[FaultFamily], speeds: ShaftSpeeds, p: ChainParam
         top = max(top, p.n_harmonics * f0 * (1.0 + p.slip_tol + p.speed_tol)
                   + speeds.shaft_hz(f.shaft))
     return top
+
+
+def _synchronous_rates(n: int, fs: float, speeds: ShaftSpeeds) -> list[float]:
+    """Fundamental(s) of the gear pair's deterministic part.
+
+    A gear pair repeats exactly after ``z_g / gcd(z_p, z_g)`` pinion revolutions (the
+    hunting-tooth or assembly period: the same pairs of teeth meet again), so its
+    deterministic part is the harmonics of ``f_a = f_p gcd(z_p, z_g) / z_g``, which include
+    both shaft rates. If the window holds fewer than 8 such periods, the two shaft rates.
+    """
+    f_a = speeds.pinion_hz * math.gcd(speeds.teeth_pinion, speeds.teeth_gear) / speeds.teeth_gear
+    if n * f_a / fs >= 8.0:
+        return [f_a]
+    return [speeds.pinion_hz, speeds.gear_hz]
 
 
 def _select_band(y: np.ndarray, fs: float, min_bw: float, f_max: float, nlevel: int
@@ -264,7 +286,7 @@ def established_chain(
                 'speed_tol': p.speed_tol, 'p_false': p.p_false,
                 'min_harmonics': p.min_harmonics}
     if bearing:
-        r = synchronous_residual(y, fs, [speeds.pinion_hz, speeds.gear_hz])
+        r = synchronous_residual(y, fs, _synchronous_rates(y.shape[0], fs, speeds))
         w = cepstral_prewhiten(r)
         report('prewhitened', 0.25)
         top = _max_line_hz(bearing, speeds, p)
@@ -281,7 +303,8 @@ def established_chain(
         report('bearing branch scored', 0.5)
     if tooth:
         r = mesh_residual(y, fs, speeds.mesh_hz)
-        band = _select_band(r, fs, speeds.mesh_hz, f_max, int(nlevel))
+        # Two impulses t_m apart (H = 0) need an envelope resolution 1/B of t_m / 2 or finer.
+        band = _select_band(r, fs, 2.0 * speeds.mesh_hz, f_max, int(nlevel))
         bp, spec = _ses(r, fs, band, p.band_transition)
         ranking = score_candidates(spec, tooth, speeds, max_freq_hz=band.bandwidth_hz / 2.0,
                                    **score_kw)
@@ -300,18 +323,43 @@ def established_chain(
 
     notes: list[str] = []
 
+    gear_impulsive = bool(tooth) and (
+        branches[-1].band.kurtosis >= p.min_band_kurtosis
+        and branches[-1].band.z_score >= p.min_kurtosis_z)
+    if tooth and not gear_impulsive:
+        b = branches[-1].band
+        notes.append(f'gear branch band {b.center_hz:.0f} Hz not impulsive: spectral kurtosis '
+                     f'{b.kurtosis:.2f} (z = {b.z_score:.1f}); needs >= '
+                     f'{p.min_band_kurtosis:g} and z >= {p.min_kurtosis_z:g}')
+
+    # Bearing candidates whose sidebands are at a shaft rate: an inner-race defect carried
+    # through the load zone once per revolution puts lines at that shaft's harmonics too.
+    modulating = {c.family.shaft: c for b in branches if b.name == 'bearing'
+                  for c in b.ranking.candidates
+                  if c.eligible and c.sidebands_found and c.modulation_hz is not None
+                  and abs(c.modulation_hz - speeds.shaft_hz(c.family.shaft)) < 1e-9}
+
     def confirmed(c: Candidate) -> bool:
         if not c.eligible:
             return False
         if c.family.is_tooth_family:
+            if not gear_impulsive:
+                return False
             imp = branches[-1].impulses.get(c.family.name)
             if imp is None or imp.kind == 'none':
+                return False
+            if c.family.shaft in modulating:
                 return False
         return True
 
     everything = [c for b in branches for c in b.ranking.candidates]
     for c in everything:
-        if c.eligible and not confirmed(c):
+        if c.eligible and c.family.is_tooth_family and c.family.shaft in modulating:
+            m = modulating[c.family.shaft]
+            notes.append(f'{c.family.name}: its shaft-rate lines are the sidebands of '
+                         f'{m.family.name} {m.sidebands_found} (load-zone modulation), not a '
+                         'tooth fault')
+        elif c.eligible and not confirmed(c):
             notes.append(f'{c.family.name}: shaft-rate lines but no impulse once per '
                          'revolution in the synchronous average: modulation, not a tooth fault')
         elif c.note and c.harmonics_found:
