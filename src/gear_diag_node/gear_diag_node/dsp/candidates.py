@@ -18,8 +18,10 @@ tooth fault (order 1)  k f_shaft                 m f_mesh +- f_shaft (when in th
 Search. Rolling elements slip, so a bearing line lies up to 1-2 % off its kinematic value
 [1]_. A common slip factor ``s`` is searched for the whole family in ``|s| <= slip_tol``
 (the lines of one defect share it), the one that maximises the summed log amplitude at
-``k f0 (1 + s)``; each harmonic's peak is then taken within two lines (``2 df``) of its
-predicted place. Tooth families turn with the shaft, so their tolerance is the speed
+``k f0 (1 + s)``; each harmonic's peak is then taken within one line of its predicted place,
+or two where the tolerance spans more than two lines (slip jitter widens bearing lines); the
+bin must be a local maximum, not the flank of a stronger line outside the window.
+Tooth families turn with the shaft, so their tolerance is the speed
 uncertainty ``speed_tol`` instead. The fundamental reported is the least-squares fit of the
 line frequencies found against their harmonic numbers.
 
@@ -203,11 +205,14 @@ def _local(amp: np.ndarray, df: float, f: float, half_bins: float, floor_hz: flo
            ) -> tuple[float, float, int]:
     """(peak frequency, peak/floor, bins searched) of the strongest bin within f +- half."""
     n = amp.shape[0]
-    i0 = max(1, int(math.floor(f / df - half_bins)))
-    i1 = min(n - 1, int(math.ceil(f / df + half_bins)) + 1)
+    i0 = max(1, int(math.ceil(f / df - half_bins - 1e-9)))
+    i1 = min(n - 1, int(math.floor(f / df + half_bins + 1e-9)) + 1)
     if i1 <= i0:
         return f, 0.0, 0
     i = i0 + int(np.argmax(amp[i0:i1]))
+    # A peak, not the flank of a stronger line just outside the window.
+    if (i == i0 and amp[i - 1] > amp[i]) or (i == i1 - 1 and i + 1 < n and amp[i + 1] > amp[i]):
+        return i * df, 0.0, i1 - i0
     j0 = max(1, int((f - floor_hz) / df))
     j1 = min(n, int((f + floor_hz) / df) + 1)
     around = np.concatenate([amp[j0:i0], amp[i1:j1]])
@@ -342,7 +347,10 @@ def score_candidates(
         line_hz: list[float] = []
         for k in ks:
             window_bins = max(1.0, k * f0 * tol / df)
-            fk, snr, _ = _local(amp, df, k * f0 * (1.0 + slip), 2.0, floor_hz)
+            # The peak may sit one bin off (leakage), or up to two where the slip's jitter
+            # widens a bearing line, never further than the tolerance allows.
+            half = max(1.0, min(2.0, k * f0 * tol / df))
+            fk, snr, _ = _local(amp, df, k * f0 * (1.0 + slip), half, floor_hz)
             snrs.append(snr)
             c = line_threshold(int(2 * window_bins + 1), p_false)
             if snr >= c and not shaft_line(fk, k, fam, 2.0 * df):

@@ -285,17 +285,26 @@ def established_chain(
     score_kw = {'n_harmonics': p.n_harmonics, 'slip_tol': p.slip_tol,
                 'speed_tol': p.speed_tol, 'p_false': p.p_false,
                 'min_harmonics': p.min_harmonics}
+    # The bearing branch's spectrum is also the test of a tooth candidate: what is periodic
+    # with a shaft is removed before it, so shaft-rate lines that are still there come from
+    # a modulated non-synchronous carrier (an inner race through the load zone), not from a
+    # tooth (Randall & Antoni 2011, Sec. 3.1).
+    r = synchronous_residual(y, fs, _synchronous_rates(y.shape[0], fs, speeds))
+    w = cepstral_prewhiten(r)
+    report('prewhitened', 0.25)
+    top = _max_line_hz(fams, speeds, p)
+    if p.bearing_band == 'full':
+        band = KurtogramBand(level=0.0, row=0, band=0, center_hz=f_max / 2.0,
+                             bandwidth_hz=f_max, kurtosis=float('nan'), null_sd=0.0)
+    else:
+        band = _select_band(w, fs, 2.0 * top, f_max, int(nlevel))
+    bp, spec = _ses(w, fs, band, p.band_transition)
+    survivors: set[str] = set()
+    if tooth:
+        check = score_candidates(spec, tooth, speeds, max_freq_hz=band.bandwidth_hz / 2.0,
+                                 **score_kw)
+        survivors = {c.family.name for c in check.candidates if c.eligible}
     if bearing:
-        r = synchronous_residual(y, fs, _synchronous_rates(y.shape[0], fs, speeds))
-        w = cepstral_prewhiten(r)
-        report('prewhitened', 0.25)
-        top = _max_line_hz(bearing, speeds, p)
-        if p.bearing_band == 'full':
-            band = KurtogramBand(level=0.0, row=0, band=0, center_hz=f_max / 2.0,
-                                 bandwidth_hz=f_max, kurtosis=float('nan'), null_sd=0.0)
-        else:
-            band = _select_band(w, fs, 2.0 * top, f_max, int(nlevel))
-        bp, spec = _ses(w, fs, band, p.band_transition)
         ranking = score_candidates(spec, bearing, speeds, max_freq_hz=band.bandwidth_hz / 2.0,
                                    **score_kw)
         branches.append(BranchResult('bearing', band, bp, spec, ranking, {}))
@@ -332,12 +341,15 @@ def established_chain(
                      f'{b.kurtosis:.2f} (z = {b.z_score:.1f}); needs >= '
                      f'{p.min_band_kurtosis:g} and z >= {p.min_kurtosis_z:g}')
 
-    # Bearing candidates whose sidebands are at a shaft rate: an inner-race defect carried
-    # through the load zone once per revolution puts lines at that shaft's harmonics too.
-    modulating = {c.family.shaft: c for b in branches if b.name == 'bearing'
-                  for c in b.ranking.candidates
-                  if c.eligible and c.sidebands_found and c.modulation_hz is not None
-                  and abs(c.modulation_hz - speeds.shaft_hz(c.family.shaft)) < 1e-9}
+    # An eligible bearing family with sidebands at a shaft rate is a carrier modulated by
+    # that shaft; together with shaft-rate lines that survive the synchronous removal, it
+    # explains that shaft's lines better than a tooth fault.
+    modulated = {c.family.shaft for b in branches if b.name == 'bearing'
+                 for c in b.ranking.candidates
+                 if c.eligible and c.sidebands_found and c.modulation_hz is not None
+                 and abs(c.modulation_hz - speeds.shaft_hz(c.family.shaft)) < 1e-9}
+    survivors = {name for name in survivors
+                 if next(f for f in tooth if f.name == name).shaft in modulated}
 
     def confirmed(c: Candidate) -> bool:
         if not c.eligible:
@@ -348,17 +360,17 @@ def established_chain(
             imp = branches[-1].impulses.get(c.family.name)
             if imp is None or imp.kind == 'none':
                 return False
-            if c.family.shaft in modulating:
+            if c.family.name in survivors:
                 return False
         return True
 
     everything = [c for b in branches for c in b.ranking.candidates]
     for c in everything:
-        if c.eligible and c.family.is_tooth_family and c.family.shaft in modulating:
-            m = modulating[c.family.shaft]
-            notes.append(f'{c.family.name}: its shaft-rate lines are the sidebands of '
-                         f'{m.family.name} {m.sidebands_found} (load-zone modulation), not a '
-                         'tooth fault')
+        if c.eligible and c.family.is_tooth_family and c.family.name in survivors:
+            notes.append(f'{c.family.name}: its shaft-rate lines survive the removal of the '
+                         'shaft-synchronous part and a bearing family shows sidebands at that '
+                         'shaft rate: modulation of a non-synchronous source (e.g. an inner '
+                         'race through the load zone), not a tooth fault')
         elif c.eligible and not confirmed(c):
             notes.append(f'{c.family.name}: shaft-rate lines but no impulse once per '
                          'revolution in the synchronous average: modulation, not a tooth fault')
