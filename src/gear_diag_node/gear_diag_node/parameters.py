@@ -44,6 +44,9 @@ def parameter_defaults() -> dict[str, object]:
         default = f.default
         if f.name == 'families':
             default = [fam.spec() for fam in default]
+        elif f.name == 'bearings':
+            # ROS cannot declare an empty string array: one empty entry, ignored.
+            default = list(default) or ['']
         elif default is None:
             default = -1 if f.name in _INT_FIELDS else -1.0
         out[f.name] = default

@@ -15,13 +15,19 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
 
+from gear_diag_node.dsp.bearing import bearing_orders, parse_bearing
 from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.established import BAND_CHOICES
 from gear_diag_node.dsp.families import DEFAULT_FAMILIES, FaultFamily, parse_family
 
-__all__ = ['METHODS', 'DiagnosisConfig', 'Method']
+__all__ = ['CHAINS', 'METHODS', 'Chain', 'DiagnosisConfig', 'Method']
 
 Method = Literal['vmd-fk', 'fk', 'emd-fk']
 METHODS: tuple[str, ...] = ('vmd-fk', 'fk', 'emd-fk')
+Chain = Literal['paper', 'established']
+#: ``'paper'``: Section 5 (``method`` selects VMD-FK, FK or EMD-FK); ``'established'``: the
+#: bearing/gear chain of :mod:`gear_diag_node.dsp.established`.
+CHAINS: tuple[str, ...] = ('paper', 'established')
 
 
 @dataclass(frozen=True)
@@ -41,6 +47,19 @@ class DiagnosisConfig:
         The proposed method, FK alone, or EMD + FK (Figs. 22-24).
     families : tuple of FaultFamily
         Candidate envelope families; pinion and gear tooth faults by default.
+    chain : {'paper', 'established'}
+        ``'paper'``: the paper's Section 5 chain (``method``); ``'established'``: synchronous
+        residual, cepstral prewhitening and squared envelope spectrum for the bearing
+        families, mesh residual and Fast Kurtogram for the tooth families, candidates scored
+        on harmonics and sidebands (:mod:`~gear_diag_node.dsp.established`).
+    bearings : tuple of str
+        Bearing geometries ``n=..,d=..,D=..,angle=..[,shaft=..]``; each adds its BPFO, BPFI,
+        BSF and FTF families (prefixed ``B2_``... from the second bearing on).
+    ses_harmonics, slip_tol, speed_tol, p_false, bearing_band
+        Established chain: harmonics scored per family, bearing slip and speed tolerances
+        (relative), false-alarm probability per line, and the band of the bearing branch
+        (see :func:`~gear_diag_node.dsp.candidates.score_candidates` and
+        :class:`~gear_diag_node.dsp.established.ChainParams`).
     corr_threshold : float
         IMF selection threshold on the correlation with the signal (paper: 0.6).
     vmd_K, vmd_alpha, vmd_tau, vmd_tol, vmd_max_iter, vmd_init
@@ -100,6 +119,13 @@ class DiagnosisConfig:
     teeth_gear: int = 24
     method: Method = 'vmd-fk'
     families: tuple[FaultFamily, ...] = DEFAULT_FAMILIES
+    chain: Chain = 'paper'
+    bearings: tuple[str, ...] = ()
+    ses_harmonics: int = 3
+    slip_tol: float = 0.02
+    speed_tol: float = 0.005
+    p_false: float = 1e-3
+    bearing_band: Literal['full', 'kurtogram'] = 'full'
     corr_threshold: float = 0.6
     vmd_K: int = 7  # noqa: N815 - the paper's symbol
     vmd_alpha: float = 2000.0
@@ -151,7 +177,31 @@ class DiagnosisConfig:
         names = [f.name for f in fams]
         if len(set(names)) != len(names):
             raise bad('families', 'families with distinct names')
+        bearings = tuple(str(b).strip() for b in self.bearings if str(b).strip())
+        object.__setattr__(self, 'bearings', bearings)
+        existing = {f.name: f for f in fams}
+        for i, text in enumerate(bearings):
+            for f in bearing_orders(parse_bearing(text)).families('' if i == 0 else f'B{i + 1}_'):
+                if f.name not in existing:
+                    fams += (f,)
+                    existing[f.name] = f
+                elif existing[f.name] != f:
+                    raise bad('bearings', f'geometries whose {f.name} family does not clash '
+                                          f'with the configured {existing[f.name].spec()}')
         object.__setattr__(self, 'families', fams)
+        if self.chain not in CHAINS:
+            raise bad('chain', f'one of {CHAINS}')
+        if self.bearing_band not in BAND_CHOICES:
+            raise bad('bearing_band', f'one of {BAND_CHOICES}')
+        if isinstance(self.ses_harmonics, bool) or int(self.ses_harmonics) != self.ses_harmonics \
+                or not 1 <= self.ses_harmonics <= 50:
+            raise bad('ses_harmonics', 'an integer in 1..50')
+        for name in ('slip_tol', 'speed_tol'):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0.0 <= v < 0.1):
+                raise bad(name, 'a relative tolerance in [0, 0.1)')
+        if not (math.isfinite(self.p_false) and 0.0 < self.p_false < 1.0):
+            raise bad('p_false', 'a false-alarm probability in (0, 1)')
         if not -1.0 < self.corr_threshold < 1.0:
             raise bad('corr_threshold', 'in (-1, 1)')
         if int(self.vmd_K) != self.vmd_K or not 1 <= self.vmd_K <= 32:
@@ -232,6 +282,8 @@ class DiagnosisConfig:
         if 'families' in kwargs:
             kwargs['families'] = tuple(
                 parse_family(f) if isinstance(f, str) else f for f in kwargs['families'])
+        if 'bearings' in kwargs:
+            kwargs['bearings'] = tuple(kwargs['bearings'])
         if 'fs_hz' not in kwargs:
             msg = 'fs_hz is required (the sample rate in Hz)'
             raise DiagnosisError(msg)

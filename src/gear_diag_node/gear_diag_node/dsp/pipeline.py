@@ -58,6 +58,7 @@ from gear_diag_node.dsp.envelope import (
     envelope_spectrum,
 )
 from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.established import ChainParams, established_chain
 from gear_diag_node.dsp.families import (
     FamilyAnalysis,
     ShaftSpeeds,
@@ -256,6 +257,9 @@ def diagnose(
         notes.append(f'speed estimated from the mesh frequency {speeds.mesh_hz:.2f} Hz '
                      f'and z_p={config.teeth_pinion}: {speeds.pinion_hz * 60:.1f} rpm')
 
+    if config.chain == 'established':
+        return _diagnose_established(x, config, speeds, ind, notes, t0)
+
     analysed = x
     if config.mesh_residual:
         analysed = mesh_residual(x, fs, speeds.mesh_hz)
@@ -342,6 +346,8 @@ def diagnose(
         processing_time_s=time.perf_counter() - t0,
         vmd_n_iter=vmd_res.n_iter if vmd_res is not None else None,
         vmd_converged=bool(vmd_res.converged) if vmd_res is not None else None,
+        chain='paper',
+        candidates=_paper_candidates(fam, detected),
         modes=modes,
         modes_center_hz=(np.asarray(vmd_res.center_freqs) * fs if vmd_res is not None
                          else None),
@@ -354,4 +360,92 @@ def diagnose(
         impulses=imp,
         tsa=tsa,
         vmd_warm_start=warm_next,
+    )
+
+
+def _paper_candidates(fam: FamilyAnalysis, detected: bool) -> tuple[dict[str, Any], ...]:
+    """The paper chain's family matches as ranked candidates (no sideband search)."""
+    ranked = sorted(fam.matches, key=lambda m: (not (detected and m is fam.best),
+                                                -len(m.found), -m.score))
+    return tuple({'family': m.family.name, 'shaft': m.family.shaft, 'order': m.family.order,
+                  'nominal_hz': m.nominal_hz, 'fundamental_hz': m.fundamental_hz,
+                  'harmonics_found': list(m.found), 'sidebands_found': [],
+                  'score': m.score, 'eligible': detected and m is fam.best}
+                 for m in ranked)
+
+
+def _diagnose_established(x: np.ndarray, config: DiagnosisConfig, speeds: ShaftSpeeds,
+                          ind: _stats.SignalStats, notes: list[str], t0: float) -> Diagnosis:
+    """The established chain (:mod:`.established`) on one window, as a :class:`Diagnosis`."""
+    fs = float(config.fs_hz)
+    params = ChainParams(
+        bearing_band=config.bearing_band, n_harmonics=int(config.ses_harmonics),
+        slip_tol=config.slip_tol, speed_tol=config.speed_tol, p_false=config.p_false,
+        min_harmonics=min(int(config.min_harmonics), int(config.ses_harmonics)),
+        fk_nlevel=config.fk_nlevel, fk_max_frequency_hz=config.fk_max_frequency_hz,
+        band_transition=config.band_transition, min_band_kurtosis=config.min_band_kurtosis,
+        min_kurtosis_z=config.min_kurtosis_z, h_min_peak_snr=config.h_min_peak_snr,
+        h_min_second_ratio=config.h_min_second_ratio,
+        h_min_second_over_third=config.h_min_second_over_third)
+    res = established_chain(x, fs, speeds, config.families, params)
+    notes += res.notes
+    best = res.best
+    branch = res.branch(best.family.name) if best is not None else res.branches[-1]
+    imp = res.impulses
+    kind: FaultKind = 'healthy'
+    if best is not None:
+        if best.family.is_tooth_family and imp is not None:
+            kind = 'double_tooth' if imp.kind == 'double' else 'single_tooth'
+        else:
+            kind = 'non_tooth'
+    else:
+        notes.append('no family has enough significant harmonics (and, for a tooth family, '
+                     'an impulse once per revolution in an impulsive band)')
+    double = kind == 'double_tooth' and imp is not None
+    try:
+        tsa, _ = _stats.time_synchronous_average(x, fs, speeds.pinion_hz)
+    except DiagnosisError:
+        tsa = None
+        notes.append('window shorter than one pinion revolution: no time-synchronous average')
+    band = branch.band
+    return Diagnosis(
+        fault_detected=best is not None,
+        fault_kind=kind,
+        fault_frequency_hz=best.fundamental_hz if best is not None else None,
+        fault_family=best.family.name if best is not None else None,
+        faulty_shaft=best.family.shaft if best is not None else None,
+        h_estimate=imp.h_estimate if double else None,
+        h_confidence=float(imp.h_confidence) if double else 0.0,
+        h_raw=imp.h_raw if double else None,
+        impulse_interval_s=(imp.impulse_interval_s if imp is not None
+                            and kind in ('double_tooth', 'single_tooth') else None),
+        band_center_hz=band.center_hz,
+        band_width_hz=band.bandwidth_hz,
+        band_kurtosis=band.kurtosis,
+        band_kurtosis_z=band.z_score if band.null_sd > 0 else float('nan'),
+        fk_level=band.level,
+        kurtosis=ind.kurtosis,
+        rms=ind.rms,
+        sa=ind.sa,
+        crest_factor=ind.crest_factor,
+        shaft_hz=speeds.pinion_hz,
+        gear_hz=speeds.gear_hz,
+        mesh_hz=speeds.mesh_hz,
+        speed_source=speeds.source,
+        method=f'established-{branch.name}',
+        selected_imfs=(),
+        imf_correlations=(),
+        selection_fallback=False,
+        lines_found=best.harmonics_found if best is not None else (),
+        notes=tuple(notes),
+        n_samples=int(x.shape[0]),
+        fs_hz=fs,
+        processing_time_s=time.perf_counter() - t0,
+        chain='established',
+        candidates=tuple(c.to_dict() for c in res.candidates),
+        filtered=branch.bandpass.filtered,
+        envelope=branch.bandpass.envelope,
+        spectrum=branch.spectrum,
+        impulses=imp,
+        tsa=tsa,
     )

@@ -85,6 +85,12 @@ class Diagnosis:
     fs_hz : float
     processing_time_s : float
         Wall time of :func:`~gear_diag_node.dsp.pipeline.diagnose`, s.
+    chain : str
+        ``'paper'`` or ``'established'`` (see :class:`~gear_diag_node.dsp.config.DiagnosisConfig`).
+    candidates : tuple of dict
+        Every configured family ranked with its evidence (``family``, ``fundamental_hz``,
+        ``harmonics_found``, ``sidebands_found``, ``score``...), the verdict first when there
+        is one; the second is the runner-up a dashboard can show.
 
     """
 
@@ -121,6 +127,8 @@ class Diagnosis:
     processing_time_s: float
     vmd_n_iter: int | None = None
     vmd_converged: bool | None = None
+    chain: str = 'paper'
+    candidates: tuple[dict[str, Any], ...] = ()
     # Arrays and intermediate results: not in to_dict().
     modes: np.ndarray | None = _array()
     modes_center_hz: np.ndarray | None = _array()
