@@ -44,7 +44,7 @@ def test_json_has_the_documented_keys_and_the_right_answer(h1_npy):
 
 def test_plots_are_written_and_text_report_names_the_fault(h1_npy, tmp_path):
     code, out, _ = run(['analyze', str(h1_npy), '--fs', str(FS), '--rpm', '1500',
-                        '--plot', str(tmp_path)])
+                        '--chain', 'paper', '--plot', str(tmp_path)])
     assert code == 0
     assert 'double_tooth on the pinion' in out and 'H                1' in out
     names = {p.name for p in tmp_path.glob('*.png')}
@@ -108,3 +108,51 @@ def test_main_parses_and_exits_with_the_code(tmp_path):
     with pytest.raises(SystemExit) as exc:
         main(['analyze', str(tmp_path / 'missing.npy'), '--fs', '1000'])
     assert exc.value.code == 2
+
+
+MFPT = Path(__file__).resolve().parents[3] / 'shared' / 'data' / 'mfpt_bearing'
+
+
+def test_the_default_chain_is_the_established_one_and_ranks_candidates(h1_npy, tmp_path):
+    code, out, err = run(['analyze', str(h1_npy), '--fs', str(FS), '--rpm', '1500', '--json'])
+    assert code == 0, err
+    d = json.loads(out)
+    assert d['chain'] == 'established' and d['fault_family'] == 'pinion'
+    assert d['fault_kind'] == 'double_tooth' and d['h_estimate'] == 1
+    first = d['candidates'][0]
+    assert first['family'] == 'pinion' and first['eligible']
+    assert {'family', 'fundamental_hz', 'harmonics_found', 'sidebands_found',
+            'score'} <= set(first)
+    assert [c['family'] for c in d['candidates']][1] == 'gear'  # the runner-up
+    code, out, _ = run(['analyze', str(h1_npy), '--fs', str(FS), '--rpm', '1500',
+                        '--plot', str(tmp_path)])
+    assert code == 0 and 'candidates       pinion' in out
+    assert {'envelope_spectrum.png', 'synchronous_envelope.png'} <= {
+        p.name for p in tmp_path.glob('*.png')}
+
+
+def test_a_bearing_geometry_adds_its_defect_families(tmp_path):
+    if not MFPT.is_dir():
+        pytest.skip(f'MFPT records not found at {MFPT} (shared/data beside the repository)')
+    path = tmp_path / 'or.npy'
+    np.save(path, np.load(MFPT / 'outer_race_vload_2.npz')['g'])
+    code, out, err = run(['analyze', str(path), '--fs', '48828', '--rpm', '1500', '--json',
+                          '--bearing', 'n=8,d=0.235,D=1.245,angle=0'])
+    assert code == 0, err
+    d = json.loads(out)
+    names = {c['family'] for c in d['candidates']}
+    assert {'BPFO', 'BPFI', 'BSF', 'FTF', 'pinion', 'gear'} <= names
+    assert d['fault_family'] == 'BPFO' and d['fault_kind'] == 'non_tooth'
+    assert d['fault_frequency_hz'] == pytest.approx(3.245 * 25.0, rel=0.02)
+
+
+@pytest.mark.parametrize('extra,match', [
+    (['--bearing', 'n=8,d=0.235'], 'lacks D'),
+    (['--bearing', 'n=8,d=2,D=1'], 'must be smaller than the pitch diameter'),
+    (['--family', 'BPFO=3.2', '--bearing', 'n=8,d=0.235,D=1.245'],
+     'BPFO family does not clash'),
+])
+def test_a_bad_bearing_exits_2_naming_the_problem(h1_npy, extra, match):
+    code, _, err = run(['analyze', str(h1_npy), '--fs', str(FS), '--rpm', '1500', *extra])
+    assert code == 2
+    assert match in err

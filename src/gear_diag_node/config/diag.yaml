@@ -10,11 +10,29 @@
     rpm: -1.0
     teeth_pinion: 16
     teeth_gear: 24
-    # vmd-fk (the paper's method), fk (Fast Kurtogram alone) or emd-fk (EMD + FK).
+    # established: the bearing/gear chain of Randall & Antoni (2011) and Smith & Randall (2015)
+    # (docs/real_data.md): shaft-synchronous residual + cepstral prewhitening + squared envelope
+    # spectrum of the analysis span for bearing families, mesh residual + Fast Kurtogram for
+    # tooth families, every family scored on harmonics and sidebands. paper: Section 5 of the
+    # paper with `method`. Measured: MFPT 14/14 (established) vs 8/14 (paper, vmd-fk).
+    chain: established
+    # vmd-fk (the paper's method), fk (Fast Kurtogram alone) or emd-fk (EMD + FK); chain: paper.
     method: vmd-fk
     # Envelope families NAME=ORDER@SHAFT: lines at k * ORDER * shaft rate. Tooth faults are
     # order 1; add bearing defect orders here, e.g. 'BPFO=3.57@pinion'.
     families: ['pinion=1@pinion', 'gear=1@gear']
+    # Bearing geometries, e.g. 'n=8,d=0.235,D=1.245,angle=0' (d, D in one unit, angle in
+    # degrees, optional ',shaft=gear'): each adds BPFO, BPFI, BSF, FTF families. '' = none.
+    bearings: ['']
+    # Established chain: harmonics scored per family (Smith & Randall score three), rolling-
+    # element slip tolerance (slip is 1-2 %, Randall & Antoni 2011), speed tolerance, false-alarm
+    # probability per envelope line (sets the line threshold from the bins searched), and the
+    # bearing branch band (full: the analysis span of the prewhitened signal; kurtogram).
+    ses_harmonics: 3
+    slip_tol: 0.02
+    speed_tol: 0.005
+    p_false: 0.001
+    bearing_band: full
     # Section 5, step 2: IMFs with correlation > 0.6 to the signal are summed.
     corr_threshold: 0.6
     # Subtract the tooth-periodic part (mean + mesh harmonics k f_m) before the VMD: what all

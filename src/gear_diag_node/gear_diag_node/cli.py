@@ -1,7 +1,8 @@
 """``gear-diag``: diagnose a recording from the command line.
 
 ``gear-diag analyze INPUT [--fs HZ] [--rpm RPM] [--teeth-pinion 16] [--teeth-gear 24]
-[--family NAME=ORDER[@SHAFT] ...] [--method vmd-fk|fk|emd-fk] [--json] [--plot DIR]``
+[--family NAME=ORDER[@SHAFT] ...] [--bearing n=N,d=D1,D=D2,angle=DEG ...]
+[--chain established|paper] [--method vmd-fk|fk|emd-fk] [--json] [--plot DIR]``
 
 INPUT is a rosbag2 MCAP bag (directory or ``.mcap``), ``.npy``, ``.csv`` or ``.wav``. For bags,
 the sample rate, speed and tooth counts come from the bag unless given. The whole recording
@@ -37,8 +38,17 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument('--family', action='append', default=[], metavar='NAME=ORDER[@SHAFT]',
                    help='extra envelope family at ORDER x shaft rate (shaft: pinion or gear), '
                         'e.g. BPFO=3.57; repeatable')
+    a.add_argument('--bearing', action='append', default=[],
+                   metavar='n=N,d=DIA,D=PITCH,angle=DEG[,shaft=pinion|gear]',
+                   help='bearing geometry: adds its BPFO, BPFI, BSF and FTF families '
+                        '(d and D in the same unit, contact angle in degrees); repeatable')
+    a.add_argument('--chain', choices=('established', 'paper'), default=None,
+                   help='established bearing/gear chain (prewhitening, squared envelope '
+                        'spectrum, candidates with sidebands) or the paper\'s Section 5 '
+                        '(--method); default config/diag.yaml (established)')
     a.add_argument('--method', choices=('vmd-fk', 'fk', 'emd-fk'), default=None,
-                   help='decomposition before the Fast Kurtogram (default vmd-fk)')
+                   help='decomposition before the Fast Kurtogram in the paper chain '
+                        '(default vmd-fk; given alone, selects --chain paper)')
     a.add_argument('--config', default=None, help='diagnosis YAML (default config/diag.yaml)')
     a.add_argument('--column', default=None, help='column/channel of a multi-column file')
     a.add_argument('--start', type=float, default=0.0, help='skip this many seconds')
@@ -62,6 +72,9 @@ def _text_report(d: object) -> str:
         f'(level {d.fk_level:.1f}), spectral kurtosis {d.band_kurtosis:.2f} '
         f'(z = {d.band_kurtosis_z:.1f})',
     ]
+    if d.band_kurtosis != d.band_kurtosis:  # NaN: no kurtogram band, the whole span
+        lines[-1] = (f'band             0-{d.band_width_hz:.0f} Hz, the analysis span of the '
+                     'prewhitened residual')
     if d.selected_imfs:
         lines.append('IMFs summed      ' + ', '.join(f'IMF{i + 1}' for i in d.selected_imfs))
     if d.fault_detected:
@@ -74,6 +87,11 @@ def _text_report(d: object) -> str:
                          f'confidence {d.h_confidence:.2f})')
     else:
         lines.append('no fault detected')
+    for i, c in enumerate(d.candidates[:3]):
+        label = 'candidates       ' if i == 0 else '                 '
+        lines.append(f"{label}{c['family']}: {c['fundamental_hz']:.3f} Hz, harmonics "
+                     f"{c['harmonics_found']}, sidebands {c['sidebands_found']}, "
+                     f"score {c['score']:.2f}{'' if c['eligible'] else ' (not eligible)'}")
     lines += [f'note             {n}' for n in d.notes]
     lines.append(f'time             {d.processing_time_s:.3f} s')
     return '\n'.join(lines)
@@ -102,8 +120,12 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
         loaded = load_signal(args.input, fs_hz=args.fs, column=args.column)
         fs = args.fs if args.fs is not None else loaded.fs_hz
         overrides: dict[str, object] = {'fs_hz': fs}
+        chain = args.chain
+        if chain is None and args.method is not None:
+            chain = 'paper'  # --method selects a decomposition of the paper's chain
         for key, value in (('rpm', args.rpm), ('teeth_pinion', args.teeth_pinion),
-                           ('teeth_gear', args.teeth_gear), ('method', args.method)):
+                           ('teeth_gear', args.teeth_gear), ('method', args.method),
+                           ('chain', chain)):
             if value is not None:
                 overrides[key] = value
             elif key in loaded.settings:
@@ -114,6 +136,8 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
                 else DiagnosisConfig.from_mapping(overrides))
         if args.family:
             base = base.replace(families=(*base.families, *args.family))
+        if args.bearing:
+            base = base.replace(bearings=(*base.bearings, *args.bearing))
         x = loaded.samples
         i0 = int(round(args.start * base.fs_hz))
         i1 = x.shape[0] if args.duration is None else i0 + int(round(args.duration * base.fs_hz))
