@@ -48,7 +48,12 @@ from typing import Literal
 
 import numpy as np
 
-from gear_diag_node.dsp.candidates import Candidate, CandidateRanking, score_candidates
+from gear_diag_node.dsp.candidates import (
+    Candidate,
+    CandidateRanking,
+    line_threshold,
+    score_candidates,
+)
 from gear_diag_node.dsp.envelope import (
     BandpassResult,
     EnvelopeSpectrum,
@@ -63,7 +68,8 @@ from gear_diag_node.dsp.kurtogram import KurtogramBand, fast_kurtogram, max_leve
 from gear_diag_node.dsp.prewhiten import cepstral_prewhiten, synchronous_residual
 from gear_diag_node.dsp.residual import mesh_residual
 
-__all__ = ['BAND_CHOICES', 'BranchResult', 'ChainParams', 'ChainResult', 'established_chain']
+__all__ = ['BAND_CHOICES', 'BranchResult', 'ChainParams', 'ChainResult', 'established_chain',
+           'refine_speeds']
 
 Progress = Callable[[str, float], None]
 BandChoice = Literal['full', 'kurtogram']
@@ -189,6 +195,65 @@ def _max_line_hz(fams: Sequence[FaultFamily], speeds: ShaftSpeeds, p: ChainParam
         top = max(top, p.n_harmonics * f0 * (1.0 + p.slip_tol + p.speed_tol)
                   + speeds.shaft_hz(f.shaft))
     return top
+
+
+def refine_speeds(x: np.ndarray, fs_hz: float, speeds: ShaftSpeeds, rel_tol: float, *,
+                  p_false: float = 1e-3, n_harmonics: int = 8) -> tuple[ShaftSpeeds, bool]:
+    """Refine a given speed on the mesh harmonics within ``+-rel_tol`` of it.
+
+    A nominal speed or a tachometer may be off by a fraction of a percent; over a one-second
+    window that is a tenth of a revolution of drift at 25 Hz, enough to smear a synchronous
+    average and to leave the mesh harmonics in the mesh residual. Order tracking fixes the
+    speed on the signal itself: the common relative offset ``s`` (``|s| <= 2 rel_tol``) that
+    maximises the summed log amplitude of the first ``n_harmonics`` mesh harmonics below
+    ``fs / 2.56`` (Hann window) is taken, then refined by parabolic interpolation on the highest
+    of those harmonics whose peak is significant (see :func:`~.candidates.line_threshold`).
+    Where no mesh harmonic is significant (a machine without that gear), the given speed is
+    kept.
+
+    Returns
+    -------
+    (ShaftSpeeds, bool)
+        The speeds (``source`` unchanged) and whether they were refined.
+
+    """
+    y = np.asarray(x, dtype=np.float64)
+    n = y.shape[0]
+    f_m = speeds.mesh_hz
+    ks = [k for k in range(1, n_harmonics + 1) if k * f_m * (1 + rel_tol) < fs_hz / 2.56]
+    if not ks or rel_tol <= 0:
+        return speeds, False
+    amp = np.abs(np.fft.rfft((y - y.mean()) * np.hanning(n)))
+    df = fs_hz / n
+    amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))
+    log_amp = np.log(amp_max + float(amp.max()) * 1e-12 + np.finfo(float).tiny)
+    freqs = np.arange(amp.shape[0]) * df
+    # Searched over twice the tolerance, so that an error at the tolerance is not at the edge.
+    step = 0.25 * df / (max(ks) * f_m)
+    grid = np.arange(-2.0 * rel_tol, 2.0 * rel_tol + step / 2, step)
+    total = np.zeros(grid.shape[0])
+    for k in ks:
+        total += np.interp(k * f_m * (1.0 + grid), freqs, log_amp)
+    s0 = float(grid[int(np.argmax(total))])
+    for k in sorted(ks, reverse=True):
+        f = k * f_m * (1.0 + s0)
+        i0, i1 = max(1, int(f / df) - 2), min(amp.shape[0] - 1, int(f / df) + 3)
+        i = i0 + int(np.argmax(amp[i0:i1]))
+        half = max(8, int(0.5 * speeds.pinion_hz / df))
+        around = np.concatenate([amp[max(1, i - half):max(1, i - 3)], amp[i + 4:i + half]])
+        if around.size < 8 or amp[i] < line_threshold(5, p_false) * np.median(around):
+            continue
+        a, b, c = np.log(np.maximum(amp[i - 1:i + 2], 1e-300))
+        den = a - 2.0 * b + c
+        delta = float(np.clip(0.5 * (a - c) / den, -0.5, 0.5)) if den < 0 else 0.0
+        mesh = (i + delta) * df / k
+        if abs(mesh / f_m - 1.0) > 2.0 * rel_tol:
+            continue
+        fp = mesh / speeds.teeth_pinion
+        return ShaftSpeeds(pinion_hz=fp, gear_hz=fp * speeds.teeth_pinion / speeds.teeth_gear,
+                           mesh_hz=mesh, teeth_pinion=speeds.teeth_pinion,
+                           teeth_gear=speeds.teeth_gear, source=speeds.source), True
+    return speeds, False
 
 
 def _synchronous_rates(n: int, fs: float, speeds: ShaftSpeeds) -> list[float]:

@@ -58,7 +58,7 @@ from gear_diag_node.dsp.envelope import (
     envelope_spectrum,
 )
 from gear_diag_node.dsp.errors import DiagnosisError
-from gear_diag_node.dsp.established import ChainParams, established_chain
+from gear_diag_node.dsp.established import ChainParams, established_chain, refine_speeds
 from gear_diag_node.dsp.families import (
     FamilyAnalysis,
     ShaftSpeeds,
@@ -387,6 +387,12 @@ def _diagnose_established(x: np.ndarray, config: DiagnosisConfig, speeds: ShaftS
         min_kurtosis_z=config.min_kurtosis_z, h_min_peak_snr=config.h_min_peak_snr,
         h_min_second_ratio=config.h_min_second_ratio,
         h_min_second_over_third=config.h_min_second_over_third)
+    if speeds.source == 'rpm':
+        given = speeds.pinion_hz
+        speeds, refined = refine_speeds(x, fs, speeds, config.speed_tol, p_false=config.p_false)
+        if refined:
+            notes.append(f'speed refined on the mesh harmonics: {given * 60:.2f} -> '
+                         f'{speeds.pinion_hz * 60:.2f} rpm')
     res = established_chain(x, fs, speeds, config.families, params)
     notes += res.notes
     best = res.best
