@@ -158,7 +158,9 @@ def main() -> None:
         pass
     from gear_diag_node.parameters import config_from_parameter_file, default_config_path
 
-    node_cfg = config_from_parameter_file(default_config_path(), fs_hz=FS, rpm=args.rpm)
+    # This bench measures the tracking VMD of the paper's chain (`chain: paper`).
+    node_cfg = config_from_parameter_file(default_config_path(), fs_hz=FS, rpm=args.rpm,
+                                          chain='paper')
     offline_cfg = node_cfg  # the same file; offline never warm-starts, so it stays converged
     n = args.windows
     duration = WINDOW_S + HOP_S * (n - 1) + 0.01

@@ -618,7 +618,9 @@ def step_table2(ctx: Context) -> None:
 def _diag_config(method: str) -> Any:
     from gear_diag_node.parameters import config_from_parameter_file
 
-    return config_from_parameter_file(DIAG_YAML, fs_hz=FS_HZ, rpm=RPM, method=method)
+    # The paper's Section 5 chain (diag.yaml's default is the established chain).
+    return config_from_parameter_file(DIAG_YAML, fs_hz=FS_HZ, rpm=RPM, method=method,
+                                      chain='paper')
 
 
 def _analyse(x: np.ndarray, method: str) -> dict[str, Any]:
