@@ -145,3 +145,19 @@ def test_no_frame_is_lost_while_slow_windows_are_processed(start_process, venv_b
     assert int(last['skipped_windows']) > 0, last
     diagnosed = [_values(s) for s in statuses if s.level != DiagnosticStatus.STALE]
     assert diagnosed and all(v['h_estimate'] == '1' for v in diagnosed[1:])
+
+
+def test_the_ranked_candidates_are_published_as_one_json_key_value():
+    import json
+
+    from gear_diag_node.diag_node import _format_value
+    from gear_diag_node.dsp.config import DiagnosisConfig
+    from gear_diag_node.dsp.pipeline import diagnose
+
+    d = diagnose(gear_signal(spalled=(3, 5), noise_std=0.3, seed=2),
+                 DiagnosisConfig(fs_hz=65536.0, rpm=1500.0, chain='established'))
+    text = _format_value(d.to_dict()['candidates'])
+    back = json.loads(text)
+    assert [c['family'] for c in back] == ['pinion', 'gear']
+    assert back[0]['harmonics_found'] == list(d.lines_found)
+    assert _format_value([1.5, 2.0]) == '1.5,2'

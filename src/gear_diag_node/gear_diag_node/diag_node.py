@@ -21,6 +21,7 @@ mesh frequency and the tooth counts.
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 import time
@@ -100,6 +101,10 @@ def _format_value(value: object) -> str:
         return 'true' if value else 'false'
     if isinstance(value, float):
         return 'nan' if math.isnan(value) else f'{value:.9g}'
+    if isinstance(value, dict) or (isinstance(value, list | tuple)
+                                   and any(isinstance(v, dict) for v in value)):
+        # Structured values (the ranked `candidates`) as compact JSON.
+        return json.dumps(value, separators=(',', ':'), default=str)
     if isinstance(value, list | tuple):
         return ','.join(_format_value(v) for v in value)
     return str(value)
