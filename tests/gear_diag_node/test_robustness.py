@@ -94,3 +94,27 @@ def test_the_mfpt_verdict_holds_under_perturbations_without_fault_information(p,
     assert (d.fault_detected, d.fault_family, d.fault_kind) == (True, family, 'non_tooth'), \
         d.candidates[:2]
     assert d.fault_frequency_hz == pytest.approx(order * shaft, rel=0.02)
+
+
+@pytest.mark.skipif(not MFPT.is_dir(), reason=f'MFPT records not found at {MFPT} '
+                    '(shared/data beside the repository)')
+@pytest.mark.parametrize('families', [
+    ('--bearing',), ('BPFO=3.245', 'BPFI=4.755', 'BSF=2.5546', 'FTF=0.40562')],
+    ids=['geometry', 'orders'])
+def test_every_mfpt_record_is_right_with_the_default_chain(families):
+    """Issue 14 target: 14 of 14, family right, fundamental within 2 % of the order."""
+    wrong = []
+    for record in mfpt_records():
+        z = np.load(MFPT / f'{record}.npz')
+        fs, shaft = float(z['fs_hz']), float(z['shaft_hz'])
+        extra = ({'bearings': (MFPT_BEARING,)} if families == ('--bearing',) else
+                 {'families': ('pinion=1@pinion', 'gear=1@gear', *families)})
+        cfg = config_from_parameter_file(default_config_path(), fs_hz=fs, rpm=60.0 * shaft,
+                                         **extra)
+        d = diagnose(z['g'], cfg)
+        family, order = ('BPFO', 3.245) if record.startswith('outer') else ('BPFI', 4.755)
+        if (d.fault_family != family or d.fault_kind != 'non_tooth'
+                or abs(d.fault_frequency_hz / (order * shaft) - 1.0) > 0.02):
+            wrong.append((record, d.fault_family, d.fault_frequency_hz))
+    assert len(mfpt_records()) == 14
+    assert not wrong
