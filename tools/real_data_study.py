@@ -265,11 +265,14 @@ def write_page(out: Path, mfpt: list[RecordResult], windows: list[RecordResult],
     lines += [
         '',
         'With the gear rig\'s own families (pinion, gear: the default) the established '
-        'chain is right on every bag. Adding bearing families the rig does not have shows a '
-        'limit of prewhitening on *noise-free* simulated signals: the prewhitened residual of a '
-        'purely deterministic signal is its numerical leftovers raised to a flat spectrum, '
-        'whose lines then pass a noise-floor test that assumes a random floor. Measured '
-        'signals always carry sensor noise (the robustness tests add 1 % of RMS).',
+        'chain is right on every bag. With the MFPT bearing families added (a bearing the '
+        'rig does not have), the bearing branch finds lines on some noise-free bags: they are '
+        'at multiples of 16 Hz = fs / 4096, an impulsive artifact of the simulator output '
+        '(about 4e-4 of its RMS, period 4,096 samples, present in `simulate()` itself) that '
+        'is not synchronous with any shaft, so the synchronous removal keeps it and '
+        'prewhitening raises it; BSF (63.9 Hz), BPFO (81.1 Hz) and BPFI at 3000 rpm '
+        '(237.8 Hz) lie within their slip tolerance of 4, 5 and 15 times 16 Hz. The chain '
+        'reads the signal right; the signal carries a non-physical periodic event.',
         '',
         '## Envelope spectra',
         '',

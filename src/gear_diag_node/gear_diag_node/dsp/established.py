@@ -263,11 +263,16 @@ def _synchronous_rates(n: int, fs: float, speeds: ShaftSpeeds) -> list[float]:
     hunting-tooth or assembly period: the same pairs of teeth meet again), so its
     deterministic part is the harmonics of ``f_a = f_p gcd(z_p, z_g) / z_g``, which include
     both shaft rates. If the window holds fewer than 8 such periods, the two shaft rates.
+    The mesh frequency (a harmonic of both) is removed first.
     """
     f_a = speeds.pinion_hz * math.gcd(speeds.teeth_pinion, speeds.teeth_gear) / speeds.teeth_gear
+    # The mesh harmonics first: they are the strongest lines by far, and removing them on
+    # their own few-harmonic grid is accurate, so the long assembly-rate grid (thousands of
+    # harmonics, where the grid interpolation is least accurate) only sees what is left.
+    first = [speeds.mesh_hz] if n * speeds.mesh_hz / fs >= 8.0 else []
     if n * f_a / fs >= 8.0:
-        return [f_a]
-    return [speeds.pinion_hz, speeds.gear_hz]
+        return [*first, f_a]
+    return [*first, speeds.pinion_hz, speeds.gear_hz]
 
 
 def _select_band(y: np.ndarray, fs: float, min_bw: float, f_max: float, nlevel: int
