@@ -174,7 +174,7 @@ def line_threshold(n_bins: int, p_false: float) -> float:
     Examples
     --------
     >>> round(line_threshold(10, 1e-3), 2)
-    3.64
+    3.65
 
     """
     if not 0.0 < p_false < 1.0:
