@@ -118,3 +118,26 @@ def test_every_mfpt_record_is_right_with_the_default_chain(families):
             wrong.append((record, d.fault_family, d.fault_frequency_hz))
     assert len(mfpt_records()) == 14
     assert not wrong
+
+
+@pytest.mark.skipif(not MFPT.is_dir(), reason=f'MFPT records not found at {MFPT} '
+                    '(shared/data beside the repository)')
+def test_every_1s_window_of_every_mfpt_record_is_right():
+    """docs/real_data.md: 1-s windows every 0.5 s (70), as a streaming node would see them."""
+    wrong = []
+    n_windows = 0
+    for record in mfpt_records():
+        z = np.load(MFPT / f'{record}.npz')
+        fs, shaft = float(z['fs_hz']), float(z['shaft_hz'])
+        cfg = config_from_parameter_file(default_config_path(), fs_hz=fs, rpm=60.0 * shaft,
+                                         bearings=(MFPT_BEARING,))
+        family, order = ('BPFO', 3.245) if record.startswith('outer') else ('BPFI', 4.755)
+        n = int(fs)
+        for start in range(0, z['g'].shape[0] - n + 1, n // 2):
+            d = diagnose(z['g'][start:start + n], cfg)
+            n_windows += 1
+            if (d.fault_family != family
+                    or abs(d.fault_frequency_hz / (order * shaft) - 1.0) > 0.02):
+                wrong.append((record, start / fs, d.fault_family))
+    assert n_windows == 70
+    assert not wrong
