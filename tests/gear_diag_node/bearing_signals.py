@@ -4,7 +4,7 @@ A localised defect strikes at mean spacing ``1 / f_defect``; the spacing jitters
 slip of ``jitter`` (relative standard deviation, rolling elements slip) and the mean rate may be
 offset by ``slip``. Each strike rings a structural resonance (a damped sinusoid). An inner-race
 defect turns with the shaft through the load zone: its strikes are amplitude-modulated at the
-shaft rate. Deterministic shaft harmonics (the machine's own periodic vibration) and Gaussian
+shaft rate (a ball defect at the cage rate: ``modulation_hz``). Deterministic shaft harmonics (the machine's own periodic vibration) and Gaussian
 noise are added.
 """
 
@@ -29,6 +29,7 @@ def bearing_signal(
     noise: float = 0.3,
     seed: int = 0,
     resonance_gain_db: float = 0.0,
+    modulation_hz: float | None = None,
 ) -> np.ndarray:
     """Return a bearing-fault vibration (g) as described in the module docstring."""
     rng = np.random.default_rng(seed)
@@ -46,7 +47,8 @@ def bearing_signal(
     t_k = rng.uniform(0, period)
     while t_k < duration_s:
         i = int(t_k * fs_hz)
-        a = impulse * (1.0 + load_modulation * np.cos(2 * np.pi * shaft_hz * t_k))
+        f_mod = shaft_hz if modulation_hz is None else modulation_hz
+        a = impulse * (1.0 + load_modulation * np.cos(2 * np.pi * f_mod * t_k))
         seg = slice(i, min(n, i + ring_n))
         x[seg] += a * (gain * ring[: seg.stop - i] + 0.5 * ring2[: seg.stop - i])
         t_k += period * (1.0 + jitter * rng.standard_normal())

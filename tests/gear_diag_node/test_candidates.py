@@ -144,3 +144,15 @@ def test_a_family_on_the_gear_shaft_is_searched_at_the_gear_rate():
     r = rank(x, families=(fam, FAMILIES[2]))
     assert r.best.family.name == 'BPFO_g'
     assert r.best.fundamental_hz == pytest.approx(ORDERS.bpfo * 50.0 / 3.0, rel=0.003)
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_a_ball_defect_ranks_bsf_first_on_its_even_harmonics_with_cage_sidebands(seed):
+    # Both races struck once per spin revolution: strikes at 2 BSF, carried round at FTF.
+    x = bearing_signal(order=2 * ORDERS.bsf, slip=-0.01, load_modulation=0.8,
+                       modulation_hz=ORDERS.ftf * 25.0, seed=seed)
+    r = rank(x)
+    assert r.best is not None and r.best.family.name == 'BSF'
+    assert {2, 4} <= set(r.best.harmonics_found)
+    assert r.best.sidebands_found
+    assert r.best.fundamental_hz == pytest.approx(ORDERS.bsf * 25.0 * 0.99, rel=0.005)

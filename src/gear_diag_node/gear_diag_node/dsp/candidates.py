@@ -11,7 +11,7 @@ family                 carrier lines             sidebands
 =====================  =======================  ======================================
 outer race (BPFO)      k BPFO                    none (the defect does not move)
 inner race (BPFI)      k BPFI                    k BPFI +- f_shaft
-rolling element (BSF)  k BSF (2 BSF strongest)   k BSF +- FTF
+rolling element (BSF)  k BSF, k <= 2 n (even)    k BSF +- FTF
 tooth fault (order 1)  k f_shaft                 m f_mesh +- f_shaft (when in the band)
 =====================  =======================  ======================================
 
@@ -332,7 +332,10 @@ def score_candidates(
         f0 = fam.order * speeds.shaft_hz(fam.shaft)
         tol = speed_tol + (0.0 if fam.is_tooth_family else slip_tol)
         ks: list[int] = []
-        for k in range(1, int(n_harmonics) + 1):
+        # A ball defect strikes both races once per spin revolution: its ball-pass lines are
+        # the even BSF harmonics, so a BSF family is searched over twice as many harmonics.
+        k_max = 2 * int(n_harmonics) if 'BSF' in fam.name.upper() else int(n_harmonics)
+        for k in range(1, k_max + 1):
             if k * f0 * (1.0 + tol) + 2.0 * df > max_freq_hz:
                 break
             # A line at a mesh multiple belongs to the mesh, not to a shaft family.
