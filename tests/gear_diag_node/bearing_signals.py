@@ -4,8 +4,8 @@ A localised defect strikes at mean spacing ``1 / f_defect``; the spacing jitters
 slip of ``jitter`` (relative standard deviation, rolling elements slip) and the mean rate may be
 offset by ``slip``. Each strike rings a structural resonance (a damped sinusoid). An inner-race
 defect turns with the shaft through the load zone: its strikes are amplitude-modulated at the
-shaft rate (a ball defect at the cage rate: ``modulation_hz``). Deterministic shaft harmonics (the machine's own periodic vibration) and Gaussian
-noise are added.
+shaft rate (a ball defect at the cage rate: ``modulation_hz``). Deterministic shaft harmonics
+(the machine's own periodic vibration) and Gaussian noise are added.
 """
 
 from __future__ import annotations
