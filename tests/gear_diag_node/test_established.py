@@ -130,3 +130,10 @@ def test_every_1s_window_of_the_40s_h1_synthesis_is_diagnosed_h1__needs_simulato
         if got != ('pinion', 'double_tooth', 1) or abs(d.fault_frequency_hz - 25.0) > 0.25:
             wrong.append((i, got))
     assert not wrong
+
+
+def test_a_machine_without_gears_may_configure_bearings_only():
+    cfg = DiagnosisConfig(fs_hz=48828.0, families=(), bearings=('n=8,d=0.235,D=1.245',))
+    assert [f.name for f in cfg.families] == ['BPFO', 'BPFI', 'BSF', 'FTF']
+    with pytest.raises(DiagnosisError, match=r'a non-empty list of families \(or bearings\)'):
+        DiagnosisConfig(fs_hz=48828.0, families=())

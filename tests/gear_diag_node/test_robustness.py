@@ -86,9 +86,10 @@ def test_the_mfpt_verdict_holds_under_perturbations_without_fault_information(p,
     z = np.load(MFPT / f'{record}.npz')
     fs, shaft = float(z['fs_hz']), float(z['shaft_hz'])
     x = perturbed_window(z['g'], fs, shaft, 2.9, p, noise_rel=0.01)
+    # The MFPT rig has no gear: its configuration has the bearing's families only.
     cfg = config_from_parameter_file(default_config_path(), fs_hz=fs,
                                      rpm=60.0 * shaft * (1.0 + p.speed_error),
-                                     bearings=(MFPT_BEARING,))
+                                     families=(), bearings=(MFPT_BEARING,))
     d = diagnose(x, cfg)
     family, order = ('BPFO', 3.245) if record.startswith('outer') else ('BPFI', 4.755)
     assert (d.fault_detected, d.fault_family, d.fault_kind) == (True, family, 'non_tooth'), \

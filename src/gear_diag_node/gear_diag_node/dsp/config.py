@@ -172,8 +172,6 @@ class DiagnosisConfig:
         if self.method not in METHODS:
             raise bad('method', f'one of {METHODS}')
         fams = tuple(parse_family(f) if isinstance(f, str) else f for f in self.families)
-        if not fams:
-            raise bad('families', 'a non-empty list of families')
         names = [f.name for f in fams]
         if len(set(names)) != len(names):
             raise bad('families', 'families with distinct names')
@@ -188,6 +186,8 @@ class DiagnosisConfig:
                 elif existing[f.name] != f:
                     raise bad('bearings', f'geometries whose {f.name} family does not clash '
                                           f'with the configured {existing[f.name].spec()}')
+        if not fams:
+            raise bad('families', 'a non-empty list of families (or bearings)')
         object.__setattr__(self, 'families', fams)
         if self.chain not in CHAINS:
             raise bad('chain', f'one of {CHAINS}')
