@@ -256,7 +256,8 @@ def write_page(out: Path, mfpt: list[RecordResult], windows: list[RecordResult],
         '`config/diag.yaml` on a rig that has no gear. Under the perturbations of '
         '`tests/gear_diag_node/test_robustness.py` one case was found where that matters: '
         'outer_race_vload_7 (2.9 s) with the speed given 0.39 % low; the speed refined on the '
-        'shaft lines near 16 x shaft reaches the true shaft rate, at which the synchronous '
+        'lines near 16 x shaft becomes 24.83 Hz, close to the 24.87 Hz that the measured BPFO '
+        'line implies, and at that rate the synchronous '
         'average of the mesh-residual band shows an impulse once per revolution, reported as a '
         'pinion single-tooth fault ahead of BPFO. The robustness test therefore configures the '
         'rig as it is (`families: []`, the bearing only), and passes.',
