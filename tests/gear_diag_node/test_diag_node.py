@@ -188,3 +188,19 @@ def test_stale_timeout_runs_on_the_node_clock_under_use_sim_time(
     finally:
         monitor.close()
     assert node_proc.interrupt() == 0, node_proc.output()
+
+
+def test_the_ranked_candidates_are_published_as_one_json_key_value():
+    import json
+
+    from gear_diag_node.diag_node import status_text as _format_value
+    from gear_diag_node.dsp.config import DiagnosisConfig
+    from gear_diag_node.dsp.pipeline import diagnose
+
+    d = diagnose(gear_signal(spalled=(3, 5), noise_std=0.3, seed=2),
+                 DiagnosisConfig(fs_hz=65536.0, rpm=1500.0, chain='established'))
+    text = _format_value(d.to_dict()['candidates'])
+    back = json.loads(text)
+    assert [c['family'] for c in back] == ['pinion', 'gear']
+    assert back[0]['harmonics_found'] == list(d.lines_found)
+    assert _format_value([1.5, 2.0]) == '1.5,2'

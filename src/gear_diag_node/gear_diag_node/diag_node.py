@@ -35,6 +35,7 @@ once the context is gone).
 
 from __future__ import annotations
 
+import json
 import math
 import threading
 import time
@@ -116,6 +117,22 @@ NODE_PARAMETERS: dict[str, tuple[str, object]] = {
     'log_throttle_s': ('at most one log line per kind of bad input per this long, s',
                        _float_range(0.0, 3600.0)),
 }
+
+
+def status_text(value: object) -> str:
+    """A /diagnostics value as text: scalars and lists by the contract's one formatter
+    (:func:`gear_msgs_py.metadata.format_value`), structured values (the ranked
+    ``candidates``: a list of mappings) as compact JSON a dashboard can parse.
+    """
+    if isinstance(value, Mapping) or (isinstance(value, list | tuple)
+                                      and any(isinstance(v, Mapping) for v in value)):
+        return json.dumps(value, separators=(',', ':'), default=_json_default)
+    return format_value(value)
+
+
+def _json_default(value: object) -> object:
+    item = getattr(value, 'item', None)  # numpy scalars
+    return item() if callable(item) else str(value)
 
 
 def shipped_parameters() -> dict[str, object]:
@@ -393,7 +410,7 @@ class DiagNode(Node):
         items = {**self._last_values, **self._counters()}
         if window_stamp_ns is not None:
             items['window_stamp_ns'] = window_stamp_ns
-        status.values = [KeyValue(key=k, value=format_value(v)) for k, v in items.items()]
+        status.values = [KeyValue(key=k, value=status_text(v)) for k, v in items.items()]
         array = DiagnosticArray()
         array.header.stamp = self.get_clock().now().to_msg()
         array.status = [status]
