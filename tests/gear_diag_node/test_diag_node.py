@@ -203,4 +203,4 @@ def test_the_ranked_candidates_are_published_as_one_json_key_value():
     back = json.loads(text)
     assert [c['family'] for c in back] == ['pinion', 'gear']
     assert back[0]['harmonics_found'] == list(d.lines_found)
-    assert _format_value([1.5, 2.0]) == '1.5,2'
+    assert _format_value([1.5, 2.0]) == '1.5,2.0'  # the contract's formatter (repr)

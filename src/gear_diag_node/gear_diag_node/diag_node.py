@@ -120,9 +120,11 @@ NODE_PARAMETERS: dict[str, tuple[str, object]] = {
 
 
 def status_text(value: object) -> str:
-    """A /diagnostics value as text: scalars and lists by the contract's one formatter
-    (:func:`gear_msgs_py.metadata.format_value`), structured values (the ranked
-    ``candidates``: a list of mappings) as compact JSON a dashboard can parse.
+    """A /diagnostics value as text.
+
+    Scalars and lists by the contract's one formatter (:func:`gear_msgs_py.metadata.
+    format_value`); structured values (the ranked ``candidates``: a list of mappings) as
+    compact JSON a dashboard can parse.
     """
     if isinstance(value, Mapping) or (isinstance(value, list | tuple)
                                       and any(isinstance(v, Mapping) for v in value)):
