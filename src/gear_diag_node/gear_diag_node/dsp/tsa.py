@@ -1,0 +1,994 @@
+"""Angle-domain synchronous averaging over many revolutions, and the impulse pair in it.
+
+A spall repeats once per revolution of its shaft; noise does not. Averaging ``n`` revolutions
+at the same shaft *angle* (McFadden 1987, "A revised model for the extraction of periodic
+waveforms by time domain averaging", MSSP 1) keeps the first and divides the variance of the
+second by ``n``. Two averages are kept per shaft, both in angle bins (every sample goes into
+the bin of its angle, so nothing is interpolated away and the cost is one ``bincount``):
+
+* the **TSA** of the raw signal, on ``z 2^m`` bins per revolution (no more bins than samples
+  per revolution), for the regular part, residual and difference signals and the gear
+  metrics of :mod:`.gear_metrics`;
+* the **envelope average**: the squared Hilbert envelope of the signal, band-passed in each of
+  ``n_bands`` equal bands up to ``fs / 2.56`` after its tooth-periodic part is removed,
+  averaged on ``16 z`` bins. A spall excites a resonance whose ringing does not repeat to the
+  sample from one revolution to the next (the contact jitters, the speed wanders within a
+  revolution): the raw TSA cancels a ringing whose phase moves by more than half a period of
+  the resonance (0.1 ms at 5 kHz), the squared envelope does not, so detection and the
+  impulse pair use the envelope average (Randall, *Vibration-based Condition Monitoring*,
+  2011, Sec. 5.5 on envelope analysis of averaged signals; Antoni & Randall 2006 on the
+  squared envelope).
+
+Detection, with a false-alarm rate set explicitly (not a tuned threshold): in the envelope
+average ``E(theta)`` of one band, the tooth-periodic part ``b(theta)`` (the median over the
+``z`` tooth positions, unmoved by one or two spalled teeth) is divided out, and the orders
+``1 .. smooth_orders`` of the ratio are removed (once-per-revolution amplitude modulation by
+run-out or eccentricity is smooth in angle; a spall is an impulse). Under noise alone every
+revolution contributes an independent squared-envelope value to each bin, so the bin mean of
+``n`` revolutions over its expectation is the mean of ``n`` independent positive values with
+the squared coefficient of variation ``c^2`` measured from the revolution-to-revolution
+spread (1 for one complex Gaussian sample, less when a bin holds several): a gamma
+distribution of shape ``n / c^2`` is its moment-matched (Satterthwaite 1946) model, widened by
+the factor ``1 + pi / (2 z)`` of the median's own variance (the median of ``z`` values has
+``pi / (2 z)`` times a value's variance). A band is significant when its largest ratio
+exceeds the gamma quantile at ``false_alarm / (n_tests)``, with ``n_tests`` the independent
+bins (at most one per ``1 / bandwidth`` s) times the bands times the shafts (Bonferroni). So
+the threshold falls as revolutions accumulate, and the false-alarm probability per decision
+stays ``false_alarm`` however long the integration.
+
+The impulse pair: the largest significant peak is the first spall; the largest other local
+maximum a whole number of pitches away (within a quarter pitch: two teeth are a whole number
+of pitches apart, a lobe of one impulse's ring-down need not be) is the second when it is
+significant too and at least ``min_second_ratio`` of the first. Their
+spacing is ``(H + 1)`` pitches, the shorter way round (:func:`.impulses.h_from_spacing`); their
+angles times ``z`` are the tooth positions from the angle reference (the once-per-revolution
+pulse when the angle comes from a tacho).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import operator
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy import fft as sp_fft
+from scipy import stats as sp_stats
+
+from gear_diag_node.dsp.angle import angle_from_mesh_phase, constant_speed_angle
+from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.gear_metrics import (
+    AverageParts,
+    GearMetrics,
+    average_parts,
+    gear_metrics,
+    na4,
+    residual_sum_of_squares,
+)
+from gear_diag_node.dsp.impulses import h_from_spacing
+
+__all__ = ['AngleAverage', 'AngleBinner', 'EnvelopeDetection', 'IntegratedResult',
+           'detect_coherent_pair',
+           'IntegrationConfig', 'ShaftIntegration', 'SynchronousIntegrator',
+           'detect_impulse_pair', 'integrate_record', 'raw_points_per_rev']
+
+ShaftName = Literal['pinion', 'gear']
+AngleSource = Literal['speed', 'mesh_phase']
+DetectionMethod = Literal['envelope', 'coherent']
+
+
+@dataclass(frozen=True, eq=False)
+class AngleAverage:
+    """Average over whole revolutions in angle bins.
+
+    Attributes
+    ----------
+    mean : numpy.ndarray
+        ``(P,)`` mean over revolutions of each bin's mean; bin ``i`` covers
+        ``[i / P, (i + 1) / P)`` rev from the angle reference.
+    rev_variance : numpy.ndarray
+        ``(P,)`` variance over revolutions of the bin means (ddof 1), so the standard error of
+        ``mean`` is ``sqrt(rev_variance / revolutions)``.
+    revolutions : int
+        Whole revolutions averaged.
+    order_variance : numpy.ndarray or None
+        ``(P // 2 + 1,)`` variance of each order's complex amplitude in ``rfft(mean)`` (the
+        noise left in the average at that order, from the revolution-to-revolution spread of
+        the per-revolution spectra); only from a binner made with ``orders=True``.
+    """
+
+    mean: np.ndarray
+    rev_variance: np.ndarray
+    revolutions: int
+    order_variance: np.ndarray | None = None
+
+
+class AngleBinner:
+    """Accumulate a signal into angle bins over whole revolutions.
+
+    Samples of a revolution that is not complete yet are kept until a later call completes it;
+    a revolution with an empty bin (the first one of a run, entered part-way) is dropped.
+
+    Parameters
+    ----------
+    n_bins : int
+        Bins per revolution; must not exceed the samples per revolution.
+    orders : bool
+        Also keep the sum of the per-revolution power spectra, for
+        :attr:`AngleAverage.order_variance`.
+    """
+
+    def __init__(self, n_bins: int, *, orders: bool = False) -> None:
+        self.n_bins = operator.index(n_bins)
+        self.orders = bool(orders)
+        if self.n_bins < 2:
+            msg = f'n_bins={n_bins!r} must be >= 2'
+            raise DiagnosisError(msg)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (a restart)."""
+        self._sum = np.zeros(self.n_bins)
+        self._sumsq = np.zeros(self.n_bins)
+        self._revs = 0
+        self._power = np.zeros(self.n_bins // 2 + 1)
+        self._pending_v = np.empty(0)
+        self._pending_a = np.empty(0)
+
+    @property
+    def revolutions(self) -> int:
+        """Whole revolutions accumulated."""
+        return self._revs
+
+    def add(self, values: np.ndarray, angle_rev: np.ndarray) -> np.ndarray:
+        """Add samples with their shaft angles; return the completed revolutions' bin means.
+
+        Parameters
+        ----------
+        values : numpy.ndarray
+            Samples, any unit.
+        angle_rev : numpy.ndarray
+            Their shaft angle, rev, non-decreasing and continuing the previous call's.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(k, n_bins)`` bin means of the ``k`` revolutions completed by this call.
+        """
+        v = np.concatenate([self._pending_v, np.asarray(values, dtype=np.float64)])
+        a = np.concatenate([self._pending_a, np.asarray(angle_rev, dtype=np.float64)])
+        if v.shape != a.shape:
+            msg = f'values and angle_rev differ in shape: {v.shape} vs {a.shape}'
+            raise DiagnosisError(msg)
+        if v.size == 0:
+            return np.empty((0, self.n_bins))
+        rev = np.floor(a).astype(np.int64)
+        last = int(rev[-1])
+        done = rev < last
+        self._pending_v, self._pending_a = v[~done], a[~done]
+        if not np.any(done):
+            return np.empty((0, self.n_bins))
+        rev, a, v = rev[done], a[done], v[done]
+        r0 = int(rev[0])
+        n_rev = int(rev[-1]) - r0 + 1
+        bins = np.minimum(((a - rev) * self.n_bins).astype(np.int64), self.n_bins - 1)
+        key = (rev - r0) * self.n_bins + bins
+        size = n_rev * self.n_bins
+        s = np.bincount(key, weights=v, minlength=size).reshape(n_rev, self.n_bins)
+        c = np.bincount(key, minlength=size).reshape(n_rev, self.n_bins)
+        full = np.all(c > 0, axis=1)
+        means = s[full] / c[full]
+        self._sum += means.sum(axis=0)
+        self._sumsq += (means * means).sum(axis=0)
+        self._revs += int(means.shape[0])
+        if self.orders and means.shape[0]:
+            spec = np.fft.rfft(means, axis=1)
+            self._power += (spec.real**2 + spec.imag**2).sum(axis=0)
+        return means
+
+    def average(self) -> AngleAverage:
+        """The average so far (NaN everywhere before the first whole revolution)."""
+        n = self._revs
+        if n == 0:
+            nan = np.full(self.n_bins, np.nan)
+            return AngleAverage(mean=nan, rev_variance=nan.copy(), revolutions=0)
+        mean = self._sum / n
+        var = (np.maximum(self._sumsq - n * mean * mean, 0.0) / (n - 1) if n > 1
+               else np.full(self.n_bins, np.nan))
+        order_var = None
+        if self.orders and n > 1:
+            spec = np.fft.rfft(mean)
+            mean_power = spec.real**2 + spec.imag**2
+            # Var of one revolution's amplitude over n, i.e. the variance left in the mean.
+            order_var = np.maximum(self._power / n - mean_power, 0.0) / (n - 1)
+        return AngleAverage(mean=mean, rev_variance=var, revolutions=n,
+                            order_variance=order_var)
+
+
+@dataclass(frozen=True, eq=False)
+class EnvelopeDetection:
+    """Impulses in one envelope average (see the module docstring).
+
+    Attributes
+    ----------
+    detected : bool
+        The largest peak exceeds the threshold.
+    kind : {'none', 'single', 'double'}
+        No significant impulse, one per revolution, or two.
+    h_estimate : int or None
+        Healthy teeth between the two spalled teeth, the shorter way round (double only).
+    h_raw : float or None
+        Unrounded ``spacing / pitch - 1``.
+    peak_angles_rev : tuple of float
+        Angles of the impulses found from the angle reference, rev (bin centres).
+    tooth_positions : tuple of float
+        The same in tooth pitches (``angle * z``).
+    excess : tuple of float
+        ``ratio - 1`` at the first and second peaks.
+    threshold : float
+        Excess the gamma quantile allows under noise at the first peak.
+    score : float
+        First peak's excess over its threshold (> 1: detected).
+    false_alarm : float
+        False-alarm probability per decision the threshold was set for.
+    revolutions : int
+        Revolutions averaged.
+    ratio : numpy.ndarray
+        ``E / b`` with the smooth orders removed (1 under noise).
+    teeth : int
+        Tooth count of the shaft's wheel.
+    method : {'envelope', 'coherent'}
+        Average of the squared envelopes, or squared envelope of the raw TSA.
+    """
+
+    detected: bool
+    kind: Literal['none', 'single', 'double']
+    h_estimate: int | None
+    h_raw: float | None
+    peak_angles_rev: tuple[float, ...]
+    tooth_positions: tuple[float, ...]
+    excess: tuple[float, float]
+    threshold: float
+    score: float
+    false_alarm: float
+    revolutions: int
+    ratio: np.ndarray
+    teeth: int
+    method: DetectionMethod = 'envelope'
+
+
+def _circ_dist(i: np.ndarray | int, j: int, n: int) -> np.ndarray:
+    d = np.abs(np.asarray(i) - j) % n
+    return np.minimum(d, n - d)
+
+
+def detect_impulse_pair(
+    average: AngleAverage,
+    teeth: int,
+    *,
+    independent_bins: float,
+    tests: int = 1,
+    false_alarm: float = 1e-6,
+    smooth_orders: int = 3,
+    min_second_ratio: float = 0.3,
+) -> EnvelopeDetection:
+    """One or two impulses per revolution in a squared-envelope average, and H.
+
+    Parameters
+    ----------
+    average : AngleAverage
+        Envelope average on ``z * T`` bins (``T`` bins per tooth pitch), >= 2 revolutions.
+    teeth : int
+        Tooth count ``z`` of the averaged shaft's wheel.
+    independent_bins : float
+        Independent values per revolution (``min(bins, bandwidth / shaft rate)``).
+    tests : int
+        Other averages examined for the same decision (bands x shafts), for the Bonferroni
+        correction.
+    false_alarm : float
+        Probability, under noise alone, that the decision over all ``tests`` reports an
+        impulse.
+    smooth_orders : int
+        Orders of the ratio removed as smooth modulation (0: none).
+    min_second_ratio : float
+        Smallest second excess, as a fraction of the first, counted as a second spall.
+
+    Returns
+    -------
+    EnvelopeDetection
+
+    Raises
+    ------
+    DiagnosisError
+        If the bins are not a multiple of ``teeth`` or the arguments are out of range.
+    """
+    z = operator.index(teeth)
+    mean = np.asarray(average.mean, dtype=np.float64)
+    p = mean.shape[0]
+    if z < 3 or p % z or p < 4 * z:
+        msg = f'the average has {p} bins: expected a multiple of teeth={teeth!r}, >= 4 per tooth'
+        raise DiagnosisError(msg)
+    if not 0.0 < false_alarm < 1.0:
+        msg = f'false_alarm={false_alarm!r} must be in (0, 1)'
+        raise DiagnosisError(msg)
+    if not 0.0 < min_second_ratio <= 1.0:
+        msg = f'min_second_ratio={min_second_ratio!r} must be in (0, 1]'
+        raise DiagnosisError(msg)
+    if not 0 <= smooth_orders < p // 4:
+        msg = f'smooth_orders={smooth_orders!r} must be in [0, {p // 4})'
+        raise DiagnosisError(msg)
+    n = average.revolutions
+    per_tooth = p // z
+    if n < 2 or not np.all(np.isfinite(mean)) or float(mean.min()) <= 0:
+        return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                 threshold=math.inf, score=0.0, false_alarm=false_alarm,
+                                 revolutions=n, ratio=np.ones(p), teeth=z)
+    base = np.tile(np.median(mean.reshape(z, per_tooth), axis=0), z)
+    ratio = mean / base
+    if smooth_orders:
+        spec = np.fft.rfft(ratio)
+        spec[1:smooth_orders + 1] = 0.0
+        ratio = np.fft.irfft(spec, p)
+    cv2_bins = np.asarray(average.rev_variance) / (mean * mean)
+    cv2 = np.tile(np.median(cv2_bins.reshape(z, per_tooth), axis=0), z)
+    cv2 = np.maximum(cv2, 1e-12)
+    shape = n / (cv2 * (1.0 + math.pi / (2.0 * z)))
+    n_tests = max(1.0, min(float(p), float(independent_bins))) * max(1, int(tests))
+    thr = sp_stats.gamma.isf(false_alarm / n_tests, shape, scale=1.0 / shape) - 1.0
+    return _pair(ratio - 1.0, thr, z, min_second_ratio, false_alarm, n, ratio, 'envelope')
+
+
+def _pair(excess: np.ndarray, thr: np.ndarray, z: int, min_second_ratio: float,
+          false_alarm: float, n: int, ratio: np.ndarray, method: DetectionMethod
+          ) -> EnvelopeDetection:
+    """First and second peaks of ``excess`` against the per-bin threshold ``thr``."""
+    p = excess.shape[0]
+    per_tooth = p // z
+    left, right = np.roll(excess, 1), np.roll(excess, -1)
+    maxima = np.flatnonzero((excess > left) & (excess >= right))
+    if maxima.size == 0:
+        maxima = np.array([int(np.argmax(excess))])
+    i1 = int(maxima[np.argmax(excess[maxima])])
+    e1 = float(excess[i1])
+    score = e1 / float(thr[i1])
+    # Two spalled teeth lie a whole number (>= 1) of pitches apart: a second peak within a
+    # quarter pitch of that is a candidate; a lobe of the first one's ring-down is not.
+    pitches = _circ_dist(maxima, i1, p) / per_tooth
+    whole = np.round(pitches)
+    others = maxima[(whole >= 1) & (np.abs(pitches - whole) <= 0.25)]
+    i2 = int(others[np.argmax(excess[others])]) if others.size else -1
+    e2 = float(excess[i2]) if i2 >= 0 else 0.0
+
+    def angle(i: int) -> float:
+        return (i + 0.5) / p
+
+    common = {'excess': (e1, e2), 'threshold': float(thr[i1]), 'score': score,
+              'false_alarm': false_alarm, 'revolutions': n, 'ratio': ratio, 'teeth': z,
+              'method': method}
+    if score <= 1.0:
+        return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(), tooth_positions=(), **common)
+    second = i2 >= 0 and e2 > float(thr[i2]) and e2 >= min_second_ratio * e1
+    if not second:
+        return EnvelopeDetection(detected=True, kind='single', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(angle(i1),), tooth_positions=(angle(i1) * z,),
+                                 **common)
+    spacing = float(_circ_dist(i2, i1, p)) / p
+    h, raw = h_from_spacing(spacing, 1.0 / z, z)
+    first, last = sorted((i1, i2))
+    angles = (angle(first), angle(last))
+    return EnvelopeDetection(detected=True, kind='double', h_estimate=h, h_raw=raw,
+                             peak_angles_rev=angles, tooth_positions=tuple(a * z for a in angles),
+                             **common)
+
+
+def detect_coherent_pair(
+    average: AngleAverage,
+    teeth: int,
+    band_orders: tuple[float, float],
+    *,
+    tests: int = 1,
+    false_alarm: float = 1e-6,
+    shaft_orders: int = 2,
+    min_second_ratio: float = 0.3,
+) -> EnvelopeDetection:
+    """Impulses in the squared envelope of a band of the raw TSA's difference signal.
+
+    What repeats to the sample every revolution (a simulated spall, a fault locked to the
+    shaft angle) adds up coherently in the raw TSA: its power in the average grows as ``n^2``
+    against the noise's ``n``, where the envelope average gains only ``sqrt(n)``. Under
+    Gaussian noise, the band-passed average's analytic signal is a circular complex Gaussian
+    whose variance is the sum of the order variances in the band
+    (:attr:`AngleAverage.order_variance`, measured from the revolutions themselves), so its
+    squared modulus over that variance is exponential with mean 1 at every angle; the
+    threshold is ``ln(n_tests / false_alarm)`` with ``n_tests`` the independent angles
+    (the band's width in orders) times ``tests`` (Bonferroni).
+
+    Parameters
+    ----------
+    average : AngleAverage
+        Raw-signal average with ``order_variance`` (a binner with ``orders=True``).
+    teeth : int
+        Tooth count of the shaft's wheel.
+    band_orders : tuple of float
+        Lowest and highest order of the band (frequency / shaft rate).
+    tests, false_alarm, min_second_ratio
+        As in :func:`detect_impulse_pair`.
+    shaft_orders : int
+        Shaft orders in the regular part (see :func:`.gear_metrics.average_parts`).
+
+    Returns
+    -------
+    EnvelopeDetection
+        ``ratio`` is the squared envelope over its noise mean (1 under noise).
+    """
+    z = operator.index(teeth)
+    mean = np.asarray(average.mean, dtype=np.float64)
+    p = mean.shape[0]
+    n = average.revolutions
+    if average.order_variance is None or n < 2 or not np.all(np.isfinite(mean)):
+        return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                 threshold=math.inf, score=0.0, false_alarm=false_alarm,
+                                 revolutions=n, ratio=np.zeros(p), teeth=z, method='coherent')
+    parts = average_parts(mean, z, shaft_orders=shaft_orders)
+    spec = np.fft.rfft(parts.difference)
+    orders = np.arange(spec.shape[0])
+    o_lo, o_hi = band_orders
+    rem = orders % z
+    regular = (orders <= shaft_orders) | (rem == 0) | (rem == 1) | (rem == z - 1)
+    band = (orders >= max(o_lo, 1.0)) & (orders <= min(o_hi, p / 2 - 1)) & ~regular
+    width = int(np.count_nonzero(band))
+    if width == 0:
+        return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                 threshold=math.inf, score=0.0, false_alarm=false_alarm,
+                                 revolutions=n, ratio=np.zeros(p), teeth=z, method='coherent')
+    full = np.zeros(p, dtype=np.complex128)
+    full[orders[band]] = 2.0 * spec[band]
+    analytic = np.fft.ifft(full)
+    power = analytic.real**2 + analytic.imag**2
+    noise = float(np.sum(4.0 * average.order_variance[band])) / (p * p)
+    if not noise > 0:
+        noise = float(np.median(power)) / math.log(2.0) + 1e-300
+    ratio = power / noise
+    n_tests = max(1.0, float(width)) * max(1, int(tests))
+    thr = np.full(p, math.log(n_tests / false_alarm))
+    return _pair(ratio, thr, z, min_second_ratio, false_alarm, n, ratio, 'coherent')
+
+
+def raw_points_per_rev(fs_hz: float, mesh_hz: float, teeth: int) -> int:
+    """Bins per revolution of the raw TSA: ``z 2^m``, at most the samples per revolution."""
+    per_tooth = fs_hz / mesh_hz
+    if per_tooth < 4:
+        msg = f'mesh_hz={mesh_hz:g} leaves {per_tooth:.2f} samples per tooth (need >= 4)'
+        raise DiagnosisError(msg)
+    return int(teeth) * 2 ** int(math.floor(math.log2(per_tooth)))
+
+
+@dataclass(frozen=True)
+class IntegrationConfig:
+    """Settings of :class:`SynchronousIntegrator`.
+
+    Attributes
+    ----------
+    teeth_pinion, teeth_gear : int
+        Tooth counts (the pinion shaft turns at the given speed).
+    angle_source : {'speed', 'mesh_phase'}
+        Shaft angle from the given speed (constant within a window; a tacho or exact rpm), or
+        from the phase of the strongest pinion mesh harmonic (follows a slow drift).
+    n_bands : int
+        Equal bands from 0 to ``max_frequency_hz`` searched for the impulses.
+    max_frequency_hz : float or None
+        Top of the highest band; ``None``: ``fs / 2.56`` (the analysis span).
+    points_per_tooth : int
+        Envelope-average bins per tooth pitch.
+    false_alarm : float
+        False-alarm probability per decision (all bands and both shafts together).
+    smooth_orders : int
+        Orders removed from the envelope ratio as smooth modulation.
+    min_second_ratio : float
+        Second impulse at least this fraction of the first.
+    shaft_orders : int
+        Shaft orders counted in the regular part (gear metrics).
+    record_revolutions : int
+        Revolutions per record of the NA4 run ensemble.
+    speed_tolerance : float
+        Relative change of the given shaft speed from the run's first that restarts the
+        averages.
+    guard_s : float
+        Samples this close to a window's ends are not used (band-pass end effects); windows
+        must overlap by at least twice this.
+    """
+
+    teeth_pinion: int = 16
+    teeth_gear: int = 24
+    angle_source: AngleSource = 'speed'
+    n_bands: int = 8
+    max_frequency_hz: float | None = None
+    points_per_tooth: int = 16
+    false_alarm: float = 1e-6
+    smooth_orders: int = 3
+    min_second_ratio: float = 0.3
+    shaft_orders: int = 2
+    record_revolutions: int = 16
+    speed_tolerance: float = 0.01
+    guard_s: float = 0.05
+
+    def __post_init__(self) -> None:
+        def bad(name: str, expected: str) -> DiagnosisError:
+            return DiagnosisError(f'{name}={getattr(self, name)!r} must be {expected}')
+
+        for name in ('teeth_pinion', 'teeth_gear'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or not 3 <= v <= 1000:
+                raise bad(name, 'an integer tooth count in 3..1000')
+        if self.angle_source not in ('speed', 'mesh_phase'):
+            raise bad('angle_source', "'speed' or 'mesh_phase'")
+        if int(self.n_bands) != self.n_bands or not 1 <= self.n_bands <= 64:
+            raise bad('n_bands', 'an integer in 1..64')
+        if self.max_frequency_hz is not None and not self.max_frequency_hz > 0:
+            raise bad('max_frequency_hz', 'None or a positive frequency in Hz')
+        if int(self.points_per_tooth) != self.points_per_tooth or not (
+                4 <= self.points_per_tooth <= 256):
+            raise bad('points_per_tooth', 'an integer in 4..256')
+        if not 0.0 < self.false_alarm < 0.5:
+            raise bad('false_alarm', 'a probability in (0, 0.5)')
+        if int(self.smooth_orders) != self.smooth_orders or self.smooth_orders < 0:
+            raise bad('smooth_orders', 'an integer >= 0')
+        if not 0.0 < self.min_second_ratio <= 1.0:
+            raise bad('min_second_ratio', 'in (0, 1]')
+        if int(self.record_revolutions) != self.record_revolutions or (
+                self.record_revolutions < 2):
+            raise bad('record_revolutions', 'an integer >= 2')
+        if not 0.0 < self.speed_tolerance < 0.5:
+            raise bad('speed_tolerance', 'in (0, 0.5)')
+        if not 0.0 <= self.guard_s < 1.0:
+            raise bad('guard_s', 'in [0, 1) s')
+
+
+@dataclass(frozen=True, eq=False)
+class ShaftIntegration:
+    """The integrated averages of one shaft.
+
+    Attributes
+    ----------
+    shaft : {'pinion', 'gear'}
+        Which shaft.
+    teeth : int
+        Tooth count of its wheel.
+    tsa : numpy.ndarray
+        Raw-signal synchronous average over one revolution (m/s^2).
+    metrics : GearMetrics or None
+        Gear metrics of ``tsa`` (NA4 over the run's records); None before one revolution.
+    detection : EnvelopeDetection
+        The best band's impulse analysis.
+    band_hz : tuple of float
+        That band's edges, Hz.
+    revolutions : int
+        Revolutions in the envelope average.
+    """
+
+    shaft: ShaftName
+    teeth: int
+    tsa: np.ndarray
+    metrics: GearMetrics | None
+    detection: EnvelopeDetection
+    band_hz: tuple[float, float]
+    revolutions: int
+
+
+@dataclass(frozen=True, eq=False)
+class IntegratedResult:
+    """Result of the synchronous averages since the last restart.
+
+    Attributes
+    ----------
+    fault_detected : bool
+        An impulse is significant on either shaft.
+    faulty_shaft : {'pinion', 'gear'} or None
+        The shaft whose average shows it most clearly.
+    kind : {'none', 'single', 'double'}
+        Its impulse count per revolution.
+    h_estimate : int or None
+        H on that shaft (double only).
+    tooth_positions : tuple of float
+        Positions of its impulses in tooth pitches from the angle reference.
+    revolutions : int
+        Pinion revolutions averaged.
+    integration_s : float
+        Signal time averaged, s.
+    pinion, gear : ShaftIntegration
+        Both shafts in full.
+    """
+
+    fault_detected: bool
+    faulty_shaft: ShaftName | None
+    kind: Literal['none', 'single', 'double']
+    h_estimate: int | None
+    tooth_positions: tuple[float, ...]
+    revolutions: int
+    integration_s: float
+    pinion: ShaftIntegration
+    gear: ShaftIntegration
+
+    @property
+    def best(self) -> ShaftIntegration:
+        """The faulty shaft's integration, else the pinion's."""
+        return self.gear if self.faulty_shaft == 'gear' else self.pinion
+
+    def to_dict(self) -> dict[str, object]:
+        """Flat JSON-ready values (NaN for what is missing)."""
+        m = self.best.metrics
+        nan = float('nan')
+        return {
+            'fault_detected': self.fault_detected,
+            'faulty_shaft': self.faulty_shaft,
+            'kind': self.kind,
+            'h_estimate': self.h_estimate,
+            'tooth_positions': [round(t, 3) for t in self.tooth_positions],
+            'revolutions': self.revolutions,
+            'integration_s': self.integration_s,
+            'score': self.best.detection.score,
+            'method': self.best.detection.method,
+            'band_hz': list(self.best.band_hz),
+            'fm0': m.fm0 if m else nan, 'fm4': m.fm4 if m else nan,
+            'na4': m.na4 if m else nan, 'm6a': m.m6a if m else nan,
+            'm8a': m.m8a if m else nan, 'energy_ratio': m.energy_ratio if m else nan,
+        }
+
+
+@dataclass
+class _Shaft:
+    name: ShaftName
+    teeth: int
+    ratio: float  # shaft revolutions per pinion revolution
+    raw: AngleBinner
+    envelopes: list[AngleBinner]
+    record: list[np.ndarray] = field(default_factory=list)
+    record_sums: list[float] = field(default_factory=list)
+    last_record: AverageParts | None = None
+
+
+class SynchronousIntegrator:
+    """Running synchronous averages of both shafts across overlapping windows.
+
+    Feed every analysis window with :meth:`update`; samples already averaged (the overlap of
+    consecutive windows) are not averaged twice. The averages restart on :meth:`restart`, on a
+    new stream run or a jump in ``start_sample``, and when the given speed moves more than
+    ``speed_tolerance`` from the run's first.
+
+    Parameters
+    ----------
+    fs_hz : float
+        Sample rate, Hz.
+    config : IntegrationConfig
+        Settings.
+    """
+
+    def __init__(self, fs_hz: float, config: IntegrationConfig | None = None) -> None:
+        if not (math.isfinite(fs_hz) and fs_hz > 0):
+            msg = f'fs_hz={fs_hz!r} must be a positive number of Hz'
+            raise DiagnosisError(msg)
+        self.fs_hz = float(fs_hz)
+        self.config = config or IntegrationConfig()
+        self.restarts = 0
+        self._shafts: list[_Shaft] = []
+        self.restart()
+        self.restarts = 0
+
+    def restart(self) -> None:
+        """Forget the averages (the next window starts a new integration)."""
+        self._shaft_hz: float | None = None
+        self._run: int | None = None
+        self._end: int | None = None  # absolute index after the last sample averaged
+        self._anchor: tuple[int, float] | None = None  # (sample, pinion angle)
+        self._samples = 0
+        self._shafts = []
+        self._bands: list[tuple[float, float]] = []
+        self.restarts += 1
+
+    @property
+    def revolutions(self) -> int:
+        """Pinion revolutions in the envelope averages."""
+        return self._shafts[0].envelopes[0].revolutions if self._shafts else 0
+
+    @property
+    def integration_s(self) -> float:
+        """Signal time averaged since the restart, s."""
+        return self._samples / self.fs_hz
+
+    def _setup(self, shaft_hz: float) -> None:
+        cfg = self.config
+        zp, zg = int(cfg.teeth_pinion), int(cfg.teeth_gear)
+        mesh = zp * shaft_hz
+        top = min(self.fs_hz / 2.56 if cfg.max_frequency_hz is None else cfg.max_frequency_hz,
+                  self.fs_hz / 2)
+        width = top / cfg.n_bands
+        self._bands = [(i * width, (i + 1) * width) for i in range(cfg.n_bands)]
+        shafts = []
+        for name, z, ratio in (('pinion', zp, 1.0), ('gear', zg, zp / zg)):
+            bins = z * int(cfg.points_per_tooth)
+            shafts.append(_Shaft(
+                name=name, teeth=z, ratio=ratio,
+                raw=AngleBinner(raw_points_per_rev(self.fs_hz, mesh, z), orders=True),
+                envelopes=[AngleBinner(bins) for _ in self._bands]))
+        self._shafts = shafts
+        self._shaft_hz = shaft_hz
+
+    def update(self, window: np.ndarray, shaft_hz: float, *, start_sample: int = 0,
+               run: int = 0, angle_rev: np.ndarray | None = None) -> IntegratedResult:
+        """Average the new samples of one window and return the integrated result.
+
+        Parameters
+        ----------
+        window : numpy.ndarray
+            Contiguous samples, m/s^2.
+        shaft_hz : float
+            Pinion rotation frequency, Hz (given, from a tacho, or estimated).
+        start_sample : int
+            Index of the window's first sample from the start of the stream run.
+        run : int
+            Stream run (a new run restarts the averages).
+        angle_rev : numpy.ndarray, optional
+            Pinion angle of every sample of the window, rev, from the run's reference (e.g. a
+            once-per-revolution tacho through :func:`.angle.angle_from_pulses`); overrides
+            ``angle_source``.
+
+        Returns
+        -------
+        IntegratedResult
+
+        Raises
+        ------
+        DiagnosisError
+            If the window is not 1-D and finite or the speed is out of range.
+        """
+        x = np.asarray(window, dtype=np.float64)
+        fs = self.fs_hz
+        cfg = self.config
+        if x.ndim != 1 or x.shape[0] < 64 or not np.all(np.isfinite(x)):
+            msg = f'window must be 1-D, finite, >= 64 samples; got shape {x.shape}'
+            raise DiagnosisError(msg)
+        if not (math.isfinite(shaft_hz) and shaft_hz > 0):
+            msg = f'shaft_hz={shaft_hz!r} must be a positive number of Hz'
+            raise DiagnosisError(msg)
+        n = x.shape[0]
+        start = int(start_sample)
+        if (self._shaft_hz is None or run != self._run or self._end is None
+                or start > self._end or start + n < self._end
+                or abs(shaft_hz - self._shaft_hz) > cfg.speed_tolerance * self._shaft_hz):
+            if self._shaft_hz is not None:
+                self.restart()
+            self._setup(float(shaft_hz))
+            self._run = run
+            self._end = None
+        guard = min(int(round(cfg.guard_s * fs)), n // 4)
+        lo = guard if self._end is None else max(guard, self._end - start)
+        hi = n - guard
+        if angle_rev is not None:
+            theta = np.asarray(angle_rev, dtype=np.float64)
+            if theta.shape != x.shape:
+                msg = f'angle_rev has shape {theta.shape}, the window {x.shape}'
+                raise DiagnosisError(msg)
+        else:
+            theta = self._angle(x, float(shaft_hz), start)
+        if hi > lo:
+            self._accumulate(x, theta, lo, hi)
+            self._samples += hi - lo
+            self._end = start + hi
+            self._anchor = (start + hi - 1, float(theta[hi - 1]))
+        elif self._end is None:
+            self._end = start + guard
+        return self.result()
+
+    def _angle(self, x: np.ndarray, shaft_hz: float, start: int) -> np.ndarray:
+        n = x.shape[0]
+        if self.config.angle_source == 'mesh_phase':
+            theta = angle_from_mesh_phase(x, self.fs_hz, shaft_hz, int(self.config.teeth_pinion))
+        else:
+            theta = constant_speed_angle(n, self.fs_hz, shaft_hz)
+        if self._anchor is not None and start <= self._anchor[0] < start + n:
+            i, value = self._anchor
+            return theta - theta[i - start] + value
+        # A new run: the angle reference is the run's first sample.
+        return theta - theta[0] + start * shaft_hz / self.fs_hz
+
+    def _accumulate(self, x: np.ndarray, theta: np.ndarray, lo: int, hi: int) -> None:
+        fs = self.fs_hz
+        pinion = self._shafts[0]
+        new = slice(lo, hi)
+        for shaft in self._shafts:
+            revs = shaft.raw.add(x[new], theta[new] * shaft.ratio)
+            self._records(shaft, revs)
+        # The regular part (shaft orders, mesh orders and their first sidebands: what a healthy
+        # pair does, run-out included) is removed before the envelope, so the bands carry what
+        # differs from tooth to tooth. The gear's mesh orders are the pinion's: only its shaft
+        # orders and sidebands are removed on the gear.
+        resid = x - x.mean()
+        for shaft in self._shafts:
+            avg = shaft.raw.average()
+            if avg.revolutions < 1:
+                continue
+            p = avg.mean.shape[0]
+            spec = np.fft.rfft(avg.mean)
+            orders = np.arange(spec.shape[0])
+            rem = orders % shaft.teeth
+            keep = (orders <= self.config.shaft_orders) | (rem == 1) | (rem == shaft.teeth - 1)
+            if shaft is pinion:
+                keep |= rem == 0
+            spec[(orders == 0) | ~keep] = 0.0
+            # Undo the bin average (a boxcar of 1/P rev, response sinc(k/P)) and pre-empt the
+            # linear interpolation below (sinc^2(k/P)), so that the high mesh harmonics cancel.
+            spec /= np.sinc(orders / p) ** 3
+            regular = np.fft.irfft(spec, p)
+            # Bin i holds the mean over [i, i + 1) / P rev: its value sits at the centre.
+            pos = np.mod(theta * (shaft.ratio * p) - 0.5, p)
+            resid = resid - np.interp(pos, np.arange(p + 1), np.append(regular, regular[0]))
+        n = x.shape[0]
+        n_fft = sp_fft.next_fast_len(n, real=True)
+        spec = sp_fft.rfft(resid, n_fft)
+        df = fs / n_fft
+        shaft_hz = float(self._shaft_hz or 1.0)
+        bins_per_rev = pinion.envelopes[0].n_bins
+        for b, (f_lo, f_hi) in enumerate(self._bands):
+            width = f_hi - f_lo
+            edge = 0.1 * width
+            k0 = max(0, int(math.floor((f_lo - edge / 2) / df)))
+            k1 = min(spec.shape[0], int(math.ceil((f_hi + edge / 2) / df)) + 1)
+            f = np.arange(k0, k1) * df
+            u_lo = np.clip((f - f_lo) / edge + 0.5, 0.0, 1.0) if f_lo > 0 else np.ones(k1 - k0)
+            u_hi = np.clip((f_hi - f) / edge + 0.5, 0.0, 1.0)
+            gain = (0.5 - 0.5 * np.cos(np.pi * u_lo)) * (0.5 - 0.5 * np.cos(np.pi * u_hi))
+            # Complex baseband on a coarser grid: at least two samples per envelope bin.
+            need = max(k1 - k0, int(math.ceil(2.0 * bins_per_rev * shaft_hz * n / fs)))
+            m = sp_fft.next_fast_len(min(need, n_fft))
+            base = np.zeros(m, dtype=np.complex128)
+            base[: k1 - k0] = spec[k0:k1] * gain
+            z = sp_fft.ifft(base) * (2.0 * m / n_fft)
+            power = z.real ** 2 + z.imag ** 2
+            step = n_fft / m
+            first = int(math.ceil(lo / step))
+            last = min(int(math.ceil(hi / step)), int(math.floor((n - 1) / step)) + 1)
+            if last <= first:
+                continue
+            idx = np.arange(first, last) * step
+            th = np.interp(idx, np.arange(n), theta)
+            for shaft in self._shafts:
+                shaft.envelopes[b].add(power[first:last], th * shaft.ratio)
+
+    def _records(self, shaft: _Shaft, revs: np.ndarray) -> None:
+        """Group completed raw revolutions into NA4 records of ``record_revolutions``."""
+        need = int(self.config.record_revolutions)
+        for row in revs:
+            shaft.record.append(row)
+            if len(shaft.record) == need:
+                tsa = np.mean(shaft.record, axis=0)
+                parts = average_parts(tsa, shaft.teeth, shaft_orders=self.config.shaft_orders)
+                shaft.record_sums.append(residual_sum_of_squares(parts))
+                shaft.last_record = parts
+                shaft.record = []
+
+    def result(self) -> IntegratedResult:
+        """The integrated result so far."""
+        cfg = self.config
+        shaft_hz = float(self._shaft_hz or 1.0)
+        tests = 4 * len(self._bands)  # bands x shafts x (envelope, coherent)
+        out: list[ShaftIntegration] = []
+        for shaft in self._shafts:
+            best: tuple[float, EnvelopeDetection, tuple[float, float]] | None = None
+            raw = shaft.raw.average()
+            rate = shaft_hz * shaft.ratio
+            for (f_lo, f_hi), binner in zip(self._bands, shaft.envelopes, strict=True):
+                independent = (f_hi - f_lo) / rate
+                envelope = detect_impulse_pair(
+                    binner.average(), shaft.teeth, independent_bins=independent, tests=tests,
+                    false_alarm=cfg.false_alarm, smooth_orders=cfg.smooth_orders,
+                    min_second_ratio=cfg.min_second_ratio)
+                coherent = detect_coherent_pair(
+                    raw, shaft.teeth, (f_lo / rate, f_hi / rate), tests=tests,
+                    false_alarm=cfg.false_alarm, shaft_orders=cfg.shaft_orders,
+                    min_second_ratio=cfg.min_second_ratio)
+                for det in (envelope, coherent):
+                    if best is None or det.score > best[0]:
+                        best = (det.score, det, (f_lo, f_hi))
+            assert best is not None
+            metrics = None
+            if raw.revolutions >= 1:
+                parts = average_parts(raw.mean, shaft.teeth, shaft_orders=cfg.shaft_orders)
+                metrics = gear_metrics(parts)
+                if shaft.last_record is not None:
+                    # NA4 belongs to a record of the run ensemble: the latest complete one,
+                    # over the records before it (Zakrajsek et al. 1993).
+                    metrics = dataclasses.replace(
+                        metrics, na4=na4(shaft.last_record, shaft.record_sums[:-1]))
+            out.append(ShaftIntegration(
+                shaft=shaft.name, teeth=shaft.teeth, tsa=raw.mean, metrics=metrics,
+                detection=best[1], band_hz=best[2], revolutions=best[1].revolutions))
+        pinion, gear = out
+        chosen = max((pinion, gear), key=lambda s: s.detection.score)
+        detected = chosen.detection.detected
+        return IntegratedResult(
+            fault_detected=detected,
+            faulty_shaft=chosen.shaft if detected else None,
+            kind=chosen.detection.kind,
+            h_estimate=chosen.detection.h_estimate,
+            tooth_positions=chosen.detection.tooth_positions,
+            revolutions=pinion.revolutions,
+            integration_s=self.integration_s,
+            pinion=pinion, gear=gear)
+
+
+def integrate_record(
+    x: np.ndarray,
+    fs_hz: float,
+    shaft_hz: float,
+    *,
+    config: IntegrationConfig | None = None,
+    angle_rev: np.ndarray | None = None,
+    window_s: float = 1.0,
+    progress: Callable[[float], None] | None = None,
+) -> IntegratedResult:
+    """Synchronous averages of a whole record (the offline form of the running average).
+
+    The record is fed through :class:`SynchronousIntegrator` in windows of ``window_s``
+    overlapping by twice the guard, so the result equals what the node reaches after
+    streaming the same samples. With ``config.angle_source == 'mesh_phase'`` and no
+    ``angle_rev``, the angle is tracked over the whole record at once.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The record, m/s^2.
+    fs_hz : float
+        Sample rate, Hz.
+    shaft_hz : float
+        Nominal pinion rotation frequency, Hz.
+    config : IntegrationConfig, optional
+        Settings.
+    angle_rev : numpy.ndarray, optional
+        Pinion angle of every sample, rev (e.g. from a tacho).
+    window_s : float
+        Window length, s.
+    progress : callable, optional
+        Called with the fraction of the record done, in [0, 1].
+
+    Returns
+    -------
+    IntegratedResult
+    """
+    cfg = config or IntegrationConfig()
+    y = np.asarray(x, dtype=np.float64)
+    if y.ndim != 1:
+        msg = f'x must be 1-D, got shape {y.shape}'
+        raise DiagnosisError(msg)
+    if angle_rev is None and cfg.angle_source == 'mesh_phase':
+        angle_rev = angle_from_mesh_phase(y, fs_hz, shaft_hz, int(cfg.teeth_pinion))
+    elif angle_rev is None:
+        angle_rev = constant_speed_angle(y.shape[0], fs_hz, shaft_hz)
+    theta = np.asarray(angle_rev, dtype=np.float64)
+    if theta.shape != y.shape:
+        msg = f'angle_rev has shape {theta.shape}, x {y.shape}'
+        raise DiagnosisError(msg)
+    integ = SynchronousIntegrator(fs_hz, cfg)
+    n = y.shape[0]
+    win = min(n, int(round(window_s * fs_hz)))
+    guard = min(int(round(cfg.guard_s * fs_hz)), win // 4)
+    hop = max(1, win - 2 * guard)
+    start = 0
+    result = None
+    while True:
+        stop = min(n, start + win)
+        begin = max(0, stop - win)
+        result = integ.update(y[begin:stop], shaft_hz, start_sample=begin,
+                              angle_rev=theta[begin:stop])
+        if progress is not None:
+            progress(stop / n)
+        if stop >= n:
+            break
+        start += hop
+    return result
