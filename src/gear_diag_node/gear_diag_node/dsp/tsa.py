@@ -28,11 +28,12 @@ revolution contributes an independent squared-envelope value to each bin, so the
 ``n`` revolutions over its expectation is the mean of ``n`` independent positive values with
 the squared coefficient of variation ``c^2`` measured from the revolution-to-revolution
 spread (1 for one complex Gaussian sample, less when a bin holds several): a gamma
-distribution of shape ``n / c^2`` is its moment-matched (Satterthwaite 1946) model, widened by
-the factor ``1 + pi / (2 z)`` of the median's own variance (the median of ``z`` values has
-``pi / (2 z)`` times a value's variance). A band is significant when its largest ratio
-exceeds the gamma quantile at ``false_alarm / (n_tests)``, with ``n_tests`` the independent
-bins (at most one per ``1 / bandwidth`` s) times the bands times the shafts (Bonferroni). So
+distribution of shape ``a = n / c^2`` is its moment-matched (Satterthwaite 1946) model; the
+baseline, a median of ``z`` such values, has ``pi / (2 z)`` times a value's variance, i.e. a
+shape ``a_b = 2 z a / pi``, so the ratio is ``F(2 a, 2 a_b)``-distributed. A band is
+significant when its largest ratio exceeds the F quantile at ``false_alarm / n_tests``, with
+``n_tests`` the bands times the shafts times the detectors (Bonferroni) times the effective
+number of independent angles per revolution (Rice 1945, see :func:`_envelope_threshold`). So
 the threshold falls as revolutions accumulate, and the false-alarm probability per decision
 stays ``false_alarm`` however long the integration.
 
@@ -335,10 +336,13 @@ def detect_impulse_pair(
         ratio = np.fft.irfft(spec, p)
     cv2_bins = np.asarray(average.rev_variance) / (mean * mean)
     cv2 = np.tile(np.median(cv2_bins.reshape(z, per_tooth), axis=0), z)
-    cv2 = np.maximum(cv2, 1e-12)
-    shape = n / (cv2 * (1.0 + math.pi / (2.0 * z)))
-    n_tests = max(1.0, min(float(p), float(independent_bins))) * max(1, int(tests))
-    thr = sp_stats.gamma.isf(false_alarm / n_tests, shape, scale=1.0 / shape) - 1.0
+    # The mean of squared-envelope samples of Gaussian noise over a bin has c^2 <= 1 (1: one
+    # independent sample, the exponential distribution); 1 is therefore the conservative
+    # value, and a larger measured one (impulsive, non-Gaussian noise) is kept.
+    cv2 = np.maximum(cv2, 1.0)
+    shape = n / cv2
+    thr = _envelope_threshold(shape, shape * (2.0 * z / math.pi), p, float(independent_bins),
+                              false_alarm / max(1, tests))
     return _pair(ratio - 1.0, thr, z, min_second_ratio, false_alarm, n, ratio, 'envelope')
 
 
@@ -456,9 +460,50 @@ def detect_coherent_pair(
     if not noise > 0:
         noise = float(np.median(power)) / math.log(2.0) + 1e-300
     ratio = power / noise
-    n_tests = max(1.0, float(width)) * max(1, int(tests))
-    thr = np.full(p, math.log(n_tests / false_alarm))
+    var = average.order_variance[band]
+    o = orders[band].astype(np.float64)
+    centre = float(np.sum(var * o) / np.sum(var)) if np.sum(var) > 0 else float(o.mean())
+    b_rms = (math.sqrt(float(np.sum(var * (o - centre) ** 2) / np.sum(var)))
+             if np.sum(var) > 0 else width / math.sqrt(12.0))
+    thr = np.full(p, _rice_exponential_threshold(b_rms, false_alarm / max(1, int(tests))))
     return _pair(ratio, thr, z, min_second_ratio, false_alarm, n, ratio, 'coherent')
+
+
+def _rice_exponential_threshold(b_rms_orders: float, alpha: float) -> float:
+    """Level ``u`` that ``|a|^2 / E|a|^2`` of a complex Gaussian band exceeds w.p. ``alpha``.
+
+    "Anywhere in one revolution": the maximum over the angle, not one bin.
+
+    Rice (1945): the envelope of a Gaussian band with RMS bandwidth ``B`` (orders) crosses
+    ``sqrt(u E|a|^2)`` upwards ``2 sqrt(pi u) B exp(-u)`` times per revolution on average, and
+    starts above it with probability ``exp(-u)``; their sum bounds the exceedance probability
+    (and equals it in the far tail). Solved by fixed-point iteration.
+    """
+    u = math.log(1.0 / alpha)
+    for _ in range(20):
+        u = math.log((2.0 * math.sqrt(math.pi * u) * b_rms_orders + 1.0) / alpha)
+    return u
+
+
+def _envelope_threshold(shape: np.ndarray, base_shape: np.ndarray, bins: int,
+                        band_orders: float, alpha: float) -> np.ndarray:
+    """Per-bin excess of a gamma-distributed envelope average exceeded anywhere w.p. ``alpha``.
+
+    The ratio fluctuates as a smooth process whose spectrum (that of a squared envelope of a
+    band ``W`` orders wide: a triangle up to ``W``) has RMS width ``W / sqrt(6)``; by Rice's
+    formula a Gaussian process of that width crosses ``c`` standard deviations upwards
+    ``(W / sqrt(6)) exp(-c^2 / 2)`` times per revolution, ``c sqrt(2 pi) / sqrt(6)`` times more
+    often than ``W`` independent values exceed it. That many tests (at most the bins) set the
+    tail probability of one bin, whose ratio to the baseline is ``F(2 a, 2 a_b)``-distributed
+    (a gamma mean of shape ``a`` over the baseline's, of shape ``a_b``).
+    """
+    tests = max(1.0, min(float(bins), band_orders))
+    c = 3.0
+    for _ in range(4):
+        tests = max(1.0, min(float(bins), c * math.sqrt(2.0 * math.pi / 6.0) * band_orders))
+        c = float(sp_stats.norm.isf(alpha / tests))
+    # A bin over the baseline is a ratio of two independent gamma means: F(2a, 2a_b).
+    return sp_stats.f.isf(alpha / tests, 2.0 * shape, 2.0 * base_shape) - 1.0
 
 
 def raw_points_per_rev(fs_hz: float, mesh_hz: float, teeth: int) -> int:
