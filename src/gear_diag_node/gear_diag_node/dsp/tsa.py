@@ -611,11 +611,13 @@ class ShaftIntegration:
     metrics : GearMetrics or None
         Gear metrics of ``tsa`` (NA4 over the run's records); None before one revolution.
     detection : EnvelopeDetection
-        The best band's impulse analysis.
+        The best band's impulse analysis (of both detectors, the higher score).
     band_hz : tuple of float
         That band's edges, Hz.
     revolutions : int
         Revolutions in the envelope average.
+    envelope, coherent : EnvelopeDetection
+        The best band of each detector alone.
     """
 
     shaft: ShaftName
@@ -625,6 +627,8 @@ class ShaftIntegration:
     detection: EnvelopeDetection
     band_hz: tuple[float, float]
     revolutions: int
+    envelope: EnvelopeDetection
+    coherent: EnvelopeDetection
 
 
 @dataclass(frozen=True, eq=False)
@@ -926,6 +930,8 @@ class SynchronousIntegrator:
         out: list[ShaftIntegration] = []
         for shaft in self._shafts:
             best: tuple[float, EnvelopeDetection, tuple[float, float]] | None = None
+            best_env: EnvelopeDetection | None = None
+            best_coh: EnvelopeDetection | None = None
             raw = shaft.raw.average()
             rate = shaft_hz * shaft.ratio
             for (f_lo, f_hi), binner in zip(self._bands, shaft.envelopes, strict=True):
@@ -941,7 +947,11 @@ class SynchronousIntegrator:
                 for det in (envelope, coherent):
                     if best is None or det.score > best[0]:
                         best = (det.score, det, (f_lo, f_hi))
-            assert best is not None
+                if best_env is None or envelope.score > best_env.score:
+                    best_env = envelope
+                if best_coh is None or coherent.score > best_coh.score:
+                    best_coh = coherent
+            assert best is not None and best_env is not None and best_coh is not None
             metrics = None
             if raw.revolutions >= 1:
                 parts = average_parts(raw.mean, shaft.teeth, shaft_orders=cfg.shaft_orders)
@@ -953,7 +963,8 @@ class SynchronousIntegrator:
                         metrics, na4=na4(shaft.last_record, shaft.record_sums[:-1]))
             out.append(ShaftIntegration(
                 shaft=shaft.name, teeth=shaft.teeth, tsa=raw.mean, metrics=metrics,
-                detection=best[1], band_hz=best[2], revolutions=best[1].revolutions))
+                detection=best[1], band_hz=best[2], revolutions=best_env.revolutions,
+                envelope=best_env, coherent=best_coh))
         pinion, gear = out
         chosen = max((pinion, gear), key=lambda s: s.detection.score)
         detected = chosen.detection.detected

@@ -1,0 +1,266 @@
+"""Synchronous averaging over many revolutions and the impulse pair (gear_diag_node.dsp.tsa).
+
+The signals are made here, independently of the library: mesh harmonics modulated once per
+revolution (eccentricity), a pinion speed that may drift, resonance ring-downs at the spalled
+teeth whose timing may jitter from one revolution to the next, white noise at a given SNR.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.tsa import (
+    AngleAverage,
+    AngleBinner,
+    IntegrationConfig,
+    SynchronousIntegrator,
+    detect_impulse_pair,
+    integrate_record,
+)
+
+FS = 65536.0
+Z = 16
+
+
+def gear_record(*, duration_s: float, rpm: float = 1500.0, spalled: tuple[int, ...] = (),
+                snr_db: float = -10.0, seed: int = 0, drift: float = 0.0,
+                jitter_s: float = 0.0, gain: float = 1.0, resonance_hz: float = 6000.0,
+                zeta: float = 0.03, phase_teeth: float = 0.3) -> np.ndarray:
+    """Pinion acceleration, m/s^2; the speed ramps by ``drift`` (relative) over the record."""
+    rng = np.random.default_rng(seed)
+    n = int(round(duration_s * FS))
+    t = np.arange(n) / FS
+    f0 = rpm / 60.0
+    theta = f0 * (t + 0.5 * drift * t * t / duration_s)
+    x = np.zeros(n)
+    for k, a in enumerate((1.0, 0.4, 0.25), start=1):
+        x += a * (1 + 0.2 * np.cos(2 * np.pi * theta + 0.7)) * np.sin(
+            2 * np.pi * k * Z * theta + 0.3 * k)
+    wn = 2 * np.pi * resonance_hz
+    ir_t = np.arange(int(8 / (zeta * wn) * FS)) / FS
+    ir = np.exp(-zeta * wn * ir_t) * np.sin(wn * np.sqrt(1 - zeta**2) * ir_t)
+    revs = int(theta[-1]) + 1
+    for tooth in spalled:
+        at = np.arange(revs) + (tooth + phase_teeth) / Z
+        t_hit = np.interp(at, theta, t, right=np.inf) + jitter_s * rng.standard_normal(revs)
+        for th in t_hit[np.isfinite(t_hit)]:
+            i = int(round(th * FS))
+            if 0 <= i < n:
+                seg = min(ir.size, n - i)
+                x[i:i + seg] += 3.0 * rng.uniform(0.8, 1.2) * ir[:seg]
+    clean_rms = float(np.std(x))
+    x += rng.standard_normal(n) * clean_rms / 10 ** (snr_db / 20)
+    return gain * x
+
+
+def analyse(x: np.ndarray, rpm: float = 1500.0, **cfg: object):
+    return integrate_record(x, FS, rpm / 60.0, config=IntegrationConfig(**cfg))
+
+
+@pytest.mark.parametrize(('spalled', 'h'), [((3, 4), 0), ((3, 5), 1), ((3, 6), 2)])
+def test_h_is_exact_at_minus_10_db_with_30_s_of_jittering_impulses(spalled, h):
+    # 0.2 ms of jitter is more than a period of the 6 kHz ringing: no raw TSA keeps it.
+    x = gear_record(duration_s=30.0, spalled=spalled, jitter_s=2e-4, seed=h)
+    r = analyse(x)
+    assert r.fault_detected and r.faulty_shaft == 'pinion'
+    assert r.kind == 'double' and r.h_estimate == h
+    assert r.best.detection.method == 'envelope'
+    assert r.revolutions >= 700
+    spacing = r.tooth_positions[1] - r.tooth_positions[0]
+    assert spacing == pytest.approx(h + 1, abs=0.25)
+
+
+def test_the_raw_average_washes_out_jittering_impulses_that_the_envelope_average_keeps():
+    x = gear_record(duration_s=30.0, spalled=(3, 5), jitter_s=2e-4, seed=11)
+    pinion = analyse(x).pinion
+    assert pinion.envelope.detected and pinion.envelope.score > 2.0
+    assert not pinion.coherent.detected
+    # Without the jitter the same impulses add up in the raw average too.
+    locked = analyse(gear_record(duration_s=30.0, spalled=(3, 5), seed=11)).pinion
+    assert locked.coherent.detected and locked.coherent.score > pinion.envelope.score
+
+
+def test_healthy_gears_with_eccentricity_and_drift_raise_no_alarm():
+    for seed, snr in ((0, -10.0), (1, 0.0), (2, 30.0)):
+        x = gear_record(duration_s=30.0, snr_db=snr, seed=seed, drift=0.005)
+        r = analyse(x, angle_source='mesh_phase')
+        assert not r.fault_detected, (seed, snr, r.best.detection.score)
+        assert r.best.detection.score < 1.0
+
+
+def test_a_single_spall_gives_one_impulse_per_revolution():
+    r = analyse(gear_record(duration_s=10.0, spalled=(7,), snr_db=-5.0, jitter_s=1e-4))
+    assert r.kind == 'single' and r.faulty_shaft == 'pinion'
+    assert r.tooth_positions[0] == pytest.approx(7.3, abs=0.5)
+
+
+def test_mesh_phase_angle_keeps_the_average_sharp_under_a_speed_drift():
+    x = gear_record(duration_s=20.0, spalled=(3, 5), snr_db=-5.0, drift=0.01, jitter_s=5e-5,
+                    seed=4)
+    tracked = analyse(x, angle_source='mesh_phase')
+    assert tracked.kind == 'double' and tracked.h_estimate == 1
+    # A constant speed is 1.7 revolutions off at the end: the impulses smear over the turn.
+    smeared = analyse(x, angle_source='speed')
+    assert smeared.best.detection.score < 0.5 * tracked.best.detection.score
+    assert not (smeared.kind == 'double' and smeared.h_estimate == 1)
+
+
+def test_the_verdict_does_not_change_with_gain_seed_or_spall_position():
+    results = []
+    for spalled, gain, seed in (((3, 5), 1.0, 0), ((3, 5), 1000.0, 0), ((3, 5), 1.0, 7),
+                                ((9, 11), 1.0, 3)):
+        r = analyse(gear_record(duration_s=10.0, spalled=spalled, snr_db=-5.0, gain=gain,
+                                seed=seed, jitter_s=1e-4))
+        results.append(r)
+        assert r.kind == 'double' and r.h_estimate == 1
+    # Tooth positions follow the spalls (from the angle reference, sample 0 here).
+    assert results[0].tooth_positions[0] == pytest.approx(3.3, abs=0.4)
+    assert results[3].tooth_positions[0] == pytest.approx(9.3, abs=0.4)
+    assert results[1].tooth_positions == pytest.approx(results[0].tooth_positions, abs=1e-9)
+
+
+def test_phase_locked_impulses_are_found_coherently_far_below_the_envelope_limit():
+    x = gear_record(duration_s=30.0, spalled=(3, 5), snr_db=-20.0, seed=5)
+    r = analyse(x)
+    assert r.kind == 'double' and r.h_estimate == 1
+    assert r.best.detection.method == 'coherent'
+
+
+def test_the_simulator_at_minus_10_db_gives_h_with_30_s():
+    from gear_sim_node.model import SimConfig, simulate
+
+    for spalled, h in (((), None), ((3, 5), 1)):
+        clean = simulate(SimConfig(rpm=1500.0, spalled_teeth=spalled, duration_s=30.0)).a_py
+        rng = np.random.default_rng(21)
+        x = clean + rng.standard_normal(clean.size) * np.std(clean) / 10 ** 0.5
+        r = integrate_record(x, FS, 25.0)
+        if h is None:
+            assert not r.fault_detected, r.best.detection.score
+        else:
+            assert r.kind == 'double' and r.h_estimate == h and r.faulty_shaft == 'pinion'
+
+
+def test_streaming_windows_reach_the_offline_result():
+    x = gear_record(duration_s=8.0, spalled=(3, 6), snr_db=-5.0, jitter_s=1e-4, seed=9)
+    offline = analyse(x)
+    integ = SynchronousIntegrator(FS)
+    win, hop = 65536, 16384
+    result = None
+    for start in range(0, x.size - win + 1, hop):
+        result = integ.update(x[start:start + win], 25.0, start_sample=start)
+    assert result is not None
+    assert result.kind == offline.kind == 'double'
+    assert result.h_estimate == offline.h_estimate == 2
+    assert abs(result.revolutions - offline.revolutions) <= 2
+    assert result.integration_s == pytest.approx(offline.integration_s, abs=0.11)
+    # Overlapping windows average every sample once: about one window's worth per hop.
+    assert result.integration_s < 8.0
+
+
+def test_the_integration_restarts_on_a_gap_a_new_run_or_a_speed_change():
+    x = gear_record(duration_s=4.0, snr_db=10.0)
+    win, hop = 65536, 16384
+    integ = SynchronousIntegrator(FS)
+    for start in (0, hop, 2 * hop):
+        r = integ.update(x[start:start + win], 25.0, start_sample=start)
+    before = r.revolutions
+    assert before > 20
+    r = integ.update(x[3 * hop:3 * hop + win], 25.0 * 1.005, start_sample=3 * hop)
+    assert r.revolutions > before  # within speed_tolerance (1 %): continues
+    r = integ.update(x[4 * hop:4 * hop + win], 25.0 * 1.05, start_sample=4 * hop)
+    assert r.revolutions < before and integ.restarts == 1
+    r = integ.update(x[5 * hop:5 * hop + win], 25.0 * 1.05, start_sample=9 * hop)
+    assert integ.restarts == 2  # a gap
+    r = integ.update(x[6 * hop:6 * hop + win], 25.0 * 1.05, start_sample=10 * hop, run=1)
+    assert integ.restarts == 3  # a new stream run
+    assert r.revolutions < before
+
+
+def test_angle_binner_gives_the_same_average_in_one_block_or_in_pieces():
+    rng = np.random.default_rng(0)
+    n = 100_000
+    theta = np.arange(n) * (25.0 / FS) + 0.37
+    v = rng.standard_normal(n)
+    whole = AngleBinner(256)
+    whole.add(v, theta)
+    pieces = AngleBinner(256)
+    for a, b in ((0, 3333), (3333, 50_000), (50_000, n)):
+        pieces.add(v[a:b], theta[a:b])
+    assert pieces.revolutions == whole.revolutions == int(theta[-1]) - 1  # first is partial
+    assert np.allclose(pieces.average().mean, whole.average().mean)
+    assert np.allclose(pieces.average().rev_variance, whole.average().rev_variance)
+
+
+def test_envelope_detection_keeps_its_false_alarm_rate_on_noise():
+    rng = np.random.default_rng(5)
+    alarms = 0
+    trials = 300
+    for _ in range(trials):
+        n = 40
+        per_rev = rng.exponential(1.0, size=(n, Z * 16))
+        avg = AngleAverage(mean=per_rev.mean(axis=0), rev_variance=per_rev.var(axis=0, ddof=1),
+                           revolutions=n)
+        alarms += detect_impulse_pair(avg, Z, independent_bins=128, false_alarm=0.1).detected
+    assert alarms / trials <= 0.15
+
+
+def test_envelope_detection_finds_an_impulse_of_five_standard_errors_per_bin_cluster():
+    rng = np.random.default_rng(6)
+    n = 400
+    per_rev = rng.exponential(1.0, size=(n, Z * 16))
+    per_rev[:, 100:103] += 0.6  # 0.6 / sqrt(1 / 400) = 12 standard errors
+    avg = AngleAverage(mean=per_rev.mean(axis=0), rev_variance=per_rev.var(axis=0, ddof=1),
+                       revolutions=n)
+    det = detect_impulse_pair(avg, Z, independent_bins=128, false_alarm=1e-6)
+    assert det.detected and det.kind == 'single'
+    assert det.peak_angles_rev[0] == pytest.approx(101.5 / 256, abs=2 / 256)
+
+
+def test_integration_config_rejects_an_impossible_false_alarm_rate():
+    with pytest.raises(DiagnosisError, match='false_alarm=0.7'):
+        IntegrationConfig(false_alarm=0.7)
+
+
+def test_integration_config_rejects_an_unknown_angle_source():
+    with pytest.raises(DiagnosisError, match="angle_source='tacho'"):
+        IntegrationConfig(angle_source='tacho')  # type: ignore[arg-type]
+
+
+def test_integration_config_rejects_a_tooth_count_out_of_range():
+    with pytest.raises(DiagnosisError, match='teeth_gear=2'):
+        IntegrationConfig(teeth_gear=2)
+
+
+def test_update_rejects_a_non_finite_window():
+    x = np.zeros(65536)
+    x[5] = np.inf
+    with pytest.raises(DiagnosisError, match='finite'):
+        SynchronousIntegrator(FS).update(x, 25.0)
+
+
+def test_update_rejects_a_stopped_shaft():
+    with pytest.raises(DiagnosisError, match='shaft_hz=0'):
+        SynchronousIntegrator(FS).update(np.zeros(65536), 0.0)
+
+
+def test_update_rejects_an_angle_of_the_wrong_length():
+    with pytest.raises(DiagnosisError, match='angle_rev has shape'):
+        SynchronousIntegrator(FS).update(np.zeros(65536), 25.0, angle_rev=np.zeros(10))
+
+
+def test_detection_rejects_bins_that_are_not_whole_teeth():
+    avg = AngleAverage(mean=np.ones(100), rev_variance=np.ones(100), revolutions=10)
+    with pytest.raises(DiagnosisError, match='multiple of teeth=16'):
+        detect_impulse_pair(avg, 16, independent_bins=50)
+
+
+def test_angle_binner_rejects_a_single_bin():
+    with pytest.raises(DiagnosisError, match='n_bins=1'):
+        AngleBinner(1)
+
+
+def test_integrator_rejects_a_bad_sample_rate():
+    with pytest.raises(DiagnosisError, match='fs_hz=-1'):
+        SynchronousIntegrator(-1.0)
