@@ -147,10 +147,12 @@ def average_parts(tsa: np.ndarray, teeth: int, *, shaft_orders: int = 2) -> Aver
 def _moment_ratio(x: np.ndarray, order: int) -> float:
     c = np.asarray(x, dtype=np.float64)
     c = c - c.mean()
-    m2 = float(np.mean(c * c))
+    c2 = c * c
+    m2 = float(np.mean(c2))
     if m2 <= 0:
         return float('nan')
-    return float(np.mean(c**order) / m2 ** (order // 2))
+    powers = {4: lambda: c2 * c2, 6: lambda: c2 * c2 * c2, 8: lambda: (c2 * c2) ** 2}
+    return float(np.mean(powers[order]()) / m2 ** (order // 2))
 
 
 def fm0(parts: AverageParts) -> float:
@@ -210,7 +212,8 @@ def na4(parts: AverageParts, ensemble_sums_of_squares: Sequence[float] = ()) -> 
     mean_ss = float(np.mean(sums))
     if mean_ss <= 0:
         return float('nan')
-    return float(r.shape[0] * np.sum(r**4) / mean_ss**2)
+    r2 = r * r
+    return float(r.shape[0] * np.sum(r2 * r2) / mean_ss**2)
 
 
 @dataclass(frozen=True)

@@ -57,7 +57,7 @@ from typing import Literal
 
 import numpy as np
 from scipy import fft as sp_fft
-from scipy import stats as sp_stats
+from scipy import special
 
 from gear_diag_node.dsp.angle import angle_from_mesh_phase, constant_speed_angle
 from gear_diag_node.dsp.errors import DiagnosisError
@@ -108,7 +108,7 @@ class AngleAverage:
 
 
 class AngleBinner:
-    """Accumulate a signal into angle bins over whole revolutions.
+    """Accumulate one or several signals sharing one angle into angle bins, by revolution.
 
     Samples of a revolution that is not complete yet are kept until a later call completes it;
     a revolution with an empty bin (the first one of a run, entered part-way) is dropped.
@@ -117,26 +117,33 @@ class AngleBinner:
     ----------
     n_bins : int
         Bins per revolution; must not exceed the samples per revolution.
+    channels : int
+        Signals binned together (e.g. the envelopes of every band), all at the same angles.
     orders : bool
         Also keep the sum of the per-revolution power spectra, for
         :attr:`AngleAverage.order_variance`.
     """
 
-    def __init__(self, n_bins: int, *, orders: bool = False) -> None:
+    def __init__(self, n_bins: int, *, channels: int = 1, orders: bool = False) -> None:
         self.n_bins = operator.index(n_bins)
+        self.channels = operator.index(channels)
         self.orders = bool(orders)
         if self.n_bins < 2:
             msg = f'n_bins={n_bins!r} must be >= 2'
+            raise DiagnosisError(msg)
+        if self.channels < 1:
+            msg = f'channels={channels!r} must be >= 1'
             raise DiagnosisError(msg)
         self.reset()
 
     def reset(self) -> None:
         """Forget everything (a restart)."""
-        self._sum = np.zeros(self.n_bins)
-        self._sumsq = np.zeros(self.n_bins)
+        c, p = self.channels, self.n_bins
+        self._sum = np.zeros((c, p))
+        self._sumsq = np.zeros((c, p))
         self._revs = 0
-        self._power = np.zeros(self.n_bins // 2 + 1)
-        self._pending_v = np.empty(0)
+        self._power = np.zeros((c, p // 2 + 1))
+        self._pending_v = np.empty((c, 0))
         self._pending_a = np.empty(0)
 
     @property
@@ -150,63 +157,80 @@ class AngleBinner:
         Parameters
         ----------
         values : numpy.ndarray
-            Samples, any unit.
+            ``(n,)`` samples (one channel) or ``(channels, n)``, any unit.
         angle_rev : numpy.ndarray
-            Their shaft angle, rev, non-decreasing and continuing the previous call's.
+            ``(n,)`` their shaft angle, rev, non-decreasing and continuing the previous call's.
 
         Returns
         -------
         numpy.ndarray
-            ``(k, n_bins)`` bin means of the ``k`` revolutions completed by this call.
+            ``(k, n_bins)`` bin means of the ``k`` revolutions completed by this call (of the
+            first channel).
         """
-        v = np.concatenate([self._pending_v, np.asarray(values, dtype=np.float64)])
+        vals = np.asarray(values, dtype=np.float64).reshape(self.channels, -1)
+        v = np.concatenate([self._pending_v, vals], axis=1)
         a = np.concatenate([self._pending_a, np.asarray(angle_rev, dtype=np.float64)])
-        if v.shape != a.shape:
-            msg = f'values and angle_rev differ in shape: {v.shape} vs {a.shape}'
+        if v.shape[1] != a.shape[0]:
+            msg = f'values and angle_rev differ in length: {v.shape[1]} vs {a.shape[0]}'
             raise DiagnosisError(msg)
-        if v.size == 0:
-            return np.empty((0, self.n_bins))
+        p = self.n_bins
+        if a.size == 0:
+            return np.empty((0, p))
         rev = np.floor(a).astype(np.int64)
         last = int(rev[-1])
-        done = rev < last
-        self._pending_v, self._pending_a = v[~done], a[~done]
-        if not np.any(done):
-            return np.empty((0, self.n_bins))
-        rev, a, v = rev[done], a[done], v[done]
+        cut = int(np.searchsorted(rev, last))  # rev is non-decreasing
+        self._pending_v, self._pending_a = v[:, cut:], a[cut:]
+        if cut == 0:
+            return np.empty((0, p))
+        rev, a, v = rev[:cut], a[:cut], v[:, :cut]
         r0 = int(rev[0])
         n_rev = int(rev[-1]) - r0 + 1
-        bins = np.minimum(((a - rev) * self.n_bins).astype(np.int64), self.n_bins - 1)
-        key = (rev - r0) * self.n_bins + bins
-        size = n_rev * self.n_bins
-        s = np.bincount(key, weights=v, minlength=size).reshape(n_rev, self.n_bins)
-        c = np.bincount(key, minlength=size).reshape(n_rev, self.n_bins)
-        full = np.all(c > 0, axis=1)
-        means = s[full] / c[full]
-        self._sum += means.sum(axis=0)
-        self._sumsq += (means * means).sum(axis=0)
-        self._revs += int(means.shape[0])
-        if self.orders and means.shape[0]:
-            spec = np.fft.rfft(means, axis=1)
-            self._power += (spec.real**2 + spec.imag**2).sum(axis=0)
-        return means
+        bins = np.minimum(((a - rev) * p).astype(np.int64), p - 1)
+        key = (rev - r0) * p + bins
+        size = n_rev * p
+        count = np.bincount(key, minlength=size).reshape(n_rev, p)
+        if self.channels == 1:
+            sums = np.bincount(key, weights=v[0], minlength=size).reshape(1, n_rev, p)
+        else:
+            keys = (key + size * np.arange(self.channels)[:, np.newaxis]).ravel()
+            sums = np.bincount(keys, weights=v.ravel(),
+                               minlength=size * self.channels).reshape(-1, n_rev, p)
+        full = np.all(count > 0, axis=1)
+        means = sums[:, full] / count[full]
+        self._sum += means.sum(axis=1)
+        self._sumsq += (means * means).sum(axis=1)
+        self._revs += int(means.shape[1])
+        if self.orders and means.shape[1]:
+            spec = np.fft.rfft(means, axis=2)
+            self._power += (spec.real**2 + spec.imag**2).sum(axis=1)
+        return means[0]
 
-    def average(self) -> AngleAverage:
-        """The average so far (NaN everywhere before the first whole revolution)."""
+    def average(self, channel: int = 0) -> AngleAverage:
+        """The average of one channel so far (NaN before the first whole revolution)."""
         n = self._revs
         if n == 0:
             nan = np.full(self.n_bins, np.nan)
             return AngleAverage(mean=nan, rev_variance=nan.copy(), revolutions=0)
-        mean = self._sum / n
-        var = (np.maximum(self._sumsq - n * mean * mean, 0.0) / (n - 1) if n > 1
+        mean = self._sum[channel] / n
+        var = (np.maximum(self._sumsq[channel] - n * mean * mean, 0.0) / (n - 1) if n > 1
                else np.full(self.n_bins, np.nan))
         order_var = None
         if self.orders and n > 1:
             spec = np.fft.rfft(mean)
             mean_power = spec.real**2 + spec.imag**2
             # Var of one revolution's amplitude over n, i.e. the variance left in the mean.
-            order_var = np.maximum(self._power / n - mean_power, 0.0) / (n - 1)
+            order_var = np.maximum(self._power[channel] / n - mean_power, 0.0) / (n - 1)
         return AngleAverage(mean=mean, rev_variance=var, revolutions=n,
                             order_variance=order_var)
+
+    def stacked(self) -> tuple[np.ndarray, np.ndarray, int]:
+        """Means and revolution variances of every channel, ``(channels, n_bins)`` each."""
+        n = self._revs
+        if n < 2:
+            nan = np.full((self.channels, self.n_bins), np.nan)
+            return nan, nan.copy(), n
+        mean = self._sum / n
+        return mean, np.maximum(self._sumsq - n * mean * mean, 0.0) / (n - 1), n
 
 
 @dataclass(frozen=True, eq=False)
@@ -322,28 +346,38 @@ def detect_impulse_pair(
         msg = f'smooth_orders={smooth_orders!r} must be in [0, {p // 4})'
         raise DiagnosisError(msg)
     n = average.revolutions
-    per_tooth = p // z
     if n < 2 or not np.all(np.isfinite(mean)) or float(mean.min()) <= 0:
         return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
                                  peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
                                  threshold=math.inf, score=0.0, false_alarm=false_alarm,
                                  revolutions=n, ratio=np.ones(p), teeth=z)
-    base = np.tile(np.median(mean.reshape(z, per_tooth), axis=0), z)
+    excess, thr = _envelope_batch(mean[np.newaxis], np.asarray(average.rev_variance)[np.newaxis],
+                                  n, z, np.array([float(independent_bins)]),
+                                  false_alarm / max(1, tests), smooth_orders)
+    return _pair(excess[0], thr[0], z, min_second_ratio, false_alarm, n, excess[0] + 1.0,
+                 'envelope')
+
+
+def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
+                    band_orders: np.ndarray, alpha: float, smooth_orders: int
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Excess ``E / b - 1`` and its threshold for ``B`` envelope averages at once, (B, P)."""
+    b, p = mean.shape
+    per_tooth = p // z
+    base = np.tile(np.median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
     ratio = mean / base
     if smooth_orders:
-        spec = np.fft.rfft(ratio)
-        spec[1:smooth_orders + 1] = 0.0
-        ratio = np.fft.irfft(spec, p)
-    cv2_bins = np.asarray(average.rev_variance) / (mean * mean)
-    cv2 = np.tile(np.median(cv2_bins.reshape(z, per_tooth), axis=0), z)
+        spec = np.fft.rfft(ratio, axis=1)
+        spec[:, 1:smooth_orders + 1] = 0.0
+        ratio = np.fft.irfft(spec, p, axis=1)
+    cv2_bins = rev_variance / (mean * mean)
+    cv2 = np.median(cv2_bins.reshape(b, z, per_tooth), axis=1)
     # The mean of squared-envelope samples of Gaussian noise over a bin has c^2 <= 1 (1: one
     # independent sample, the exponential distribution); 1 is therefore the conservative
     # value, and a larger measured one (impulsive, non-Gaussian noise) is kept.
-    cv2 = np.maximum(cv2, 1.0)
-    shape = n / cv2
-    thr = _envelope_threshold(shape, shape * (2.0 * z / math.pi), p, float(independent_bins),
-                              false_alarm / max(1, tests))
-    return _pair(ratio - 1.0, thr, z, min_second_ratio, false_alarm, n, ratio, 'envelope')
+    shape = n / np.maximum(cv2, 1.0)
+    thr = _envelope_threshold(shape, shape * (2.0 * z / math.pi), p, band_orders, alpha)
+    return ratio - 1.0, np.tile(thr, (1, z))
 
 
 def _pair(excess: np.ndarray, thr: np.ndarray, z: int, min_second_ratio: float,
@@ -439,34 +473,42 @@ def detect_coherent_pair(
                                  peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
                                  threshold=math.inf, score=0.0, false_alarm=false_alarm,
                                  revolutions=n, ratio=np.zeros(p), teeth=z, method='coherent')
-    parts = average_parts(mean, z, shaft_orders=shaft_orders)
-    spec = np.fft.rfft(parts.difference)
+    ratio, thr = _coherent_batch(average, z, [band_orders], false_alarm / max(1, int(tests)),
+                                 shaft_orders)
+    return _pair(ratio[0], np.full(p, thr[0]), z, min_second_ratio, false_alarm, n, ratio[0],
+                 'coherent')
+
+
+def _coherent_batch(average: AngleAverage, z: int, band_orders: list[tuple[float, float]],
+                    alpha: float, shaft_orders: int) -> tuple[np.ndarray, np.ndarray]:
+    """``|a|^2 / E|a|^2`` (B, P) and its threshold (B,) for ``B`` bands of one raw average."""
+    mean = np.asarray(average.mean, dtype=np.float64)
+    var = np.asarray(average.order_variance, dtype=np.float64)
+    p = mean.shape[0]
+    # The bands hold no regular order, so a band of the difference signal is that of the
+    # average itself (see .gear_metrics.average_parts).
+    spec = np.fft.rfft(mean)
     orders = np.arange(spec.shape[0])
-    o_lo, o_hi = band_orders
     rem = orders % z
     regular = (orders <= shaft_orders) | (rem == 0) | (rem == 1) | (rem == z - 1)
-    band = (orders >= max(o_lo, 1.0)) & (orders <= min(o_hi, p / 2 - 1)) & ~regular
-    width = int(np.count_nonzero(band))
-    if width == 0:
-        return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
-                                 peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
-                                 threshold=math.inf, score=0.0, false_alarm=false_alarm,
-                                 revolutions=n, ratio=np.zeros(p), teeth=z, method='coherent')
-    full = np.zeros(p, dtype=np.complex128)
-    full[orders[band]] = 2.0 * spec[band]
-    analytic = np.fft.ifft(full)
+    lo = np.array([max(o[0], 1.0) for o in band_orders])[:, np.newaxis]
+    hi = np.array([min(o[1], p / 2 - 1) for o in band_orders])[:, np.newaxis]
+    band = (orders >= lo) & (orders <= hi) & ~regular
+    full = np.zeros((len(band_orders), p), dtype=np.complex128)
+    full[:, : spec.shape[0]] = np.where(band, 2.0 * spec, 0.0)
+    analytic = np.fft.ifft(full, axis=1)
     power = analytic.real**2 + analytic.imag**2
-    noise = float(np.sum(4.0 * average.order_variance[band])) / (p * p)
-    if not noise > 0:
-        noise = float(np.median(power)) / math.log(2.0) + 1e-300
-    ratio = power / noise
-    var = average.order_variance[band]
-    o = orders[band].astype(np.float64)
-    centre = float(np.sum(var * o) / np.sum(var)) if np.sum(var) > 0 else float(o.mean())
-    b_rms = (math.sqrt(float(np.sum(var * (o - centre) ** 2) / np.sum(var)))
-             if np.sum(var) > 0 else width / math.sqrt(12.0))
-    thr = np.full(p, _rice_exponential_threshold(b_rms, false_alarm / max(1, int(tests))))
-    return _pair(ratio, thr, z, min_second_ratio, false_alarm, n, ratio, 'coherent')
+    v = np.where(band, var, 0.0)
+    total = v.sum(axis=1)
+    noise = 4.0 * total / (p * p)
+    ok = total > 0
+    safe = np.where(ok, total, 1.0)
+    centre = (v * orders).sum(axis=1) / safe
+    b_rms = np.sqrt((v * (orders - centre[:, np.newaxis]) ** 2).sum(axis=1) / safe)
+    ratio = np.where(ok[:, np.newaxis], power / np.where(ok, noise, 1.0)[:, np.newaxis], 0.0)
+    thr = np.array([_rice_exponential_threshold(float(w), alpha) if good else math.inf
+                    for w, good in zip(b_rms, ok, strict=True)])
+    return ratio, thr
 
 
 def _rice_exponential_threshold(b_rms_orders: float, alpha: float) -> float:
@@ -480,14 +522,15 @@ def _rice_exponential_threshold(b_rms_orders: float, alpha: float) -> float:
     (and equals it in the far tail). Solved by fixed-point iteration.
     """
     u = math.log(1.0 / alpha)
-    for _ in range(20):
+    # The map contracts by ~1 / (2u) per step (u > 10 here): six steps reach 1e-8.
+    for _ in range(6):
         u = math.log((2.0 * math.sqrt(math.pi * u) * b_rms_orders + 1.0) / alpha)
     return u
 
 
 def _envelope_threshold(shape: np.ndarray, base_shape: np.ndarray, bins: int,
-                        band_orders: float, alpha: float) -> np.ndarray:
-    """Per-bin excess of a gamma-distributed envelope average exceeded anywhere w.p. ``alpha``.
+                        band_orders: np.ndarray, alpha: float) -> np.ndarray:
+    """Excess of a gamma-distributed envelope average exceeded anywhere w.p. ``alpha``.
 
     The ratio fluctuates as a smooth process whose spectrum (that of a squared envelope of a
     band ``W`` orders wide: a triangle up to ``W``) has RMS width ``W / sqrt(6)``; by Rice's
@@ -495,15 +538,17 @@ def _envelope_threshold(shape: np.ndarray, base_shape: np.ndarray, bins: int,
     ``(W / sqrt(6)) exp(-c^2 / 2)`` times per revolution, ``c sqrt(2 pi) / sqrt(6)`` times more
     often than ``W`` independent values exceed it. That many tests (at most the bins) set the
     tail probability of one bin, whose ratio to the baseline is ``F(2 a, 2 a_b)``-distributed
-    (a gamma mean of shape ``a`` over the baseline's, of shape ``a_b``).
+    (a gamma mean of shape ``a`` over the baseline's, of shape ``a_b``). ``shape`` and
+    ``base_shape`` are (B, T) (bands x bins per tooth), ``band_orders`` (B,).
     """
-    tests = max(1.0, min(float(bins), band_orders))
-    c = 3.0
+    w = np.asarray(band_orders, dtype=np.float64)
+    c = np.full(w.shape, 3.0)
     for _ in range(4):
-        tests = max(1.0, min(float(bins), c * math.sqrt(2.0 * math.pi / 6.0) * band_orders))
-        c = float(sp_stats.norm.isf(alpha / tests))
+        tests = np.clip(c * math.sqrt(2.0 * math.pi / 6.0) * w, 1.0, float(bins))
+        c = -special.ndtri(alpha / tests)
     # A bin over the baseline is a ratio of two independent gamma means: F(2a, 2a_b).
-    return sp_stats.f.isf(alpha / tests, 2.0 * shape, 2.0 * base_shape) - 1.0
+    q = special.fdtri(2.0 * shape, 2.0 * base_shape, 1.0 - (alpha / tests)[:, np.newaxis])
+    return q - 1.0
 
 
 def raw_points_per_rev(fs_hz: float, mesh_hz: float, teeth: int) -> int:
@@ -697,7 +742,7 @@ class _Shaft:
     teeth: int
     ratio: float  # shaft revolutions per pinion revolution
     raw: AngleBinner
-    envelopes: list[AngleBinner]
+    envelopes: AngleBinner
     record: list[np.ndarray] = field(default_factory=list)
     record_sums: list[float] = field(default_factory=list)
     last_record: AverageParts | None = None
@@ -744,7 +789,7 @@ class SynchronousIntegrator:
     @property
     def revolutions(self) -> int:
         """Pinion revolutions in the envelope averages."""
-        return self._shafts[0].envelopes[0].revolutions if self._shafts else 0
+        return self._shafts[0].envelopes.revolutions if self._shafts else 0
 
     @property
     def integration_s(self) -> float:
@@ -765,7 +810,7 @@ class SynchronousIntegrator:
             shafts.append(_Shaft(
                 name=name, teeth=z, ratio=ratio,
                 raw=AngleBinner(raw_points_per_rev(self.fs_hz, mesh, z), orders=True),
-                envelopes=[AngleBinner(bins) for _ in self._bands]))
+                envelopes=AngleBinner(bins, channels=len(self._bands))))
         self._shafts = shafts
         self._shaft_hz = shaft_hz
 
@@ -827,7 +872,7 @@ class SynchronousIntegrator:
         else:
             theta = self._angle(x, float(shaft_hz), start)
         if hi > lo:
-            self._accumulate(x, theta, lo, hi)
+            self._accumulate(x, theta, lo, hi, guard)
             self._samples += hi - lo
             self._end = start + hi
             self._anchor = (start + hi - 1, float(theta[hi - 1]))
@@ -847,18 +892,24 @@ class SynchronousIntegrator:
         # A new run: the angle reference is the run's first sample.
         return theta - theta[0] + start * shaft_hz / self.fs_hz
 
-    def _accumulate(self, x: np.ndarray, theta: np.ndarray, lo: int, hi: int) -> None:
+    def _accumulate(self, x: np.ndarray, theta: np.ndarray, lo: int, hi: int,
+                    guard: int) -> None:
         fs = self.fs_hz
         pinion = self._shafts[0]
         new = slice(lo, hi)
         for shaft in self._shafts:
             revs = shaft.raw.add(x[new], theta[new] * shaft.ratio)
             self._records(shaft, revs)
+        # Only the new samples and a guard either side are band-passed: the guard keeps the
+        # circular wrap of the FFT and the band-pass ringing away from the samples used.
+        a, b = max(0, lo - guard), min(x.shape[0], hi + guard)
+        seg, th_seg = x[a:b], theta[a:b]
+        lo, hi = lo - a, hi - a
         # The regular part (shaft orders, mesh orders and their first sidebands: what a healthy
         # pair does, run-out included) is removed before the envelope, so the bands carry what
         # differs from tooth to tooth. The gear's mesh orders are the pinion's: only its shaft
         # orders and sidebands are removed on the gear.
-        resid = x - x.mean()
+        resid = seg - seg.mean()
         for shaft in self._shafts:
             avg = shaft.raw.average()
             if avg.revolutions < 1:
@@ -876,39 +927,43 @@ class SynchronousIntegrator:
             spec /= np.sinc(orders / p) ** 3
             regular = np.fft.irfft(spec, p)
             # Bin i holds the mean over [i, i + 1) / P rev: its value sits at the centre.
-            pos = np.mod(theta * (shaft.ratio * p) - 0.5, p)
+            pos = np.mod(th_seg * (shaft.ratio * p) - 0.5, p)
             resid = resid - np.interp(pos, np.arange(p + 1), np.append(regular, regular[0]))
-        n = x.shape[0]
+        n = seg.shape[0]
         n_fft = sp_fft.next_fast_len(n, real=True)
         spec = sp_fft.rfft(resid, n_fft)
         df = fs / n_fft
         shaft_hz = float(self._shaft_hz or 1.0)
-        bins_per_rev = pinion.envelopes[0].n_bins
-        for b, (f_lo, f_hi) in enumerate(self._bands):
-            width = f_hi - f_lo
-            edge = 0.1 * width
+        bins_per_rev = pinion.envelopes.n_bins
+        grid = np.arange(n)
+        # Complex baseband of every band on one coarser grid: at least two samples per envelope
+        # bin, and at least the band's own bins.
+        spans = []
+        for f_lo, f_hi in self._bands:
+            edge = 0.1 * (f_hi - f_lo)
             k0 = max(0, int(math.floor((f_lo - edge / 2) / df)))
             k1 = min(spec.shape[0], int(math.ceil((f_hi + edge / 2) / df)) + 1)
+            spans.append((k0, k1, f_lo, f_hi, edge))
+        need = max(max(k1 - k0 for k0, k1, *_ in spans),
+                   int(math.ceil(2.0 * bins_per_rev * shaft_hz * n / fs)))
+        m = sp_fft.next_fast_len(min(need, n_fft))
+        base = np.zeros((len(spans), m), dtype=np.complex128)
+        for k, (k0, k1, f_lo, f_hi, edge) in enumerate(spans):
             f = np.arange(k0, k1) * df
             u_lo = np.clip((f - f_lo) / edge + 0.5, 0.0, 1.0) if f_lo > 0 else np.ones(k1 - k0)
             u_hi = np.clip((f_hi - f) / edge + 0.5, 0.0, 1.0)
             gain = (0.5 - 0.5 * np.cos(np.pi * u_lo)) * (0.5 - 0.5 * np.cos(np.pi * u_hi))
-            # Complex baseband on a coarser grid: at least two samples per envelope bin.
-            need = max(k1 - k0, int(math.ceil(2.0 * bins_per_rev * shaft_hz * n / fs)))
-            m = sp_fft.next_fast_len(min(need, n_fft))
-            base = np.zeros(m, dtype=np.complex128)
-            base[: k1 - k0] = spec[k0:k1] * gain
-            z = sp_fft.ifft(base) * (2.0 * m / n_fft)
-            power = z.real ** 2 + z.imag ** 2
-            step = n_fft / m
-            first = int(math.ceil(lo / step))
-            last = min(int(math.ceil(hi / step)), int(math.floor((n - 1) / step)) + 1)
-            if last <= first:
-                continue
-            idx = np.arange(first, last) * step
-            th = np.interp(idx, np.arange(n), theta)
-            for shaft in self._shafts:
-                shaft.envelopes[b].add(power[first:last], th * shaft.ratio)
+            base[k, : k1 - k0] = spec[k0:k1] * gain
+        z = sp_fft.ifft(base, axis=1, overwrite_x=True)
+        power = z.real ** 2 + z.imag ** 2
+        step = n_fft / m
+        first = int(math.ceil(lo / step))
+        last = min(int(math.ceil(hi / step)), int(math.floor((n - 1) / step)) + 1)
+        if last <= first:
+            return
+        th = np.interp(np.arange(first, last) * step, grid, th_seg)
+        for shaft in self._shafts:
+            shaft.envelopes.add(power[:, first:last], th * shaft.ratio)
 
     def _records(self, shaft: _Shaft, revs: np.ndarray) -> None:
         """Group completed raw revolutions into NA4 records of ``record_revolutions``."""
@@ -922,36 +977,62 @@ class SynchronousIntegrator:
                 shaft.last_record = parts
                 shaft.record = []
 
+    def _best_envelope(self, shaft: _Shaft, orders: list[tuple[float, float]], alpha: float
+                       ) -> tuple[EnvelopeDetection, tuple[float, float]]:
+        cfg = self.config
+        z = shaft.teeth
+        mean, rev_var, n = shaft.envelopes.stacked()
+        p = mean.shape[1]
+        if n < 2 or not np.all(np.isfinite(mean)) or float(mean.min()) <= 0:
+            none = EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                     peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                     threshold=math.inf, score=0.0, false_alarm=cfg.false_alarm,
+                                     revolutions=n, ratio=np.ones(p), teeth=z)
+            return none, self._bands[0]
+        widths = np.array([hi - lo for lo, hi in orders])
+        excess, thr = _envelope_batch(mean, rev_var, n, z, widths, alpha,
+                                      int(cfg.smooth_orders))
+        peak = np.argmax(excess, axis=1)
+        rows = np.arange(excess.shape[0])
+        k = int(np.argmax(excess[rows, peak] / thr[rows, peak]))
+        det = _pair(excess[k], thr[k], z, cfg.min_second_ratio, cfg.false_alarm, n,
+                    excess[k] + 1.0, 'envelope')
+        return det, self._bands[k]
+
+    def _best_coherent(self, shaft: _Shaft, raw: AngleAverage,
+                       orders: list[tuple[float, float]], alpha: float
+                       ) -> tuple[EnvelopeDetection, tuple[float, float]]:
+        cfg = self.config
+        z = shaft.teeth
+        p = raw.mean.shape[0]
+        if raw.order_variance is None or raw.revolutions < 2:
+            none = EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                     peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                     threshold=math.inf, score=0.0, false_alarm=cfg.false_alarm,
+                                     revolutions=raw.revolutions, ratio=np.zeros(p), teeth=z,
+                                     method='coherent')
+            return none, self._bands[0]
+        ratio, thr = _coherent_batch(raw, z, orders, alpha, int(cfg.shaft_orders))
+        k = int(np.argmax(ratio.max(axis=1) / thr))
+        det = _pair(ratio[k], np.full(p, thr[k]), z, cfg.min_second_ratio, cfg.false_alarm,
+                    raw.revolutions, ratio[k], 'coherent')
+        return det, self._bands[k]
+
     def result(self) -> IntegratedResult:
         """The integrated result so far."""
         cfg = self.config
         shaft_hz = float(self._shaft_hz or 1.0)
         tests = 4 * len(self._bands)  # bands x shafts x (envelope, coherent)
         out: list[ShaftIntegration] = []
+        alpha = cfg.false_alarm / tests
         for shaft in self._shafts:
-            best: tuple[float, EnvelopeDetection, tuple[float, float]] | None = None
-            best_env: EnvelopeDetection | None = None
-            best_coh: EnvelopeDetection | None = None
             raw = shaft.raw.average()
             rate = shaft_hz * shaft.ratio
-            for (f_lo, f_hi), binner in zip(self._bands, shaft.envelopes, strict=True):
-                independent = (f_hi - f_lo) / rate
-                envelope = detect_impulse_pair(
-                    binner.average(), shaft.teeth, independent_bins=independent, tests=tests,
-                    false_alarm=cfg.false_alarm, smooth_orders=cfg.smooth_orders,
-                    min_second_ratio=cfg.min_second_ratio)
-                coherent = detect_coherent_pair(
-                    raw, shaft.teeth, (f_lo / rate, f_hi / rate), tests=tests,
-                    false_alarm=cfg.false_alarm, shaft_orders=cfg.shaft_orders,
-                    min_second_ratio=cfg.min_second_ratio)
-                for det in (envelope, coherent):
-                    if best is None or det.score > best[0]:
-                        best = (det.score, det, (f_lo, f_hi))
-                if best_env is None or envelope.score > best_env.score:
-                    best_env = envelope
-                if best_coh is None or coherent.score > best_coh.score:
-                    best_coh = coherent
-            assert best is not None and best_env is not None and best_coh is not None
+            orders = [(f_lo / rate, f_hi / rate) for f_lo, f_hi in self._bands]
+            env = self._best_envelope(shaft, orders, alpha)
+            coh = self._best_coherent(shaft, raw, orders, alpha)
+            best_env, best_coh = env[0], coh[0]
+            best, band = (coh if coh[0].score > env[0].score else env)
             metrics = None
             if raw.revolutions >= 1:
                 parts = average_parts(raw.mean, shaft.teeth, shaft_orders=cfg.shaft_orders)
@@ -963,7 +1044,7 @@ class SynchronousIntegrator:
                         metrics, na4=na4(shaft.last_record, shaft.record_sums[:-1]))
             out.append(ShaftIntegration(
                 shaft=shaft.name, teeth=shaft.teeth, tsa=raw.mean, metrics=metrics,
-                detection=best[1], band_hz=best[2], revolutions=best_env.revolutions,
+                detection=best, band_hz=band, revolutions=best_env.revolutions,
                 envelope=best_env, coherent=best_coh))
         pinion, gear = out
         chosen = max((pinion, gear), key=lambda s: s.detection.score)
