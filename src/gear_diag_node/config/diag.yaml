@@ -25,6 +25,16 @@
     # diag_node only: at most one log line per kind of bad input (malformed frame kind, gap,
     # duplicate, ...) per this many seconds; every one is counted in /diagnostics.
     log_throttle_s: 5.0
+    # diag_node only: synchronous averages over many windows (diagnosis/integrated/*): the
+    # pinion and gear TSA and squared-envelope averages in angle bins, restarted on a gap or
+    # a speed change beyond integration_speed_tolerance (relative); the detection threshold
+    # is set for integration_false_alarm per decision (gear_diag_node.dsp.tsa). Angle from
+    # the speed used ('speed') or from the phase of the strongest mesh harmonic
+    # ('mesh_phase', for a drifting speed).
+    integrate: true
+    integration_angle_source: speed
+    integration_false_alarm: 1.0e-6
+    integration_speed_tolerance: 0.01
     # Pinion speed, rev/min; -1: from the tachometer topic if it publishes, else estimated
     # from the mesh frequency and the tooth counts.
     rpm: -1.0

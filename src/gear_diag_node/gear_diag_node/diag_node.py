@@ -56,6 +56,7 @@ from gear_diag_node.dsp.config import DiagnosisConfig
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.io import settings_from_metadata
 from gear_diag_node.dsp.pipeline import diagnose
+from gear_diag_node.dsp.tsa import IntegrationConfig
 from gear_diag_node.parameters import (
     config_from_parameters,
     default_config_path,
@@ -67,7 +68,9 @@ from gear_diag_node.streaming import (
     LevelHysteresis,
     SlidingWindow,
     WindowHandoff,
+    WindowIntegration,
     classify_window,
+    integrated_values,
     shift_warm_start,
 )
 from gear_msgs_py.codec import Continuity, decode_frame
@@ -116,6 +119,13 @@ NODE_PARAMETERS: dict[str, tuple[str, object]] = {
                         'source publishes them, win over teeth_pinion/teeth_gear', None),
     'log_throttle_s': ('at most one log line per kind of bad input per this long, s',
                        _float_range(0.0, 3600.0)),
+    'integrate': ('keep synchronous averages across windows (diagnosis/integrated/*)', None),
+    'integration_angle_source': ("shaft angle of the averages: 'speed' (the speed used, "
+                                 "constant per window) or 'mesh_phase' (tracks a drift)", None),
+    'integration_false_alarm': ('false-alarm probability per integrated decision',
+                                _float_range(1e-15, 0.1)),
+    'integration_speed_tolerance': ('relative speed change that restarts the averages',
+                                    _float_range(1e-4, 0.4)),
 }
 
 
@@ -191,6 +201,8 @@ class DiagNode(Node):
         self._log_gate: dict[str, tuple[float, int]] = {}  # kind -> (last line, count then)
         self._closing = threading.Event()
         self._failed_windows = 0
+        self._failed_integrations = 0
+        self._integration = WindowIntegration()
         self._last_values: dict[str, object] = {}
         self._last_message = 'waiting for frames'
         self._config(65536.0)  # invalid YAML values stop the node here, with the reason
@@ -378,6 +390,7 @@ class DiagNode(Node):
         values['processing_time_s'] = elapsed
         values['speed_source'] = self._rpm()[1] if config.rpm is not None else (
             values.get('speed_source', 'estimated from mesh'))
+        values.update(self._integrate(window, epoch, config, values))
         raw = classify_window(values, kurtosis_warn=self._p('kurtosis_warn'))
         if self._closing.is_set():
             return
@@ -387,6 +400,33 @@ class DiagNode(Node):
             self._last_message = _summary(values, raw, level)
             self._publish(level, window.stamp_ns)
 
+    def _integrate(self, window, epoch: int, config: DiagnosisConfig,  # noqa: ANN001
+                   values: Mapping[str, object]) -> dict[str, object]:
+        """The window's contribution to the running synchronous averages (integrated_*)."""
+        if not self._p('integrate'):
+            self._integration.reset()
+            return integrated_values(None)
+        t0 = time.perf_counter()
+        shaft = values.get('shaft_hz')
+        shaft_hz = config.rpm / 60.0 if config.rpm is not None else (
+            float(shaft) if isinstance(shaft, int | float) else None)
+        try:
+            settings = IntegrationConfig(
+                teeth_pinion=config.teeth_pinion, teeth_gear=config.teeth_gear,
+                angle_source=self._p('integration_angle_source'),
+                false_alarm=self._p('integration_false_alarm'),
+                speed_tolerance=self._p('integration_speed_tolerance'))
+            result = self._integration.update(window, shaft_hz, settings, epoch=epoch)
+        except (GearError, ValueError) as exc:
+            self._failed_integrations += 1
+            self._integration.reset()
+            self._log_throttled('integration', self._failed_integrations,
+                                f'window {window.index}: synchronous averages restarted: {exc}')
+            result = None
+        out = integrated_values(result)
+        out['integration_time_s'] = time.perf_counter() - t0
+        return out
+
     def _counters(self) -> dict[str, object]:
         c = self._window.counters
         return {'frames': c.frames, 'windows': c.windows, 'gaps': c.gaps,
@@ -395,6 +435,7 @@ class DiagNode(Node):
                 'window_restarts': c.restarts, 'bad_frames': self._bad_frames,
                 **{f'bad_frames_{kind}': n for kind, n in sorted(self._bad_by_kind.items())},
                 'failed_windows': self._failed_windows,
+                'failed_integrations': self._failed_integrations,
                 'skipped_windows': self._burst_skipped + self._handoff.skipped}
 
     def _publish(self, level: Level, window_stamp_ns: int | None) -> None:
@@ -447,6 +488,13 @@ def _summary(values: Mapping[str, object], raw: Level, level: Level) -> str:
                      f"confidence {num('h_confidence', '.2f')})")
     else:
         text = f"no fault family matched (kurtosis {num('kurtosis', '.2f')})"
+    revs = values.get('integrated_revolutions')
+    if values.get('integrated_fault_detected') is True:
+        h = values.get('integrated_h_estimate')
+        h_text = f', H={h:g}' if isinstance(h, int | float) and math.isfinite(h) else ''
+        text += f'; integrated over {revs} rev: {values.get("integrated_kind")} spall{h_text}'
+    elif isinstance(revs, int) and revs > 0:
+        text += f'; integrated over {revs} rev: no spall'
     if raw is not level:
         text += f' [this window: {raw.name}]'
     return text

@@ -27,11 +27,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from gear_diag_node.dsp.result import TOOTH_FAULT_KINDS
+from gear_diag_node.dsp.tsa import IntegratedResult, IntegrationConfig, SynchronousIntegrator
 from gear_diag_node.dsp.vmd import VMDWarmStart
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame
 
 __all__ = ['Level', 'LevelHysteresis', 'SlidingWindow', 'StreamCounters', 'Window',
-           'WindowHandoff', 'classify_window', 'shift_warm_start']
+           'WindowHandoff', 'WindowIntegration', 'classify_window', 'integrated_values',
+           'shift_warm_start']
 
 
 @dataclass(frozen=True, eq=False)
@@ -353,7 +355,8 @@ def classify_window(values: Mapping[str, object], *, kurtosis_warn: float = 0.0)
 
     * ERROR: spalled teeth, ``fault_kind`` ``'single_tooth'`` or ``'double_tooth'`` (a tooth
       family, order 1 of the pinion or gear rate, matched and the impulses stand out of the
-      synchronous average).
+      synchronous average), or the synchronous averages over many windows show a spall
+      impulse (``integrated_fault_detected``, see :class:`WindowIntegration`).
     * WARN: another configured family matched (``fault_kind == 'non_tooth'``, e.g. a bearing
       order such as ``BPFO=3.57@pinion``), or nothing matched but the window is impulsive
       (kurtosis above ``kurtosis_warn``, when that is > 0; Gaussian noise is 3).
@@ -369,6 +372,8 @@ def classify_window(values: Mapping[str, object], *, kurtosis_warn: float = 0.0)
         kurtosis of a gearbox signal is set by its mesh (4-7 on the healthy SpectraQuest
         records, 9.9 for the healthy model at 1500 rpm), so no fixed value separates faults.
     """
+    if values.get('integrated_fault_detected') is True:
+        return Level.ERROR
     if values.get('fault_detected'):
         if values.get('fault_kind') in TOOTH_FAULT_KINDS:
             return Level.ERROR
@@ -377,3 +382,71 @@ def classify_window(values: Mapping[str, object], *, kurtosis_warn: float = 0.0)
     if isinstance(kurt, int | float) and math.isfinite(kurt) and 0 < kurtosis_warn < kurt:
         return Level.WARN
     return Level.OK
+
+
+def integrated_values(result: IntegratedResult | None) -> dict[str, object]:
+    """The ``integrated_*`` key/values of a synchronous-averaging result (NaN when None).
+
+    Keys: ``integrated_fault_detected``, ``_kind``, ``_faulty_shaft``, ``_h_estimate``,
+    ``_tooth_positions``, ``_revolutions``, ``_integration_s``, ``_score``, ``_method``,
+    ``_band_hz``, ``_fm0``, ``_fm4``, ``_na4``, ``_m6a``, ``_m8a``, ``_energy_ratio`` (see
+    :meth:`~gear_diag_node.dsp.tsa.IntegratedResult.to_dict`).
+    """
+    if result is None:
+        nan = math.nan
+        return {'integrated_fault_detected': False, 'integrated_h_estimate': nan,
+                'integrated_revolutions': 0, 'integrated_fm4': nan, 'integrated_na4': nan}
+    d = result.to_dict()
+    if d['h_estimate'] is None:
+        d['h_estimate'] = math.nan
+    return {f'integrated_{k}': v for k, v in d.items()}
+
+
+class WindowIntegration:
+    """Running synchronous averages over the windows of a stream (diag_node's integration).
+
+    The windows overlap; each sample is averaged once. The averages restart with a new
+    stream run or window ring (``epoch``), a new sample rate, other tooth counts or settings,
+    a missing speed, and (inside :class:`~gear_diag_node.dsp.tsa.SynchronousIntegrator`) a
+    jump in the sample index or a speed change beyond ``config.speed_tolerance``.
+    """
+
+    def __init__(self) -> None:
+        self._integrator: SynchronousIntegrator | None = None
+        self._key: tuple[object, ...] | None = None
+
+    @property
+    def restarts(self) -> int:
+        """Restarts of the current integrator (speed changes, gaps)."""
+        return self._integrator.restarts if self._integrator is not None else 0
+
+    def reset(self) -> None:
+        """Drop the averages."""
+        self._integrator = None
+        self._key = None
+
+    def update(self, window: Window, shaft_hz: float | None, config: IntegrationConfig, *,
+               epoch: int = 0) -> IntegratedResult | None:
+        """Average the window's new samples; None when no speed is known (averages dropped).
+
+        Parameters
+        ----------
+        window : Window
+            The window just diagnosed.
+        shaft_hz : float or None
+            Pinion rotation frequency, Hz (given, tachometer, metadata or estimated).
+        config : IntegrationConfig
+            Settings (tooth counts included).
+        epoch : int
+            Changes when the caller replaces its window ring (a restart).
+        """
+        if shaft_hz is None or not (math.isfinite(shaft_hz) and shaft_hz > 0):
+            self.reset()
+            return None
+        key = (window.fs_hz, config)
+        if key != self._key or self._integrator is None:
+            self._integrator = SynchronousIntegrator(window.fs_hz, config)
+            self._key = key
+        return self._integrator.update(window.samples, float(shaft_hz),
+                                       start_sample=window.start_sample,
+                                       run=(epoch, window.run))

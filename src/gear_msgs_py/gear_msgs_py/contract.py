@@ -57,6 +57,19 @@ RESULT_TOPICS: Final[dict[str, tuple[str, str, str]]] = {
     'shaft_hz': ('diagnosis/shaft_hz', 'Hz', 'pinion shaft rotation frequency used'),
     'mesh_hz': ('diagnosis/mesh_hz', 'Hz', 'gear mesh frequency used'),
     'processing_time_s': ('diagnosis/processing_time_s', 's', 'wall time to process the window'),
+    'integrated_fault_detected': (
+        'diagnosis/integrated/fault_detected', '1',
+        '1.0 when the synchronous averages since the last restart show a spall impulse'),
+    'integrated_h_estimate': (
+        'diagnosis/integrated/h_estimate', 'teeth',
+        'H from the impulse pair in the synchronous averages (NaN: no pair)'),
+    'integrated_revolutions': (
+        'diagnosis/integrated/revolutions', 'rev',
+        'pinion revolutions averaged since the last restart'),
+    'integrated_fm4': ('diagnosis/integrated/fm4', '1',
+                       'FM4 (kurtosis of the difference signal) of the faulty shaft\'s TSA'),
+    'integrated_na4': ('diagnosis/integrated/na4', '1',
+                       'NA4 of the latest TSA record over the run ensemble'),
 }
 
 #: Sample rate of the paper's acquisition (B&K 3560C) and of the simulator, in Hz.

@@ -778,7 +778,7 @@ class SynchronousIntegrator:
     def restart(self) -> None:
         """Forget the averages (the next window starts a new integration)."""
         self._shaft_hz: float | None = None
-        self._run: int | None = None
+        self._run: object = None
         self._end: int | None = None  # absolute index after the last sample averaged
         self._anchor: tuple[int, float] | None = None  # (sample, pinion angle)
         self._samples = 0
@@ -815,7 +815,7 @@ class SynchronousIntegrator:
         self._shaft_hz = shaft_hz
 
     def update(self, window: np.ndarray, shaft_hz: float, *, start_sample: int = 0,
-               run: int = 0, angle_rev: np.ndarray | None = None) -> IntegratedResult:
+               run: object = 0, angle_rev: np.ndarray | None = None) -> IntegratedResult:
         """Average the new samples of one window and return the integrated result.
 
         Parameters
@@ -826,8 +826,8 @@ class SynchronousIntegrator:
             Pinion rotation frequency, Hz (given, from a tacho, or estimated).
         start_sample : int
             Index of the window's first sample from the start of the stream run.
-        run : int
-            Stream run (a new run restarts the averages).
+        run : hashable
+            Stream run (a different value restarts the averages).
         angle_rev : numpy.ndarray, optional
             Pinion angle of every sample of the window, rev, from the run's reference (e.g. a
             once-per-revolution tacho through :func:`.angle.angle_from_pulses`); overrides
