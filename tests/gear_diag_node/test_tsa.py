@@ -172,10 +172,15 @@ def test_the_integration_restarts_on_a_gap_a_new_run_or_a_speed_change():
     r = integ.update(x[4 * hop:4 * hop + win], 25.0 * 1.05, start_sample=4 * hop)
     assert r.revolutions < before and integ.restarts == 1
     r = integ.update(x[5 * hop:5 * hop + win], 25.0 * 1.05, start_sample=9 * hop)
-    assert integ.restarts == 2  # a gap
+    assert integ.restarts == 1  # skipped windows: the speed angle counts on
     r = integ.update(x[6 * hop:6 * hop + win], 25.0 * 1.05, start_sample=10 * hop, run=1)
-    assert integ.restarts == 3  # a new stream run
+    assert integ.restarts == 2  # a new stream run
     assert r.revolutions < before
+    tracked = SynchronousIntegrator(FS, IntegrationConfig(angle_source='mesh_phase'))
+    tracked.update(x[:win], 25.0)
+    tracked.update(x[hop:hop + win], 25.0, start_sample=hop)
+    tracked.update(x[5 * hop:5 * hop + win], 25.0, start_sample=5 * hop)
+    assert tracked.restarts == 1  # skipped windows: the mesh phase is lost
 
 
 def test_angle_binner_gives_the_same_average_in_one_block_or_in_pieces():

@@ -753,8 +753,9 @@ class SynchronousIntegrator:
 
     Feed every analysis window with :meth:`update`; samples already averaged (the overlap of
     consecutive windows) are not averaged twice. The averages restart on :meth:`restart`, on a
-    new stream run or a jump in ``start_sample``, and when the given speed moves more than
-    ``speed_tolerance`` from the run's first.
+    new stream run, a window earlier than the last, a skipped stretch of the run with the
+    mesh-phase angle (its phase is lost; with the speed angle the count goes on), and when the
+    given speed moves more than ``speed_tolerance`` from the run's first.
 
     Parameters
     ----------
@@ -853,8 +854,12 @@ class SynchronousIntegrator:
             raise DiagnosisError(msg)
         n = x.shape[0]
         start = int(start_sample)
+        # Windows the caller skipped (samples of the run that were never seen) break a tracked
+        # mesh phase, but not an angle counted from the sample index at the known speed.
+        skipped = self._end is not None and start > self._end
+        follows = angle_rev is not None or cfg.angle_source == 'speed'
         if (self._shaft_hz is None or run != self._run or self._end is None
-                or start > self._end or start + n < self._end
+                or (skipped and not follows) or start + n < self._end
                 or abs(shaft_hz - self._shaft_hz) > cfg.speed_tolerance * self._shaft_hz):
             if self._shaft_hz is not None:
                 self.restart()
@@ -889,6 +894,10 @@ class SynchronousIntegrator:
         if self._anchor is not None and start <= self._anchor[0] < start + n:
             i, value = self._anchor
             return theta - theta[i - start] + value
+        if self._anchor is not None and self._anchor[0] < start:
+            # Skipped windows (speed source only): count on at the current speed.
+            i, value = self._anchor
+            return theta - theta[0] + value + (start - i) * shaft_hz / self.fs_hz
         # A new run: the angle reference is the run's first sample.
         return theta - theta[0] + start * shaft_hz / self.fs_hz
 
