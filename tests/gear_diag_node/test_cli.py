@@ -108,3 +108,49 @@ def test_main_parses_and_exits_with_the_code(tmp_path):
     with pytest.raises(SystemExit) as exc:
         main(['analyze', str(tmp_path / 'missing.npy'), '--fs', '1000'])
     assert exc.value.code == 2
+
+
+@pytest.fixture(scope='module')
+def long_h1_npy(tmp_path_factory):
+    path = tmp_path_factory.mktemp('cli_long') / 'h1_long.npy'
+    # 6 s with noise three times the clean RMS: about -10 dB.
+    np.save(path, gear_signal(spalled=(3, 5), noise_std=3.0, seed=5, duration_s=6.0))
+    return path
+
+
+def test_a_long_recording_gets_the_integrated_result_beside_the_window_chain(long_h1_npy):
+    code, out, err = run(['analyze', str(long_h1_npy), '--fs', str(FS), '--rpm', '1500',
+                          '--method', 'fk', '--json'])
+    assert code == 0, err
+    d = json.loads(out)
+    assert 'fault_detected' in d  # the single-window chain is still there
+    i = d['integrated']
+    for key in ('integration_s', 'revolutions', 'h_estimate', 'tooth_positions', 'fm0', 'fm4',
+                'na4', 'm6a', 'm8a', 'energy_ratio'):
+        assert key in i
+    assert i['fault_detected'] and i['faulty_shaft'] == 'pinion' and i['h_estimate'] == 1
+    assert i['integration_s'] == pytest.approx(5.9, abs=0.1)
+    assert i['revolutions'] >= 140
+    assert i['angle_source'] == 'speed'
+    assert i['tooth_positions'][1] - i['tooth_positions'][0] == pytest.approx(2.0, abs=0.25)
+
+
+def test_window_only_keeps_the_single_window_report(long_h1_npy):
+    code, out, err = run(['analyze', str(long_h1_npy), '--fs', str(FS), '--rpm', '1500',
+                          '--method', 'fk', '--json', '--window-only'])
+    assert code == 0, err
+    assert 'integrated' not in json.loads(out)
+
+
+def test_an_estimated_speed_is_followed_by_the_mesh_phase_and_the_text_names_h(long_h1_npy):
+    code, out, err = run(['analyze', str(long_h1_npy), '--fs', str(FS), '--method', 'fk'])
+    assert code == 0, err
+    assert 'INTEGRATED FAULT double spall on the pinion, H = 1' in out
+    assert 'pinion revolutions averaged' in out and 'FM4' in out
+
+
+def test_a_one_window_recording_has_no_integrated_result(h1_npy):
+    code, out, _ = run(['analyze', str(h1_npy), '--fs', str(FS), '--rpm', '1500',
+                        '--method', 'fk', '--json'])
+    assert code == 0
+    assert 'integrated' not in json.loads(out)

@@ -6,7 +6,10 @@
 INPUT is a rosbag2 MCAP bag (directory or ``.mcap``), ``.npy``, ``.csv`` or ``.wav``. For bags,
 the sample rate, speed and tooth counts come from the bag unless given. The whole recording
 is diagnosed as one window (the paper's 1 s records); ``--start``/``--duration`` cut it.
-Exit codes: 0 done, 2 bad input or arguments.
+A recording longer than ``window_s`` (config/diag.yaml) also gets the whole-record
+synchronous averages (:func:`gear_diag_node.dsp.tsa.integrate_record`: ``integrated`` in
+the JSON, integration time, revolutions, H, tooth positions, gear metrics);
+``--window-only`` leaves them out. Exit codes: 0 done, 2 bad input or arguments.
 """
 
 from __future__ import annotations
@@ -43,6 +46,9 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument('--column', default=None, help='column/channel of a multi-column file')
     a.add_argument('--start', type=float, default=0.0, help='skip this many seconds')
     a.add_argument('--duration', type=float, default=None, help='analyse this many seconds')
+    a.add_argument('--window-only', action='store_true',
+                   help='only the single-window chain (no synchronous averages over the '
+                        'whole record)')
     a.add_argument('--json', action='store_true', help='print one JSON object')
     a.add_argument('--plot', default=None, metavar='DIR', help='write PNG figures into DIR')
     return parser
@@ -79,6 +85,29 @@ def _text_report(d: object) -> str:
     return '\n'.join(lines)
 
 
+def _integrated_report(values: dict[str, object]) -> str:
+    def num(key: str, fmt: str) -> str:
+        v = values.get(key)
+        return format(v, fmt) if isinstance(v, int | float) else '?'
+
+    lines = [f"integrated       {num('integration_s', '.1f')} s, "
+             f"{values.get('revolutions')} pinion revolutions averaged"]
+    if values.get('fault_detected'):
+        h = values.get('h_estimate')
+        lines.append(f"INTEGRATED FAULT {values.get('kind')} spall on the "
+                     f"{values.get('faulty_shaft')}"
+                     + (f', H = {h}' if h is not None else '')
+                     + f" (tooth positions {values.get('tooth_positions')} pitches from the "
+                       f"record start; {values.get('method')} average, band "
+                       f"{values.get('band_hz')} Hz, score {num('score', '.2f')})")
+    else:
+        lines.append(f"integrated       no spall impulse (score {num('score', '.2f')} < 1)")
+    lines.append(f"gear metrics     FM0 {num('fm0', '.3f')}, FM4 {num('fm4', '.2f')}, "
+                 f"NA4 {num('na4', '.2f')}, M6A {num('m6a', '.1f')}, M8A {num('m8a', '.1f')}, "
+                 f"energy ratio {num('energy_ratio', '.3f')}")
+    return '\n'.join(lines)
+
+
 def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
             stderr: TextIO | None = None) -> int:
     """Run ``gear-diag analyze`` with parsed arguments; return the exit code.
@@ -94,7 +123,11 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
     from gear_diag_node.dsp.config import DiagnosisConfig
     from gear_diag_node.dsp.io import load_signal
     from gear_diag_node.dsp.pipeline import diagnose
-    from gear_diag_node.parameters import config_from_parameter_file, default_config_path
+    from gear_diag_node.parameters import (
+        config_from_parameter_file,
+        default_config_path,
+        read_parameter_file,
+    )
 
     out = stdout if stdout is not None else sys.stdout
     err = stderr if stderr is not None else sys.stderr
@@ -124,6 +157,10 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
             raise DiagnosisError(msg)
         x = np.asarray(x[i0:i1])
         result = diagnose(x, base)
+        integrated = None
+        window_s = float(read_parameter_file(path).get('window_s', 1.0)) if path.is_file() else 1.0
+        if not args.window_only and x.shape[0] > window_s * base.fs_hz:
+            integrated = _integrate(x, base, result.shaft_hz)
     except (DiagnosisError, ValueError, OSError) as exc:
         print(f'gear-diag analyze: error: {exc}', file=err)
         return 2
@@ -132,10 +169,33 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
 
         write_plots(result, args.plot, signal=x, corr_threshold=base.corr_threshold)
     if args.json:
-        print(json.dumps(result.to_dict(), indent=None), file=out)
+        values = result.to_dict()
+        if integrated is not None:
+            values['integrated'] = integrated
+        print(json.dumps(values, indent=None), file=out)
     else:
         print(_text_report(result), file=out)
+        if integrated is not None:
+            print(_integrated_report(integrated), file=out)
     return 0
+
+
+def _integrate(x: object, config: object, estimated_shaft_hz: float) -> dict[str, object]:
+    """Whole-record synchronous averages with the chain's speed (given, or estimated)."""
+    from gear_diag_node.dsp.config import DiagnosisConfig
+    from gear_diag_node.dsp.tsa import IntegrationConfig, integrate_record
+
+    assert isinstance(config, DiagnosisConfig)
+    # A given speed (tacho, metadata, --rpm) counts the angle exactly; an estimated one is
+    # followed by the mesh phase, which also tracks a drift.
+    given = config.rpm is not None
+    settings = IntegrationConfig(teeth_pinion=config.teeth_pinion,
+                                 teeth_gear=config.teeth_gear,
+                                 angle_source='speed' if given else 'mesh_phase')
+    shaft_hz = config.rpm / 60.0 if config.rpm is not None else estimated_shaft_hz
+    values = integrate_record(x, config.fs_hz, shaft_hz, config=settings).to_dict()
+    values['angle_source'] = settings.angle_source
+    return values
 
 
 def main(argv: Sequence[str] | None = None) -> None:
