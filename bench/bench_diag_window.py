@@ -18,12 +18,18 @@ Two parts, each measured side by side in one run on one core (os.sched_setaffini
    (H + 1) t_m apart, noise): the same two configurations, VMD-FK cold at the paper's
    tol = 1e-6, and FK alone.
 
+3. The cost of the synchronous averages across windows that diag_node adds to each window
+   (:class:`gear_diag_node.streaming.WindowIntegration`, node settings), on the same
+   simulated windows, side by side with the streaming diagnosis of part 1: wall and thread
+   CPU time per window, target <= 5 ms (``--integration-windows``, default 40; with
+   ``--integration-only`` parts 1 and 2 are skipped and the ratio is not printed).
+
 The first window of every run is left out of the distributions (it pays imports, JIT caches
 and, for streaming, the cold start that every run and every gap begins with; its time is
 printed apart).
 
 Usage: python bench/bench_diag_window.py [--windows 12] [--rpm 1500] [--noise 0.5]
-       [--agreement]
+       [--agreement] [--integration-windows 40] [--integration-only]
 """
 
 from __future__ import annotations
@@ -138,6 +144,49 @@ def show(r: Run, reference: Run | None = None, truth: tuple | None = None) -> No
     print(text, flush=True)
 
 
+def integration_cost(x: np.ndarray, n_windows: int, rpm: float) -> Run:
+    """Time WindowIntegration.update on consecutive windows as diag_node feeds it."""
+    from gear_diag_node.dsp.tsa import IntegrationConfig
+    from gear_diag_node.parameters import default_config_path, read_parameter_file
+    from gear_diag_node.streaming import Window, WindowIntegration
+
+    p = read_parameter_file(default_config_path())
+    cfg = IntegrationConfig(angle_source=p['integration_angle_source'],
+                            false_alarm=p['integration_false_alarm'],
+                            speed_tolerance=p['integration_speed_tolerance'])
+    win, hop = int(WINDOW_S * FS), int(HOP_S * FS)
+    integ = WindowIntegration()
+    times, cpu, verdicts = [], [], []
+    for w in range(n_windows):
+        window = Window(samples=x[w * hop:w * hop + win], stamp_ns=0, fs_hz=FS, index=w,
+                        start_sample=w * hop)
+        c0 = time.thread_time()
+        t0 = time.perf_counter()
+        r = integ.update(window, rpm / 60.0, cfg)
+        times.append(time.perf_counter() - t0)
+        cpu.append(time.thread_time() - c0)
+        verdicts.append((r.fault_detected, r.kind, None, None, r.h_estimate))
+    return Run('integration (node)', np.array(times[1:]), np.array(cpu[1:]), times[0],
+               [0] * n_windows, verdicts)
+
+
+def show_integration(r: Run, stream: Run | None) -> None:
+    p50, p95 = np.percentile(r.times, 50), np.percentile(r.times, 95)
+    c50, c95 = np.percentile(r.cpu, 50), np.percentile(r.cpu, 95)
+    last = r.verdicts[-1]
+    text = (f'{r.label:22s} n={r.times.size:3d}  p50 {p50 * 1e3:6.1f}  p95 {p95 * 1e3:6.1f} ms'
+            f'  cpu p50 {c50 * 1e3:6.1f} p95 {c95 * 1e3:6.1f} ms  first '
+            f'{r.first_s * 1e3:6.0f} ms; target <= 5 ms per window: thread CPU p50 '
+            f'{"met" if c50 <= 5e-3 else "MISSED"}, wall p50 '
+            f'{"met" if p50 <= 5e-3 else "MISSED"}; after {len(r.verdicts)} windows: '
+            f'detected {last[0]}, {last[1]}, H {last[4]}')
+    if stream is not None:
+        text += (f'; integration / streaming diagnosis p50: wall '
+                 f'{p50 / np.percentile(stream.times, 50):.3f}, cpu '
+                 f'{c50 / np.percentile(stream.cpu, 50):.3f}')
+    print(text, flush=True)
+
+
 TRUTH = {(): (False, 'healthy', None), (0,): (True, 'single_tooth', None),
          (0, 1): (True, 'double_tooth', 0), (0, 2): (True, 'double_tooth', 1),
          (0, 3): (True, 'double_tooth', 2)}
@@ -151,6 +200,10 @@ def main() -> None:
                         help='simulated sensor noise std, m/s^2 (the signal rms is ~155)')
     parser.add_argument('--agreement', action='store_true',
                         help='also healthy, single and H = 0, 2 simulations (agreement only)')
+    parser.add_argument('--integration-windows', type=int, default=40,
+                        help='windows for the integration cost (part 3)')
+    parser.add_argument('--integration-only', action='store_true',
+                        help='only part 3 (no VMD runs)')
     args = parser.parse_args()
     try:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
@@ -172,8 +225,15 @@ def main() -> None:
 
     print('load average (1, 5, 15 min) at start: {:.2f} {:.2f} {:.2f} (2 cores: above ~1 the '
           'wall times include other processes)'.format(*os.getloadavg()))
+    n_int = max(2, args.integration_windows)
+    x_int = simulated((0, 2), WINDOW_S + HOP_S * (n_int - 1) + 0.01, args.rpm, args.noise)
+    if args.integration_only:
+        print(f'-- synchronous averages across windows, simulator H = 1, noise {args.noise:g}')
+        show_integration(integration_cost(x_int, n_int, args.rpm), None)
+        return
     print(f'-- simulator (gear_sim_node.model.simulate), noise {args.noise:g} m/s^2')
     cases = [(0, 2)] + ([(), (0,), (0, 1), (0, 3)] if args.agreement else [])
+    stream_h1: Run | None = None
     agree_total = [0, 0]
     for spalled in cases:
         x = simulated(spalled, duration, args.rpm, args.noise)
@@ -183,6 +243,7 @@ def main() -> None:
         show(ref, truth=TRUTH[spalled])
         show(stream, ref, truth=TRUTH[spalled])
         if spalled == (0, 2):
+            stream_h1 = stream
             shifted = node_cfg.replace(vmd_warm_modes='shifted', vmd_warm_max_iter=40,
                                        vmd_warm_rel_tol=2e-6)
             show(run('warm shifted modes 40', x, n, shifted, streaming=True), ref,
@@ -199,6 +260,8 @@ def main() -> None:
                   f'{"met" if cpu <= HOP_S / 2 else "MISSED"} (load average '
                   f'{os.getloadavg()[0]:.2f})')
     print(f'   streaming agrees with converged in {agree_total[0]}/{agree_total[1]} windows')
+    print(f'-- synchronous averages across windows (diag_node), same simulation, {n_int} windows')
+    show_integration(integration_cost(x_int, n_int, args.rpm), stream_h1)
 
     print('-- synthetic double spall (H = 1)')
     x = synthetic(duration, args.rpm)
