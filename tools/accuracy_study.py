@@ -19,6 +19,9 @@ figures ``docs/accuracy/*.png`` and the generated section of ``docs/accuracy.md`
 
 Usage: python tools/accuracy_study.py [--datasets sim,synthetic] [--seeds 3]
 [--snr 30,20,10,0,-10] [--no-progress]
+
+``--integrated [--quick]`` runs the study of the synchronous averages over many revolutions
+instead (SNR x integration time, false alarms per hour; ``tools/accuracy_integrated.py``).
 """
 
 from __future__ import annotations
@@ -255,7 +258,21 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--seeds', type=int, default=3)
     parser.add_argument('--snr', default='30,20,10,0,-10', help='SNR levels, dB')
     parser.add_argument('--no-progress', action='store_true')
+    parser.add_argument('--integrated', action='store_true',
+                        help='the synchronous-averaging study (SNR x integration time)')
+    parser.add_argument('--quick', action='store_true',
+                        help='with --integrated: one speed, one seed, two SNRs, 1 and 5 s')
     args = parser.parse_args(argv)
+    if args.integrated:
+        sys.path.insert(0, str(REPO / 'tools'))
+        import accuracy_integrated
+
+        datasets = tuple(d for d in args.datasets.split(',') if d) if (
+            args.datasets != 'sim,synthetic') else ('sim', 'synthetic', 'jitter')
+        snrs = (accuracy_integrated.SNRS_DB if args.snr == '30,20,10,0,-10'
+                else tuple(float(s) for s in args.snr.split(',')))
+        return accuracy_integrated.main(quick=args.quick, seeds=args.seeds, datasets=datasets,
+                                        snrs=snrs, progress=not args.no_progress)
     datasets = [d for d in args.datasets.split(',') if d]
     unknown = set(datasets) - set(DATASETS)
     if unknown or args.seeds < 1:

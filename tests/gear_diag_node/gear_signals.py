@@ -26,11 +26,13 @@ def gear_signal(
     phase_teeth: float = 0.3,
     seed: int = 0,
     gear_fault_teeth: int | None = None,
+    jitter_s: float = 0.0,
 ) -> np.ndarray:
     """One channel in m/s^2. ``spalled``: indices of spalled pinion teeth.
 
     ``gear_fault_teeth``: put the impulses on the gear instead (its tooth count), once per
-    gear revolution.
+    gear revolution. ``jitter_s``: standard deviation of a random shift of every impulse
+    (contact-time jitter from one revolution to the next), s.
     """
     rng = np.random.default_rng(seed)
     n = int(round(fs_hz * duration_s))
@@ -53,8 +55,10 @@ def gear_signal(
     while spalled and rev * period < duration_s:
         for tooth in spalled:
             t0 = rev * period + (tooth + phase_teeth) * t_m
+            if jitter_s > 0:
+                t0 += jitter_s * rng.standard_normal()
             i = int(round(t0 * fs_hz))
-            if i >= n:
+            if i >= n or i < 0:
                 continue
             seg = min(ir_len, n - i)
             x[i : i + seg] += impulse_amp * rng.uniform(0.9, 1.1) * ir[:seg]

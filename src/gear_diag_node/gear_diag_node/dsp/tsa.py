@@ -816,7 +816,8 @@ class SynchronousIntegrator:
         self._shaft_hz = shaft_hz
 
     def update(self, window: np.ndarray, shaft_hz: float, *, start_sample: int = 0,
-               run: object = 0, angle_rev: np.ndarray | None = None) -> IntegratedResult:
+               run: object = 0, angle_rev: np.ndarray | None = None,
+               evaluate: bool = True) -> IntegratedResult | None:
         """Average the new samples of one window and return the integrated result.
 
         Parameters
@@ -833,10 +834,13 @@ class SynchronousIntegrator:
             Pinion angle of every sample of the window, rev, from the run's reference (e.g. a
             once-per-revolution tacho through :func:`.angle.angle_from_pulses`); overrides
             ``angle_source``.
+        evaluate : bool
+            Run the detection and return the result; False only averages (returns None), for
+            callers that look at the result less often than they feed windows.
 
         Returns
         -------
-        IntegratedResult
+        IntegratedResult or None
 
         Raises
         ------
@@ -883,7 +887,7 @@ class SynchronousIntegrator:
             self._anchor = (start + hi - 1, float(theta[hi - 1]))
         elif self._end is None:
             self._end = start + guard
-        return self.result()
+        return self.result() if evaluate else None
 
     def _angle(self, x: np.ndarray, shaft_hz: float, start: int) -> np.ndarray:
         n = x.shape[0]
@@ -1126,15 +1130,14 @@ def integrate_record(
     guard = min(int(round(cfg.guard_s * fs_hz)), win // 4)
     hop = max(1, win - 2 * guard)
     start = 0
-    result = None
     while True:
         stop = min(n, start + win)
         begin = max(0, stop - win)
-        result = integ.update(y[begin:stop], shaft_hz, start_sample=begin,
-                              angle_rev=theta[begin:stop])
+        integ.update(y[begin:stop], shaft_hz, start_sample=begin, angle_rev=theta[begin:stop],
+                     evaluate=False)
         if progress is not None:
             progress(stop / n)
         if stop >= n:
             break
         start += hop
-    return result
+    return integ.result()
