@@ -37,6 +37,17 @@ number of independent angles per revolution (Rice 1945, see :func:`_envelope_thr
 the threshold falls as revolutions accumulate, and the false-alarm probability per decision
 stays ``false_alarm`` however long the integration.
 
+A second detector looks at the raw TSA itself (:func:`detect_coherent_pair`): a fault response
+that is locked to the shaft angle adds up coherently there (power ``n^2`` against the
+noise's ``n``), far better than the envelope average's ``sqrt(n)`` gain, and a jittering one
+averages away. Its null is exact for Gaussian noise: the band-passed TSA is complex Gaussian
+with the variance measured from the revolutions' own spectra, and Rice's upcrossing rate
+sets the threshold of its squared envelope over the angle. Both detectors, every band and
+both shafts share the false-alarm budget (Bonferroni); the one with the larger score over
+its threshold reports the impulses. Before enveloping, the regular part of both shafts'
+TSAs (shaft orders, mesh orders, first-order sidebands: a healthy gear with run-out) is
+subtracted from the signal in the angle domain, so that neither detector sees it.
+
 The impulse pair: the largest significant peak is the first spall; the largest other local
 maximum a whole number of pitches away (within a quarter pitch: two teeth are a whole number
 of pitches apart, a lobe of one impulse's ring-down need not be) is the second when it is
