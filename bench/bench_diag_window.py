@@ -153,7 +153,8 @@ def integration_cost(x: np.ndarray, n_windows: int, rpm: float) -> Run:
     p = read_parameter_file(default_config_path())
     cfg = IntegrationConfig(angle_source=p['integration_angle_source'],
                             false_alarm=p['integration_false_alarm'],
-                            speed_tolerance=p['integration_speed_tolerance'])
+                            speed_tolerance=p['integration_speed_tolerance'],
+                            evaluate_every_s=p['integration_evaluate_s'])
     win, hop = int(WINDOW_S * FS), int(HOP_S * FS)
     integ = WindowIntegration()
     times, cpu, verdicts = [], [], []

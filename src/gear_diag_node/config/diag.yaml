@@ -35,6 +35,9 @@
     integration_angle_source: speed
     integration_false_alarm: 1.0e-6
     integration_speed_tolerance: 0.01
+    # The integrated detection is re-run after this much new signal (s; between, the last
+    # result is published): the averages of tens of revolutions change little in a second.
+    integration_evaluate_s: 1.0
     # Pinion speed, rev/min; -1: from the tachometer topic if it publishes, else estimated
     # from the mesh frequency and the tooth counts.
     rpm: -1.0

@@ -126,6 +126,8 @@ NODE_PARAMETERS: dict[str, tuple[str, object]] = {
                                 _float_range(1e-15, 0.1)),
     'integration_speed_tolerance': ('relative speed change that restarts the averages',
                                     _float_range(1e-4, 0.4)),
+    'integration_evaluate_s': ('re-run the integrated detection after this much new signal, '
+                               's (0: every window)', _float_range(0.0, 3600.0)),
 }
 
 
@@ -415,7 +417,8 @@ class DiagNode(Node):
                 teeth_pinion=config.teeth_pinion, teeth_gear=config.teeth_gear,
                 angle_source=self._p('integration_angle_source'),
                 false_alarm=self._p('integration_false_alarm'),
-                speed_tolerance=self._p('integration_speed_tolerance'))
+                speed_tolerance=self._p('integration_speed_tolerance'),
+                evaluate_every_s=self._p('integration_evaluate_s'))
             result = self._integration.update(window, shaft_hz, settings, epoch=epoch)
         except (GearError, ValueError) as exc:
             self._failed_integrations += 1

@@ -447,8 +447,6 @@ class WindowIntegration:
         if key != self._key or self._integrator is None:
             self._integrator = SynchronousIntegrator(window.fs_hz, config)
             self._key = key
-        result = self._integrator.update(window.samples, float(shaft_hz),
-                                         start_sample=window.start_sample,
-                                         run=(epoch, window.run))
-        assert result is not None
-        return result
+        return self._integrator.update(window.samples, float(shaft_hz),
+                                       start_sample=window.start_sample,
+                                       run=(epoch, window.run), evaluate=None)

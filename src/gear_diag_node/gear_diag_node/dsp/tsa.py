@@ -604,6 +604,10 @@ class IntegrationConfig:
     guard_s : float
         Samples this close to a window's ends are not used (band-pass end effects); windows
         must overlap by at least twice this.
+    evaluate_every_s : float
+        :meth:`SynchronousIntegrator.update` re-runs the detection once this much new signal
+        has been averaged (s) and returns the previous result in between (0: every call); the
+        averages change little within a second.
     """
 
     teeth_pinion: int = 16
@@ -618,7 +622,8 @@ class IntegrationConfig:
     shaft_orders: int = 2
     record_revolutions: int = 16
     speed_tolerance: float = 0.01
-    guard_s: float = 0.05
+    guard_s: float = 0.02
+    evaluate_every_s: float = 0.0
 
     def __post_init__(self) -> None:
         def bad(name: str, expected: str) -> DiagnosisError:
@@ -650,6 +655,8 @@ class IntegrationConfig:
             raise bad('speed_tolerance', 'in (0, 0.5)')
         if not 0.0 <= self.guard_s < 1.0:
             raise bad('guard_s', 'in [0, 1) s')
+        if not 0.0 <= self.evaluate_every_s <= 3600.0:
+            raise bad('evaluate_every_s', 'in [0, 3600] s')
 
 
 @dataclass(frozen=True, eq=False)
@@ -796,6 +803,9 @@ class SynchronousIntegrator:
         self._samples = 0
         self._shafts = []
         self._bands: list[tuple[float, float]] = []
+        self._last: IntegratedResult | None = None
+        self._last_eval = 0  # samples averaged at the last evaluation
+        self._gains: dict[int, list[tuple[int, int, np.ndarray]]] = {}
         self.restarts += 1
 
     @property
@@ -828,7 +838,7 @@ class SynchronousIntegrator:
 
     def update(self, window: np.ndarray, shaft_hz: float, *, start_sample: int = 0,
                run: object = 0, angle_rev: np.ndarray | None = None,
-               evaluate: bool = True) -> IntegratedResult | None:
+               evaluate: bool | None = True) -> IntegratedResult | None:
         """Average the new samples of one window and return the integrated result.
 
         Parameters
@@ -845,9 +855,10 @@ class SynchronousIntegrator:
             Pinion angle of every sample of the window, rev, from the run's reference (e.g. a
             once-per-revolution tacho through :func:`.angle.angle_from_pulses`); overrides
             ``angle_source``.
-        evaluate : bool
-            Run the detection and return the result; False only averages (returns None), for
-            callers that look at the result less often than they feed windows.
+        evaluate : bool or None
+            True: run the detection and return the result; False: only average (returns
+            None); None: run it when ``config.evaluate_every_s`` of new signal has been
+            averaged since the last time, else return the previous result.
 
         Returns
         -------
@@ -898,7 +909,16 @@ class SynchronousIntegrator:
             self._anchor = (start + hi - 1, float(theta[hi - 1]))
         elif self._end is None:
             self._end = start + guard
-        return self.result() if evaluate else None
+        if evaluate is None:
+            due = self._samples - self._last_eval >= cfg.evaluate_every_s * fs
+            evaluate = self._last is None or due
+            if not evaluate:
+                return self._last
+        if not evaluate:
+            return None
+        self._last = self.result()
+        self._last_eval = self._samples
+        return self._last
 
     def _angle(self, x: np.ndarray, shaft_hz: float, start: int) -> np.ndarray:
         n = x.shape[0]
@@ -962,21 +982,26 @@ class SynchronousIntegrator:
         grid = np.arange(n)
         # Complex baseband of every band on one coarser grid: at least two samples per envelope
         # bin, and at least the band's own bins.
-        spans = []
-        for f_lo, f_hi in self._bands:
-            edge = 0.1 * (f_hi - f_lo)
-            k0 = max(0, int(math.floor((f_lo - edge / 2) / df)))
-            k1 = min(spec.shape[0], int(math.ceil((f_hi + edge / 2) / df)) + 1)
-            spans.append((k0, k1, f_lo, f_hi, edge))
-        need = max(max(k1 - k0 for k0, k1, *_ in spans),
+        spans = self._gains.get(n_fft)
+        if spans is None:
+            # The segments have one or two lengths in a stream: their band gains are kept.
+            spans = []
+            for f_lo, f_hi in self._bands:
+                edge = 0.1 * (f_hi - f_lo)
+                k0 = max(0, int(math.floor((f_lo - edge / 2) / df)))
+                k1 = min(spec.shape[0], int(math.ceil((f_hi + edge / 2) / df)) + 1)
+                f = np.arange(k0, k1) * df
+                u_lo = (np.clip((f - f_lo) / edge + 0.5, 0.0, 1.0) if f_lo > 0
+                        else np.ones(k1 - k0))
+                u_hi = np.clip((f_hi - f) / edge + 0.5, 0.0, 1.0)
+                gain = (0.5 - 0.5 * np.cos(np.pi * u_lo)) * (0.5 - 0.5 * np.cos(np.pi * u_hi))
+                spans.append((k0, k1, gain))
+            self._gains[n_fft] = spans
+        need = max(max(k1 - k0 for k0, k1, _ in spans),
                    int(math.ceil(2.0 * bins_per_rev * shaft_hz * n / fs)))
         m = sp_fft.next_fast_len(min(need, n_fft))
         base = np.zeros((len(spans), m), dtype=np.complex128)
-        for k, (k0, k1, f_lo, f_hi, edge) in enumerate(spans):
-            f = np.arange(k0, k1) * df
-            u_lo = np.clip((f - f_lo) / edge + 0.5, 0.0, 1.0) if f_lo > 0 else np.ones(k1 - k0)
-            u_hi = np.clip((f_hi - f) / edge + 0.5, 0.0, 1.0)
-            gain = (0.5 - 0.5 * np.cos(np.pi * u_lo)) * (0.5 - 0.5 * np.cos(np.pi * u_hi))
+        for k, (k0, k1, gain) in enumerate(spans):
             base[k, : k1 - k0] = spec[k0:k1] * gain
         z = sp_fft.ifft(base, axis=1, overwrite_x=True)
         power = z.real ** 2 + z.imag ** 2
