@@ -261,3 +261,52 @@ def test_the_raw_kurtosis_warning_is_off_by_default(diagnoses):
     # A healthy model gear reads 9.9, healthy SpectraQuest records 4-7: no WARN from that.
     healthy = dataclasses.replace(diagnoses['healthy'], kurtosis=9.9)
     assert classify_window(healthy.to_dict()) is Level.OK
+
+
+def _windows(x, win=65536, hop=16384):
+    from gear_diag_node.streaming import Window
+
+    for i, start in enumerate(range(0, x.size - win + 1, hop)):
+        yield Window(samples=x[start:start + win], stamp_ns=0, fs_hz=65536.0, index=i,
+                     start_sample=start)
+
+
+def test_window_integration_accumulates_across_windows_and_refreshes_once_per_second():
+    from gear_diag_node.dsp.tsa import IntegrationConfig
+    from gear_diag_node.streaming import WindowIntegration, integrated_values
+
+    x = gear_signal(duration_s=4.0, spalled=(3, 5), noise_std=3.0, seed=8)
+    integ = WindowIntegration()
+    cfg = IntegrationConfig(evaluate_every_s=1.0)
+    results = [integ.update(w, 25.0, cfg) for w in _windows(x)]
+    revs = [r.revolutions for r in results]
+    assert revs == sorted(revs) and revs[-1] > 80
+    # Re-evaluated at most once per second of new signal: results repeat in between.
+    assert len({id(r) for r in results}) <= 1 + 4
+    values = integrated_values(results[-1])
+    assert values['integrated_fault_detected'] is True and values['integrated_h_estimate'] == 1
+    assert values['integrated_revolutions'] == revs[-1]
+
+
+def test_window_integration_drops_the_averages_without_a_speed():
+    from gear_diag_node.dsp.tsa import IntegrationConfig
+    from gear_diag_node.streaming import WindowIntegration, integrated_values
+
+    x = gear_signal(duration_s=2.0, spalled=(3, 5), noise_std=0.3, seed=8)
+    integ = WindowIntegration()
+    windows = list(_windows(x))
+    assert integ.update(windows[0], 25.0, IntegrationConfig()) is not None
+    assert integ.update(windows[1], None, IntegrationConfig()) is None
+    values = integrated_values(None)
+    assert values['integrated_fault_detected'] is False
+    assert values['integrated_revolutions'] == 0
+    assert np.isnan(values['integrated_h_estimate'])
+
+
+def test_an_integrated_spall_raises_the_window_level_to_error():
+    from gear_diag_node.streaming import classify_window
+
+    quiet = {'fault_detected': False, 'fault_kind': 'healthy', 'kurtosis': 3.0}
+    assert classify_window(quiet) is Level.OK
+    assert classify_window({**quiet, 'integrated_fault_detected': True}) is Level.ERROR
+    assert classify_window({**quiet, 'integrated_fault_detected': False}) is Level.OK
