@@ -25,6 +25,26 @@
     # diag_node only: at most one log line per kind of bad input (malformed frame kind, gap,
     # duplicate, ...) per this many seconds; every one is counted in /diagnostics.
     log_throttle_s: 5.0
+    # diag_node only: synchronous averages over many windows (diagnosis/integrated/*): the
+    # pinion and gear TSA and squared-envelope averages in angle bins, restarted on a gap or
+    # a speed change beyond integration_speed_tolerance (relative); the detection threshold
+    # is set for integration_false_alarm per decision (gear_diag_node.dsp.tsa). Angle from
+    # the speed used ('speed') or from the phase of the strongest mesh harmonic
+    # ('mesh_phase', for a drifting speed).
+    integrate: true
+    integration_angle_source: speed
+    integration_false_alarm: 1.0e-6
+    integration_speed_tolerance: 0.01
+    # The integrated detection is re-run after this much new signal (s; between, the last
+    # result is published): the averages of tens of revolutions change little in a second.
+    integration_evaluate_s: 1.0
+    # diag_node only: level an integrated detection raises: off (published on
+    # diagnosis/integrated/* and in /diagnostics only), warn or error. Off by default: on the
+    # healthy, noise-free simulator the integrated detector flags the gear shaft after 40 s
+    # (a deterministic gear-synchronous residual grows above a noise-based threshold;
+    # tests/gear_diag_node/test_integration_level.py measures it), so it may not raise an
+    # alarm until its decision asks for an impulse, not only for something that is not noise.
+    integration_level: "off"
     # Pinion speed, rev/min; -1: from the tachometer topic if it publishes, else estimated
     # from the mesh frequency and the tooth counts.
     rpm: -1.0

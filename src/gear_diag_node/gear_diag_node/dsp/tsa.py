@@ -1,0 +1,1179 @@
+"""Angle-domain synchronous averaging over many revolutions, and the impulse pair in it.
+
+A spall repeats once per revolution of its shaft; noise does not. Averaging ``n`` revolutions
+at the same shaft *angle* (McFadden 1987, "A revised model for the extraction of periodic
+waveforms by time domain averaging", MSSP 1) keeps the first and divides the variance of the
+second by ``n``. Two averages are kept per shaft, both in angle bins (every sample goes into
+the bin of its angle, so nothing is interpolated away and the cost is one ``bincount``):
+
+* the **TSA** of the raw signal, on ``z 2^m`` bins per revolution (no more bins than samples
+  per revolution), for the regular part, residual and difference signals and the gear
+  metrics of :mod:`.gear_metrics`;
+* the **envelope average**: the squared Hilbert envelope of the signal, band-passed in each of
+  ``n_bands`` equal bands up to ``fs / 2.56`` after its tooth-periodic part is removed,
+  averaged on ``16 z`` bins. A spall excites a resonance whose ringing does not repeat to the
+  sample from one revolution to the next (the contact jitters, the speed wanders within a
+  revolution): the raw TSA cancels a ringing whose phase moves by more than half a period of
+  the resonance (0.1 ms at 5 kHz), the squared envelope does not, so detection and the
+  impulse pair use the envelope average (Randall, *Vibration-based Condition Monitoring*,
+  2011, Sec. 5.5 on envelope analysis of averaged signals; Antoni & Randall 2006 on the
+  squared envelope).
+
+Detection, with a false-alarm rate set explicitly (not a tuned threshold): in the envelope
+average ``E(theta)`` of one band, the tooth-periodic part ``b(theta)`` (the median over the
+``z`` tooth positions, unmoved by one or two spalled teeth) is divided out, and the orders
+``1 .. smooth_orders`` of the ratio are removed (once-per-revolution amplitude modulation by
+run-out or eccentricity is smooth in angle; a spall is an impulse). Under noise alone every
+revolution contributes an independent squared-envelope value to each bin, so the bin mean of
+``n`` revolutions over its expectation is the mean of ``n`` independent positive values with
+the squared coefficient of variation ``c^2`` measured from the revolution-to-revolution
+spread (1 for one complex Gaussian sample, less when a bin holds several): a gamma
+distribution of shape ``a = n / c^2`` is its moment-matched (Satterthwaite 1946) model; the
+baseline, a median of ``z`` such values, has ``pi / (2 z)`` times a value's variance, i.e. a
+shape ``a_b = 2 z a / pi``, so the ratio is ``F(2 a, 2 a_b)``-distributed. A band is
+significant when its largest ratio exceeds the F quantile at ``false_alarm / n_tests``, with
+``n_tests`` the bands times the shafts times the detectors (Bonferroni) times the effective
+number of independent angles per revolution (Rice 1945, see :func:`_envelope_threshold`). So
+the threshold falls as revolutions accumulate, and the false-alarm probability per decision
+stays ``false_alarm`` however long the integration.
+
+A second detector looks at the raw TSA itself (:func:`detect_coherent_pair`): a fault response
+that is locked to the shaft angle adds up coherently there (power ``n^2`` against the
+noise's ``n``), far better than the envelope average's ``sqrt(n)`` gain, and a jittering one
+averages away. Its null is exact for Gaussian noise: the band-passed TSA is complex Gaussian
+with the variance measured from the revolutions' own spectra, and Rice's upcrossing rate
+sets the threshold of its squared envelope over the angle. Both detectors, every band and
+both shafts share the false-alarm budget (Bonferroni); the one with the larger score over
+its threshold reports the impulses. Before enveloping, the regular part of both shafts'
+TSAs (shaft orders, mesh orders, first-order sidebands: a healthy gear with run-out) is
+subtracted from the signal in the angle domain, so that neither detector sees it.
+
+The impulse pair: the largest significant peak is the first spall; the largest other local
+maximum a whole number of pitches away (within a quarter pitch: two teeth are a whole number
+of pitches apart, a lobe of one impulse's ring-down need not be) is the second when it is
+significant too and at least ``min_second_ratio`` of the first. Their
+spacing is ``(H + 1)`` pitches, the shorter way round (:func:`.impulses.h_from_spacing`); their
+angles times ``z`` are the tooth positions from the angle reference (the once-per-revolution
+pulse when the angle comes from a tacho).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import operator
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from scipy import fft as sp_fft
+from scipy import special
+
+from gear_diag_node.dsp.angle import angle_from_mesh_phase, constant_speed_angle
+from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.gear_metrics import (
+    AverageParts,
+    GearMetrics,
+    average_parts,
+    gear_metrics,
+    na4,
+    residual_sum_of_squares,
+)
+from gear_diag_node.dsp.impulses import h_from_spacing
+
+__all__ = ['AngleAverage', 'AngleBinner', 'EnvelopeDetection', 'IntegratedResult',
+           'detect_coherent_pair',
+           'IntegrationConfig', 'ShaftIntegration', 'SynchronousIntegrator',
+           'detect_impulse_pair', 'integrate_record', 'raw_points_per_rev']
+
+ShaftName = Literal['pinion', 'gear']
+AngleSource = Literal['speed', 'mesh_phase']
+DetectionMethod = Literal['envelope', 'coherent']
+
+
+@dataclass(frozen=True, eq=False)
+class AngleAverage:
+    """Average over whole revolutions in angle bins.
+
+    Attributes
+    ----------
+    mean : numpy.ndarray
+        ``(P,)`` mean over revolutions of each bin's mean; bin ``i`` covers
+        ``[i / P, (i + 1) / P)`` rev from the angle reference.
+    rev_variance : numpy.ndarray
+        ``(P,)`` variance over revolutions of the bin means (ddof 1), so the standard error of
+        ``mean`` is ``sqrt(rev_variance / revolutions)``.
+    revolutions : int
+        Whole revolutions averaged.
+    order_variance : numpy.ndarray or None
+        ``(P // 2 + 1,)`` variance of each order's complex amplitude in ``rfft(mean)`` (the
+        noise left in the average at that order, from the revolution-to-revolution spread of
+        the per-revolution spectra); only from a binner made with ``orders=True``.
+    """
+
+    mean: np.ndarray
+    rev_variance: np.ndarray
+    revolutions: int
+    order_variance: np.ndarray | None = None
+
+
+class AngleBinner:
+    """Accumulate one or several signals sharing one angle into angle bins, by revolution.
+
+    Samples of a revolution that is not complete yet are kept until a later call completes it;
+    a revolution with an empty bin (the first one of a run, entered part-way) is dropped.
+
+    Parameters
+    ----------
+    n_bins : int
+        Bins per revolution; must not exceed the samples per revolution.
+    channels : int
+        Signals binned together (e.g. the envelopes of every band), all at the same angles.
+    orders : bool
+        Also keep the sum of the per-revolution power spectra, for
+        :attr:`AngleAverage.order_variance`.
+    """
+
+    def __init__(self, n_bins: int, *, channels: int = 1, orders: bool = False) -> None:
+        self.n_bins = operator.index(n_bins)
+        self.channels = operator.index(channels)
+        self.orders = bool(orders)
+        if self.n_bins < 2:
+            msg = f'n_bins={n_bins!r} must be >= 2'
+            raise DiagnosisError(msg)
+        if self.channels < 1:
+            msg = f'channels={channels!r} must be >= 1'
+            raise DiagnosisError(msg)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget everything (a restart)."""
+        c, p = self.channels, self.n_bins
+        self._sum = np.zeros((c, p))
+        self._sumsq = np.zeros((c, p))
+        self._revs = 0
+        self._power = np.zeros((c, p // 2 + 1))
+        self._pending_v = np.empty((c, 0))
+        self._pending_a = np.empty(0)
+
+    @property
+    def revolutions(self) -> int:
+        """Whole revolutions accumulated."""
+        return self._revs
+
+    def add(self, values: np.ndarray, angle_rev: np.ndarray) -> np.ndarray:
+        """Add samples with their shaft angles; return the completed revolutions' bin means.
+
+        Parameters
+        ----------
+        values : numpy.ndarray
+            ``(n,)`` samples (one channel) or ``(channels, n)``, any unit.
+        angle_rev : numpy.ndarray
+            ``(n,)`` their shaft angle, rev, non-decreasing and continuing the previous call's.
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(k, n_bins)`` bin means of the ``k`` revolutions completed by this call (of the
+            first channel).
+        """
+        vals = np.asarray(values, dtype=np.float64).reshape(self.channels, -1)
+        v = np.concatenate([self._pending_v, vals], axis=1)
+        a = np.concatenate([self._pending_a, np.asarray(angle_rev, dtype=np.float64)])
+        if v.shape[1] != a.shape[0]:
+            msg = f'values and angle_rev differ in length: {v.shape[1]} vs {a.shape[0]}'
+            raise DiagnosisError(msg)
+        p = self.n_bins
+        if a.size == 0:
+            return np.empty((0, p))
+        rev = np.floor(a).astype(np.int64)
+        last = int(rev[-1])
+        cut = int(np.searchsorted(rev, last))  # rev is non-decreasing
+        self._pending_v, self._pending_a = v[:, cut:], a[cut:]
+        if cut == 0:
+            return np.empty((0, p))
+        rev, a, v = rev[:cut], a[:cut], v[:, :cut]
+        r0 = int(rev[0])
+        n_rev = int(rev[-1]) - r0 + 1
+        bins = np.minimum(((a - rev) * p).astype(np.int64), p - 1)
+        key = (rev - r0) * p + bins
+        size = n_rev * p
+        count = np.bincount(key, minlength=size).reshape(n_rev, p)
+        if self.channels == 1:
+            sums = np.bincount(key, weights=v[0], minlength=size).reshape(1, n_rev, p)
+        else:
+            keys = (key + size * np.arange(self.channels)[:, np.newaxis]).ravel()
+            sums = np.bincount(keys, weights=v.ravel(),
+                               minlength=size * self.channels).reshape(-1, n_rev, p)
+        full = np.all(count > 0, axis=1)
+        means = sums[:, full] / count[full]
+        self._sum += means.sum(axis=1)
+        self._sumsq += (means * means).sum(axis=1)
+        self._revs += int(means.shape[1])
+        if self.orders and means.shape[1]:
+            spec = np.fft.rfft(means, axis=2)
+            self._power += (spec.real**2 + spec.imag**2).sum(axis=1)
+        return means[0]
+
+    def average(self, channel: int = 0) -> AngleAverage:
+        """The average of one channel so far (NaN before the first whole revolution)."""
+        n = self._revs
+        if n == 0:
+            nan = np.full(self.n_bins, np.nan)
+            return AngleAverage(mean=nan, rev_variance=nan.copy(), revolutions=0)
+        mean = self._sum[channel] / n
+        var = (np.maximum(self._sumsq[channel] - n * mean * mean, 0.0) / (n - 1) if n > 1
+               else np.full(self.n_bins, np.nan))
+        order_var = None
+        if self.orders and n > 1:
+            spec = np.fft.rfft(mean)
+            mean_power = spec.real**2 + spec.imag**2
+            # Var of one revolution's amplitude over n, i.e. the variance left in the mean.
+            order_var = np.maximum(self._power[channel] / n - mean_power, 0.0) / (n - 1)
+        return AngleAverage(mean=mean, rev_variance=var, revolutions=n,
+                            order_variance=order_var)
+
+    def stacked(self) -> tuple[np.ndarray, np.ndarray, int]:
+        """Means and revolution variances of every channel, ``(channels, n_bins)`` each."""
+        n = self._revs
+        if n < 2:
+            nan = np.full((self.channels, self.n_bins), np.nan)
+            return nan, nan.copy(), n
+        mean = self._sum / n
+        return mean, np.maximum(self._sumsq - n * mean * mean, 0.0) / (n - 1), n
+
+
+@dataclass(frozen=True, eq=False)
+class EnvelopeDetection:
+    """Impulses in one envelope average (see the module docstring).
+
+    Attributes
+    ----------
+    detected : bool
+        The largest peak exceeds the threshold.
+    kind : {'none', 'single', 'double'}
+        No significant impulse, one per revolution, or two.
+    h_estimate : int or None
+        Healthy teeth between the two spalled teeth, the shorter way round (double only).
+    h_raw : float or None
+        Unrounded ``spacing / pitch - 1``.
+    peak_angles_rev : tuple of float
+        Angles of the impulses found from the angle reference, rev (bin centres).
+    tooth_positions : tuple of float
+        The same in tooth pitches (``angle * z``).
+    excess : tuple of float
+        ``ratio - 1`` at the first and second peaks.
+    threshold : float
+        Excess the gamma quantile allows under noise at the first peak.
+    score : float
+        First peak's excess over its threshold (> 1: detected).
+    false_alarm : float
+        False-alarm probability per decision the threshold was set for.
+    revolutions : int
+        Revolutions averaged.
+    ratio : numpy.ndarray
+        ``E / b`` with the smooth orders removed (1 under noise).
+    teeth : int
+        Tooth count of the shaft's wheel.
+    method : {'envelope', 'coherent'}
+        Average of the squared envelopes, or squared envelope of the raw TSA.
+    """
+
+    detected: bool
+    kind: Literal['none', 'single', 'double']
+    h_estimate: int | None
+    h_raw: float | None
+    peak_angles_rev: tuple[float, ...]
+    tooth_positions: tuple[float, ...]
+    excess: tuple[float, float]
+    threshold: float
+    score: float
+    false_alarm: float
+    revolutions: int
+    ratio: np.ndarray
+    teeth: int
+    method: DetectionMethod = 'envelope'
+
+
+def _circ_dist(i: np.ndarray | int, j: int, n: int) -> np.ndarray:
+    d = np.abs(np.asarray(i) - j) % n
+    return np.minimum(d, n - d)
+
+
+def detect_impulse_pair(
+    average: AngleAverage,
+    teeth: int,
+    *,
+    independent_bins: float,
+    tests: int = 1,
+    false_alarm: float = 1e-6,
+    smooth_orders: int = 3,
+    min_second_ratio: float = 0.3,
+) -> EnvelopeDetection:
+    """One or two impulses per revolution in a squared-envelope average, and H.
+
+    Parameters
+    ----------
+    average : AngleAverage
+        Envelope average on ``z * T`` bins (``T`` bins per tooth pitch), >= 2 revolutions.
+    teeth : int
+        Tooth count ``z`` of the averaged shaft's wheel.
+    independent_bins : float
+        Independent values per revolution (``min(bins, bandwidth / shaft rate)``).
+    tests : int
+        Other averages examined for the same decision (bands x shafts), for the Bonferroni
+        correction.
+    false_alarm : float
+        Probability, under noise alone, that the decision over all ``tests`` reports an
+        impulse.
+    smooth_orders : int
+        Orders of the ratio removed as smooth modulation (0: none).
+    min_second_ratio : float
+        Smallest second excess, as a fraction of the first, counted as a second spall.
+
+    Returns
+    -------
+    EnvelopeDetection
+
+    Raises
+    ------
+    DiagnosisError
+        If the bins are not a multiple of ``teeth`` or the arguments are out of range.
+    """
+    z = operator.index(teeth)
+    mean = np.asarray(average.mean, dtype=np.float64)
+    p = mean.shape[0]
+    if z < 3 or p % z or p < 4 * z:
+        msg = f'the average has {p} bins: expected a multiple of teeth={teeth!r}, >= 4 per tooth'
+        raise DiagnosisError(msg)
+    if not 0.0 < false_alarm < 1.0:
+        msg = f'false_alarm={false_alarm!r} must be in (0, 1)'
+        raise DiagnosisError(msg)
+    if not 0.0 < min_second_ratio <= 1.0:
+        msg = f'min_second_ratio={min_second_ratio!r} must be in (0, 1]'
+        raise DiagnosisError(msg)
+    if not 0 <= smooth_orders < p // 4:
+        msg = f'smooth_orders={smooth_orders!r} must be in [0, {p // 4})'
+        raise DiagnosisError(msg)
+    n = average.revolutions
+    if n < 2 or not np.all(np.isfinite(mean)) or float(mean.min()) <= 0:
+        return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                 threshold=math.inf, score=0.0, false_alarm=false_alarm,
+                                 revolutions=n, ratio=np.ones(p), teeth=z)
+    excess, thr = _envelope_batch(mean[np.newaxis], np.asarray(average.rev_variance)[np.newaxis],
+                                  n, z, np.array([float(independent_bins)]),
+                                  false_alarm / max(1, tests), smooth_orders)
+    return _pair(excess[0], thr[0], z, min_second_ratio, false_alarm, n, excess[0] + 1.0,
+                 'envelope')
+
+
+def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
+                    band_orders: np.ndarray, alpha: float, smooth_orders: int
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """Excess ``E / b - 1`` and its threshold for ``B`` envelope averages at once, (B, P)."""
+    b, p = mean.shape
+    per_tooth = p // z
+    base = np.tile(np.median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
+    ratio = mean / base
+    if smooth_orders:
+        spec = np.fft.rfft(ratio, axis=1)
+        spec[:, 1:smooth_orders + 1] = 0.0
+        ratio = np.fft.irfft(spec, p, axis=1)
+    cv2_bins = rev_variance / (mean * mean)
+    cv2 = np.median(cv2_bins.reshape(b, z, per_tooth), axis=1)
+    # The mean of squared-envelope samples of Gaussian noise over a bin has c^2 <= 1 (1: one
+    # independent sample, the exponential distribution); 1 is therefore the conservative
+    # value, and a larger measured one (impulsive, non-Gaussian noise) is kept.
+    shape = n / np.maximum(cv2, 1.0)
+    thr = _envelope_threshold(shape, shape * (2.0 * z / math.pi), p, band_orders, alpha)
+    return ratio - 1.0, np.tile(thr, (1, z))
+
+
+def _pair(excess: np.ndarray, thr: np.ndarray, z: int, min_second_ratio: float,
+          false_alarm: float, n: int, ratio: np.ndarray, method: DetectionMethod
+          ) -> EnvelopeDetection:
+    """First and second peaks of ``excess`` against the per-bin threshold ``thr``."""
+    p = excess.shape[0]
+    per_tooth = p // z
+    left, right = np.roll(excess, 1), np.roll(excess, -1)
+    maxima = np.flatnonzero((excess > left) & (excess >= right))
+    if maxima.size == 0:
+        maxima = np.array([int(np.argmax(excess))])
+    i1 = int(maxima[np.argmax(excess[maxima])])
+    e1 = float(excess[i1])
+    score = e1 / float(thr[i1])
+    # Two spalled teeth lie a whole number (>= 1) of pitches apart: a second peak within a
+    # quarter pitch of that is a candidate; a lobe of the first one's ring-down is not.
+    pitches = _circ_dist(maxima, i1, p) / per_tooth
+    whole = np.round(pitches)
+    others = maxima[(whole >= 1) & (np.abs(pitches - whole) <= 0.25)]
+    i2 = int(others[np.argmax(excess[others])]) if others.size else -1
+    e2 = float(excess[i2]) if i2 >= 0 else 0.0
+
+    def angle(i: int) -> float:
+        return (i + 0.5) / p
+
+    common = {'excess': (e1, e2), 'threshold': float(thr[i1]), 'score': score,
+              'false_alarm': false_alarm, 'revolutions': n, 'ratio': ratio, 'teeth': z,
+              'method': method}
+    if score <= 1.0:
+        return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(), tooth_positions=(), **common)
+    second = i2 >= 0 and e2 > float(thr[i2]) and e2 >= min_second_ratio * e1
+    if not second:
+        return EnvelopeDetection(detected=True, kind='single', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(angle(i1),), tooth_positions=(angle(i1) * z,),
+                                 **common)
+    spacing = float(_circ_dist(i2, i1, p)) / p
+    h, raw = h_from_spacing(spacing, 1.0 / z, z)
+    first, last = sorted((i1, i2))
+    angles = (angle(first), angle(last))
+    return EnvelopeDetection(detected=True, kind='double', h_estimate=h, h_raw=raw,
+                             peak_angles_rev=angles, tooth_positions=tuple(a * z for a in angles),
+                             **common)
+
+
+def detect_coherent_pair(
+    average: AngleAverage,
+    teeth: int,
+    band_orders: tuple[float, float],
+    *,
+    tests: int = 1,
+    false_alarm: float = 1e-6,
+    shaft_orders: int = 2,
+    min_second_ratio: float = 0.3,
+) -> EnvelopeDetection:
+    """Impulses in the squared envelope of a band of the raw TSA's difference signal.
+
+    What repeats to the sample every revolution (a simulated spall, a fault locked to the
+    shaft angle) adds up coherently in the raw TSA: its power in the average grows as ``n^2``
+    against the noise's ``n``, where the envelope average gains only ``sqrt(n)``. Under
+    Gaussian noise, the band-passed average's analytic signal is a circular complex Gaussian
+    whose variance is the sum of the order variances in the band
+    (:attr:`AngleAverage.order_variance`, measured from the revolutions themselves), so its
+    squared modulus over that variance is exponential with mean 1 at every angle; the
+    threshold is ``ln(n_tests / false_alarm)`` with ``n_tests`` the independent angles
+    (the band's width in orders) times ``tests`` (Bonferroni).
+
+    Parameters
+    ----------
+    average : AngleAverage
+        Raw-signal average with ``order_variance`` (a binner with ``orders=True``).
+    teeth : int
+        Tooth count of the shaft's wheel.
+    band_orders : tuple of float
+        Lowest and highest order of the band (frequency / shaft rate).
+    tests, false_alarm, min_second_ratio
+        As in :func:`detect_impulse_pair`.
+    shaft_orders : int
+        Shaft orders in the regular part (see :func:`.gear_metrics.average_parts`).
+
+    Returns
+    -------
+    EnvelopeDetection
+        ``ratio`` is the squared envelope over its noise mean (1 under noise).
+    """
+    z = operator.index(teeth)
+    mean = np.asarray(average.mean, dtype=np.float64)
+    p = mean.shape[0]
+    n = average.revolutions
+    if average.order_variance is None or n < 2 or not np.all(np.isfinite(mean)):
+        return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                 peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                 threshold=math.inf, score=0.0, false_alarm=false_alarm,
+                                 revolutions=n, ratio=np.zeros(p), teeth=z, method='coherent')
+    ratio, thr = _coherent_batch(average, z, [band_orders], false_alarm / max(1, int(tests)),
+                                 shaft_orders)
+    return _pair(ratio[0], np.full(p, thr[0]), z, min_second_ratio, false_alarm, n, ratio[0],
+                 'coherent')
+
+
+def _coherent_batch(average: AngleAverage, z: int, band_orders: list[tuple[float, float]],
+                    alpha: float, shaft_orders: int) -> tuple[np.ndarray, np.ndarray]:
+    """``|a|^2 / E|a|^2`` (B, P) and its threshold (B,) for ``B`` bands of one raw average."""
+    mean = np.asarray(average.mean, dtype=np.float64)
+    var = np.asarray(average.order_variance, dtype=np.float64)
+    p = mean.shape[0]
+    # The bands hold no regular order, so a band of the difference signal is that of the
+    # average itself (see .gear_metrics.average_parts).
+    spec = np.fft.rfft(mean)
+    orders = np.arange(spec.shape[0])
+    rem = orders % z
+    regular = (orders <= shaft_orders) | (rem == 0) | (rem == 1) | (rem == z - 1)
+    lo = np.array([max(o[0], 1.0) for o in band_orders])[:, np.newaxis]
+    hi = np.array([min(o[1], p / 2 - 1) for o in band_orders])[:, np.newaxis]
+    band = (orders >= lo) & (orders <= hi) & ~regular
+    full = np.zeros((len(band_orders), p), dtype=np.complex128)
+    full[:, : spec.shape[0]] = np.where(band, 2.0 * spec, 0.0)
+    analytic = np.fft.ifft(full, axis=1)
+    power = analytic.real**2 + analytic.imag**2
+    v = np.where(band, var, 0.0)
+    total = v.sum(axis=1)
+    noise = 4.0 * total / (p * p)
+    ok = total > 0
+    safe = np.where(ok, total, 1.0)
+    centre = (v * orders).sum(axis=1) / safe
+    b_rms = np.sqrt((v * (orders - centre[:, np.newaxis]) ** 2).sum(axis=1) / safe)
+    ratio = np.where(ok[:, np.newaxis], power / np.where(ok, noise, 1.0)[:, np.newaxis], 0.0)
+    thr = np.array([_rice_exponential_threshold(float(w), alpha) if good else math.inf
+                    for w, good in zip(b_rms, ok, strict=True)])
+    return ratio, thr
+
+
+def _rice_exponential_threshold(b_rms_orders: float, alpha: float) -> float:
+    """Level ``u`` that ``|a|^2 / E|a|^2`` of a complex Gaussian band exceeds w.p. ``alpha``.
+
+    "Anywhere in one revolution": the maximum over the angle, not one bin.
+
+    Rice (1945): the envelope of a Gaussian band with RMS bandwidth ``B`` (orders) crosses
+    ``sqrt(u E|a|^2)`` upwards ``2 sqrt(pi u) B exp(-u)`` times per revolution on average, and
+    starts above it with probability ``exp(-u)``; their sum bounds the exceedance probability
+    (and equals it in the far tail). Solved by fixed-point iteration.
+    """
+    u = math.log(1.0 / alpha)
+    # The map contracts by ~1 / (2u) per step (u > 10 here): six steps reach 1e-8.
+    for _ in range(6):
+        u = math.log((2.0 * math.sqrt(math.pi * u) * b_rms_orders + 1.0) / alpha)
+    return u
+
+
+def _envelope_threshold(shape: np.ndarray, base_shape: np.ndarray, bins: int,
+                        band_orders: np.ndarray, alpha: float) -> np.ndarray:
+    """Excess of a gamma-distributed envelope average exceeded anywhere w.p. ``alpha``.
+
+    The ratio fluctuates as a smooth process whose spectrum (that of a squared envelope of a
+    band ``W`` orders wide: a triangle up to ``W``) has RMS width ``W / sqrt(6)``; by Rice's
+    formula a Gaussian process of that width crosses ``c`` standard deviations upwards
+    ``(W / sqrt(6)) exp(-c^2 / 2)`` times per revolution, ``c sqrt(2 pi) / sqrt(6)`` times more
+    often than ``W`` independent values exceed it. That many tests (at most the bins) set the
+    tail probability of one bin, whose ratio to the baseline is ``F(2 a, 2 a_b)``-distributed
+    (a gamma mean of shape ``a`` over the baseline's, of shape ``a_b``). ``shape`` and
+    ``base_shape`` are (B, T) (bands x bins per tooth), ``band_orders`` (B,).
+    """
+    w = np.asarray(band_orders, dtype=np.float64)
+    c = np.full(w.shape, 3.0)
+    for _ in range(4):
+        tests = np.clip(c * math.sqrt(2.0 * math.pi / 6.0) * w, 1.0, float(bins))
+        c = -special.ndtri(alpha / tests)
+    # A bin over the baseline is a ratio of two independent gamma means: F(2a, 2a_b).
+    q = special.fdtri(2.0 * shape, 2.0 * base_shape, 1.0 - (alpha / tests)[:, np.newaxis])
+    return q - 1.0
+
+
+def raw_points_per_rev(fs_hz: float, mesh_hz: float, teeth: int) -> int:
+    """Bins per revolution of the raw TSA: ``z 2^m``, at most the samples per revolution."""
+    per_tooth = fs_hz / mesh_hz
+    if per_tooth < 4:
+        msg = f'mesh_hz={mesh_hz:g} leaves {per_tooth:.2f} samples per tooth (need >= 4)'
+        raise DiagnosisError(msg)
+    return int(teeth) * 2 ** int(math.floor(math.log2(per_tooth)))
+
+
+@dataclass(frozen=True)
+class IntegrationConfig:
+    """Settings of :class:`SynchronousIntegrator`.
+
+    Attributes
+    ----------
+    teeth_pinion, teeth_gear : int
+        Tooth counts (the pinion shaft turns at the given speed).
+    angle_source : {'speed', 'mesh_phase'}
+        Shaft angle from the given speed (constant within a window; a tacho or exact rpm), or
+        from the phase of the strongest pinion mesh harmonic (follows a slow drift).
+    n_bands : int
+        Equal bands from 0 to ``max_frequency_hz`` searched for the impulses.
+    max_frequency_hz : float or None
+        Top of the highest band; ``None``: ``fs / 2.56`` (the analysis span).
+    points_per_tooth : int
+        Envelope-average bins per tooth pitch.
+    false_alarm : float
+        False-alarm probability per decision (all bands and both shafts together).
+    smooth_orders : int
+        Orders removed from the envelope ratio as smooth modulation.
+    min_second_ratio : float
+        Second impulse at least this fraction of the first.
+    shaft_orders : int
+        Shaft orders counted in the regular part (gear metrics).
+    record_revolutions : int
+        Revolutions per record of the NA4 run ensemble.
+    speed_tolerance : float
+        Relative change of the given shaft speed from the run's first that restarts the
+        averages.
+    guard_s : float
+        Samples this close to a window's ends are not used (band-pass end effects); windows
+        must overlap by at least twice this.
+    evaluate_every_s : float
+        :meth:`SynchronousIntegrator.update` re-runs the detection once this much new signal
+        has been averaged (s) and returns the previous result in between (0: every call); the
+        averages change little within a second.
+    """
+
+    teeth_pinion: int = 16
+    teeth_gear: int = 24
+    angle_source: AngleSource = 'speed'
+    n_bands: int = 8
+    max_frequency_hz: float | None = None
+    points_per_tooth: int = 16
+    false_alarm: float = 1e-6
+    smooth_orders: int = 3
+    min_second_ratio: float = 0.3
+    shaft_orders: int = 2
+    record_revolutions: int = 16
+    speed_tolerance: float = 0.01
+    guard_s: float = 0.02
+    evaluate_every_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        def bad(name: str, expected: str) -> DiagnosisError:
+            return DiagnosisError(f'{name}={getattr(self, name)!r} must be {expected}')
+
+        for name in ('teeth_pinion', 'teeth_gear'):
+            v = getattr(self, name)
+            if isinstance(v, bool) or int(v) != v or not 3 <= v <= 1000:
+                raise bad(name, 'an integer tooth count in 3..1000')
+        if self.angle_source not in ('speed', 'mesh_phase'):
+            raise bad('angle_source', "'speed' or 'mesh_phase'")
+        if int(self.n_bands) != self.n_bands or not 1 <= self.n_bands <= 64:
+            raise bad('n_bands', 'an integer in 1..64')
+        if self.max_frequency_hz is not None and not self.max_frequency_hz > 0:
+            raise bad('max_frequency_hz', 'None or a positive frequency in Hz')
+        if int(self.points_per_tooth) != self.points_per_tooth or not (
+                4 <= self.points_per_tooth <= 256):
+            raise bad('points_per_tooth', 'an integer in 4..256')
+        if not 0.0 < self.false_alarm < 0.5:
+            raise bad('false_alarm', 'a probability in (0, 0.5)')
+        if int(self.smooth_orders) != self.smooth_orders or self.smooth_orders < 0:
+            raise bad('smooth_orders', 'an integer >= 0')
+        if not 0.0 < self.min_second_ratio <= 1.0:
+            raise bad('min_second_ratio', 'in (0, 1]')
+        if int(self.record_revolutions) != self.record_revolutions or (
+                self.record_revolutions < 2):
+            raise bad('record_revolutions', 'an integer >= 2')
+        if not 0.0 < self.speed_tolerance < 0.5:
+            raise bad('speed_tolerance', 'in (0, 0.5)')
+        if not 0.0 <= self.guard_s < 1.0:
+            raise bad('guard_s', 'in [0, 1) s')
+        if not 0.0 <= self.evaluate_every_s <= 3600.0:
+            raise bad('evaluate_every_s', 'in [0, 3600] s')
+
+
+@dataclass(frozen=True, eq=False)
+class ShaftIntegration:
+    """The integrated averages of one shaft.
+
+    Attributes
+    ----------
+    shaft : {'pinion', 'gear'}
+        Which shaft.
+    teeth : int
+        Tooth count of its wheel.
+    tsa : numpy.ndarray
+        Raw-signal synchronous average over one revolution (m/s^2).
+    metrics : GearMetrics or None
+        Gear metrics of ``tsa`` (NA4 over the run's records); None before one revolution.
+    detection : EnvelopeDetection
+        The best band's impulse analysis (of both detectors, the higher score).
+    band_hz : tuple of float
+        That band's edges, Hz.
+    revolutions : int
+        Revolutions in the envelope average.
+    envelope, coherent : EnvelopeDetection
+        The best band of each detector alone.
+    """
+
+    shaft: ShaftName
+    teeth: int
+    tsa: np.ndarray
+    metrics: GearMetrics | None
+    detection: EnvelopeDetection
+    band_hz: tuple[float, float]
+    revolutions: int
+    envelope: EnvelopeDetection
+    coherent: EnvelopeDetection
+
+
+@dataclass(frozen=True, eq=False)
+class IntegratedResult:
+    """Result of the synchronous averages since the last restart.
+
+    Attributes
+    ----------
+    fault_detected : bool
+        An impulse is significant on either shaft.
+    faulty_shaft : {'pinion', 'gear'} or None
+        The shaft whose average shows it most clearly.
+    kind : {'none', 'single', 'double'}
+        Its impulse count per revolution.
+    h_estimate : int or None
+        H on that shaft (double only).
+    tooth_positions : tuple of float
+        Positions of its impulses in tooth pitches from the angle reference.
+    revolutions : int
+        Pinion revolutions averaged.
+    integration_s : float
+        Signal time averaged, s.
+    pinion, gear : ShaftIntegration
+        Both shafts in full.
+    """
+
+    fault_detected: bool
+    faulty_shaft: ShaftName | None
+    kind: Literal['none', 'single', 'double']
+    h_estimate: int | None
+    tooth_positions: tuple[float, ...]
+    revolutions: int
+    integration_s: float
+    pinion: ShaftIntegration
+    gear: ShaftIntegration
+
+    @property
+    def best(self) -> ShaftIntegration:
+        """The faulty shaft's integration, else the pinion's."""
+        return self.gear if self.faulty_shaft == 'gear' else self.pinion
+
+    def to_dict(self) -> dict[str, object]:
+        """Flat JSON-ready values (NaN for what is missing)."""
+        m = self.best.metrics
+        nan = float('nan')
+        return {
+            'fault_detected': self.fault_detected,
+            'faulty_shaft': self.faulty_shaft,
+            'kind': self.kind,
+            'h_estimate': self.h_estimate,
+            'tooth_positions': [round(t, 3) for t in self.tooth_positions],
+            'revolutions': self.revolutions,
+            'integration_s': self.integration_s,
+            'score': self.best.detection.score,
+            'method': self.best.detection.method,
+            'band_hz': list(self.best.band_hz),
+            'fm0': m.fm0 if m else nan, 'fm4': m.fm4 if m else nan,
+            'na4': m.na4 if m else nan, 'm6a': m.m6a if m else nan,
+            'm8a': m.m8a if m else nan, 'energy_ratio': m.energy_ratio if m else nan,
+        }
+
+
+@dataclass
+class _Shaft:
+    name: ShaftName
+    teeth: int
+    ratio: float  # shaft revolutions per pinion revolution
+    raw: AngleBinner
+    envelopes: AngleBinner
+    record: list[np.ndarray] = field(default_factory=list)
+    record_sums: list[float] = field(default_factory=list)
+    last_record: AverageParts | None = None
+
+
+class SynchronousIntegrator:
+    """Running synchronous averages of both shafts across overlapping windows.
+
+    Feed every analysis window with :meth:`update`; samples already averaged (the overlap of
+    consecutive windows) are not averaged twice. The averages restart on :meth:`restart`, on a
+    new stream run, a window earlier than the last, a skipped stretch of the run with the
+    mesh-phase angle (its phase is lost; with the speed angle the count goes on), and when the
+    given speed moves more than ``speed_tolerance`` from the run's first.
+
+    Parameters
+    ----------
+    fs_hz : float
+        Sample rate, Hz.
+    config : IntegrationConfig
+        Settings.
+    """
+
+    def __init__(self, fs_hz: float, config: IntegrationConfig | None = None) -> None:
+        if not (math.isfinite(fs_hz) and fs_hz > 0):
+            msg = f'fs_hz={fs_hz!r} must be a positive number of Hz'
+            raise DiagnosisError(msg)
+        self.fs_hz = float(fs_hz)
+        self.config = config or IntegrationConfig()
+        self.restarts = 0
+        self._shafts: list[_Shaft] = []
+        self.restart()
+        self.restarts = 0
+
+    def restart(self) -> None:
+        """Forget the averages (the next window starts a new integration)."""
+        self._shaft_hz: float | None = None
+        self._run: object = None
+        self._end: int | None = None  # absolute index after the last sample averaged
+        self._anchor: tuple[int, float] | None = None  # (sample, pinion angle)
+        self._samples = 0
+        self._shafts = []
+        self._bands: list[tuple[float, float]] = []
+        self._last: IntegratedResult | None = None
+        self._last_eval = 0  # samples averaged at the last evaluation
+        self._gains: dict[int, list[tuple[int, int, np.ndarray]]] = {}
+        self.restarts += 1
+
+    @property
+    def revolutions(self) -> int:
+        """Pinion revolutions in the envelope averages."""
+        return self._shafts[0].envelopes.revolutions if self._shafts else 0
+
+    @property
+    def integration_s(self) -> float:
+        """Signal time averaged since the restart, s."""
+        return self._samples / self.fs_hz
+
+    def _setup(self, shaft_hz: float) -> None:
+        cfg = self.config
+        zp, zg = int(cfg.teeth_pinion), int(cfg.teeth_gear)
+        mesh = zp * shaft_hz
+        top = min(self.fs_hz / 2.56 if cfg.max_frequency_hz is None else cfg.max_frequency_hz,
+                  self.fs_hz / 2)
+        width = top / cfg.n_bands
+        self._bands = [(i * width, (i + 1) * width) for i in range(cfg.n_bands)]
+        shafts = []
+        for name, z, ratio in (('pinion', zp, 1.0), ('gear', zg, zp / zg)):
+            bins = z * int(cfg.points_per_tooth)
+            shafts.append(_Shaft(
+                name=name, teeth=z, ratio=ratio,
+                raw=AngleBinner(raw_points_per_rev(self.fs_hz, mesh, z), orders=True),
+                envelopes=AngleBinner(bins, channels=len(self._bands))))
+        self._shafts = shafts
+        self._shaft_hz = shaft_hz
+
+    def update(self, window: np.ndarray, shaft_hz: float, *, start_sample: int = 0,
+               run: object = 0, angle_rev: np.ndarray | None = None,
+               evaluate: bool | None = True) -> IntegratedResult | None:
+        """Average the new samples of one window and return the integrated result.
+
+        Parameters
+        ----------
+        window : numpy.ndarray
+            Contiguous samples, m/s^2.
+        shaft_hz : float
+            Pinion rotation frequency, Hz (given, from a tacho, or estimated).
+        start_sample : int
+            Index of the window's first sample from the start of the stream run.
+        run : hashable
+            Stream run (a different value restarts the averages).
+        angle_rev : numpy.ndarray, optional
+            Pinion angle of every sample of the window, rev, from the run's reference (e.g. a
+            once-per-revolution tacho through :func:`.angle.angle_from_pulses`); overrides
+            ``angle_source``.
+        evaluate : bool or None
+            True: run the detection and return the result; False: only average (returns
+            None); None: run it when ``config.evaluate_every_s`` of new signal has been
+            averaged since the last time, else return the previous result.
+
+        Returns
+        -------
+        IntegratedResult or None
+
+        Raises
+        ------
+        DiagnosisError
+            If the window is not 1-D and finite or the speed is out of range.
+        """
+        x = np.asarray(window, dtype=np.float64)
+        fs = self.fs_hz
+        cfg = self.config
+        if x.ndim != 1 or x.shape[0] < 64 or not np.all(np.isfinite(x)):
+            msg = f'window must be 1-D, finite, >= 64 samples; got shape {x.shape}'
+            raise DiagnosisError(msg)
+        if not (math.isfinite(shaft_hz) and shaft_hz > 0):
+            msg = f'shaft_hz={shaft_hz!r} must be a positive number of Hz'
+            raise DiagnosisError(msg)
+        n = x.shape[0]
+        start = int(start_sample)
+        # Windows the caller skipped (samples of the run that were never seen) break a tracked
+        # mesh phase, but not an angle counted from the sample index at the known speed.
+        skipped = self._end is not None and start > self._end
+        follows = angle_rev is not None or cfg.angle_source == 'speed'
+        if (self._shaft_hz is None or run != self._run or self._end is None
+                or (skipped and not follows) or start + n < self._end
+                or abs(shaft_hz - self._shaft_hz) > cfg.speed_tolerance * self._shaft_hz):
+            if self._shaft_hz is not None:
+                self.restart()
+            self._setup(float(shaft_hz))
+            self._run = run
+            self._end = None
+        guard = min(int(round(cfg.guard_s * fs)), n // 4)
+        lo = guard if self._end is None else max(guard, self._end - start)
+        hi = n - guard
+        if angle_rev is not None:
+            theta = np.asarray(angle_rev, dtype=np.float64)
+            if theta.shape != x.shape:
+                msg = f'angle_rev has shape {theta.shape}, the window {x.shape}'
+                raise DiagnosisError(msg)
+        else:
+            theta = self._angle(x, float(shaft_hz), start)
+        if hi > lo:
+            self._accumulate(x, theta, lo, hi, guard)
+            self._samples += hi - lo
+            self._end = start + hi
+            self._anchor = (start + hi - 1, float(theta[hi - 1]))
+        elif self._end is None:
+            self._end = start + guard
+        if evaluate is None:
+            due = self._samples - self._last_eval >= cfg.evaluate_every_s * fs
+            evaluate = self._last is None or due
+            if not evaluate:
+                return self._last
+        if not evaluate:
+            return None
+        self._last = self.result()
+        self._last_eval = self._samples
+        return self._last
+
+    def _angle(self, x: np.ndarray, shaft_hz: float, start: int) -> np.ndarray:
+        n = x.shape[0]
+        if self.config.angle_source == 'mesh_phase':
+            theta = angle_from_mesh_phase(x, self.fs_hz, shaft_hz, int(self.config.teeth_pinion))
+        else:
+            theta = constant_speed_angle(n, self.fs_hz, shaft_hz)
+        if self._anchor is not None and start <= self._anchor[0] < start + n:
+            i, value = self._anchor
+            return theta - theta[i - start] + value
+        if self._anchor is not None and self._anchor[0] < start:
+            # Skipped windows (speed source only): count on at the current speed.
+            i, value = self._anchor
+            return theta - theta[0] + value + (start - i) * shaft_hz / self.fs_hz
+        # A new run: the angle reference is the run's first sample.
+        return theta - theta[0] + start * shaft_hz / self.fs_hz
+
+    def _accumulate(self, x: np.ndarray, theta: np.ndarray, lo: int, hi: int,
+                    guard: int) -> None:
+        fs = self.fs_hz
+        pinion = self._shafts[0]
+        new = slice(lo, hi)
+        for shaft in self._shafts:
+            revs = shaft.raw.add(x[new], theta[new] * shaft.ratio)
+            self._records(shaft, revs)
+        # Only the new samples and a guard either side are band-passed: the guard keeps the
+        # circular wrap of the FFT and the band-pass ringing away from the samples used.
+        a, b = max(0, lo - guard), min(x.shape[0], hi + guard)
+        seg, th_seg = x[a:b], theta[a:b]
+        lo, hi = lo - a, hi - a
+        # The regular part (shaft orders, mesh orders and their first sidebands: what a healthy
+        # pair does, run-out included) is removed before the envelope, so the bands carry what
+        # differs from tooth to tooth. The gear's mesh orders are the pinion's: only its shaft
+        # orders and sidebands are removed on the gear.
+        resid = seg - seg.mean()
+        for shaft in self._shafts:
+            avg = shaft.raw.average()
+            if avg.revolutions < 1:
+                continue
+            p = avg.mean.shape[0]
+            spec = np.fft.rfft(avg.mean)
+            orders = np.arange(spec.shape[0])
+            rem = orders % shaft.teeth
+            keep = (orders <= self.config.shaft_orders) | (rem == 1) | (rem == shaft.teeth - 1)
+            if shaft is pinion:
+                keep |= rem == 0
+            spec[(orders == 0) | ~keep] = 0.0
+            # Undo the bin average (a boxcar of 1/P rev, response sinc(k/P)) and pre-empt the
+            # linear interpolation below (sinc^2(k/P)), so that the high mesh harmonics cancel.
+            spec /= np.sinc(orders / p) ** 3
+            regular = np.fft.irfft(spec, p)
+            # Bin i holds the mean over [i, i + 1) / P rev: its value sits at the centre.
+            pos = np.mod(th_seg * (shaft.ratio * p) - 0.5, p)
+            resid = resid - np.interp(pos, np.arange(p + 1), np.append(regular, regular[0]))
+        n = seg.shape[0]
+        n_fft = sp_fft.next_fast_len(n, real=True)
+        spec = sp_fft.rfft(resid, n_fft)
+        df = fs / n_fft
+        shaft_hz = float(self._shaft_hz or 1.0)
+        bins_per_rev = pinion.envelopes.n_bins
+        grid = np.arange(n)
+        # Complex baseband of every band on one coarser grid: at least two samples per envelope
+        # bin, and at least the band's own bins.
+        spans = self._gains.get(n_fft)
+        if spans is None:
+            # The segments have one or two lengths in a stream: their band gains are kept.
+            spans = []
+            for f_lo, f_hi in self._bands:
+                edge = 0.1 * (f_hi - f_lo)
+                k0 = max(0, int(math.floor((f_lo - edge / 2) / df)))
+                k1 = min(spec.shape[0], int(math.ceil((f_hi + edge / 2) / df)) + 1)
+                f = np.arange(k0, k1) * df
+                u_lo = (np.clip((f - f_lo) / edge + 0.5, 0.0, 1.0) if f_lo > 0
+                        else np.ones(k1 - k0))
+                u_hi = np.clip((f_hi - f) / edge + 0.5, 0.0, 1.0)
+                gain = (0.5 - 0.5 * np.cos(np.pi * u_lo)) * (0.5 - 0.5 * np.cos(np.pi * u_hi))
+                spans.append((k0, k1, gain))
+            self._gains[n_fft] = spans
+        need = max(max(k1 - k0 for k0, k1, _ in spans),
+                   int(math.ceil(2.0 * bins_per_rev * shaft_hz * n / fs)))
+        m = sp_fft.next_fast_len(min(need, n_fft))
+        base = np.zeros((len(spans), m), dtype=np.complex128)
+        for k, (k0, k1, gain) in enumerate(spans):
+            base[k, : k1 - k0] = spec[k0:k1] * gain
+        z = sp_fft.ifft(base, axis=1, overwrite_x=True)
+        power = z.real ** 2 + z.imag ** 2
+        step = n_fft / m
+        first = int(math.ceil(lo / step))
+        last = min(int(math.ceil(hi / step)), int(math.floor((n - 1) / step)) + 1)
+        if last <= first:
+            return
+        th = np.interp(np.arange(first, last) * step, grid, th_seg)
+        for shaft in self._shafts:
+            shaft.envelopes.add(power[:, first:last], th * shaft.ratio)
+
+    def _records(self, shaft: _Shaft, revs: np.ndarray) -> None:
+        """Group completed raw revolutions into NA4 records of ``record_revolutions``."""
+        need = int(self.config.record_revolutions)
+        for row in revs:
+            shaft.record.append(row)
+            if len(shaft.record) == need:
+                tsa = np.mean(shaft.record, axis=0)
+                parts = average_parts(tsa, shaft.teeth, shaft_orders=self.config.shaft_orders)
+                shaft.record_sums.append(residual_sum_of_squares(parts))
+                shaft.last_record = parts
+                shaft.record = []
+
+    def _best_envelope(self, shaft: _Shaft, orders: list[tuple[float, float]], alpha: float
+                       ) -> tuple[EnvelopeDetection, tuple[float, float]]:
+        cfg = self.config
+        z = shaft.teeth
+        mean, rev_var, n = shaft.envelopes.stacked()
+        p = mean.shape[1]
+        if n < 2 or not np.all(np.isfinite(mean)) or float(mean.min()) <= 0:
+            none = EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                     peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                     threshold=math.inf, score=0.0, false_alarm=cfg.false_alarm,
+                                     revolutions=n, ratio=np.ones(p), teeth=z)
+            return none, self._bands[0]
+        widths = np.array([hi - lo for lo, hi in orders])
+        excess, thr = _envelope_batch(mean, rev_var, n, z, widths, alpha,
+                                      int(cfg.smooth_orders))
+        peak = np.argmax(excess, axis=1)
+        rows = np.arange(excess.shape[0])
+        k = int(np.argmax(excess[rows, peak] / thr[rows, peak]))
+        det = _pair(excess[k], thr[k], z, cfg.min_second_ratio, cfg.false_alarm, n,
+                    excess[k] + 1.0, 'envelope')
+        return det, self._bands[k]
+
+    def _best_coherent(self, shaft: _Shaft, raw: AngleAverage,
+                       orders: list[tuple[float, float]], alpha: float
+                       ) -> tuple[EnvelopeDetection, tuple[float, float]]:
+        cfg = self.config
+        z = shaft.teeth
+        p = raw.mean.shape[0]
+        if raw.order_variance is None or raw.revolutions < 2:
+            none = EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
+                                     peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
+                                     threshold=math.inf, score=0.0, false_alarm=cfg.false_alarm,
+                                     revolutions=raw.revolutions, ratio=np.zeros(p), teeth=z,
+                                     method='coherent')
+            return none, self._bands[0]
+        ratio, thr = _coherent_batch(raw, z, orders, alpha, int(cfg.shaft_orders))
+        k = int(np.argmax(ratio.max(axis=1) / thr))
+        det = _pair(ratio[k], np.full(p, thr[k]), z, cfg.min_second_ratio, cfg.false_alarm,
+                    raw.revolutions, ratio[k], 'coherent')
+        return det, self._bands[k]
+
+    def result(self) -> IntegratedResult:
+        """The integrated result so far."""
+        cfg = self.config
+        shaft_hz = float(self._shaft_hz or 1.0)
+        tests = 4 * len(self._bands)  # bands x shafts x (envelope, coherent)
+        out: list[ShaftIntegration] = []
+        alpha = cfg.false_alarm / tests
+        for shaft in self._shafts:
+            raw = shaft.raw.average()
+            rate = shaft_hz * shaft.ratio
+            orders = [(f_lo / rate, f_hi / rate) for f_lo, f_hi in self._bands]
+            env = self._best_envelope(shaft, orders, alpha)
+            coh = self._best_coherent(shaft, raw, orders, alpha)
+            best_env, best_coh = env[0], coh[0]
+            best, band = (coh if coh[0].score > env[0].score else env)
+            metrics = None
+            if raw.revolutions >= 1:
+                parts = average_parts(raw.mean, shaft.teeth, shaft_orders=cfg.shaft_orders)
+                metrics = gear_metrics(parts)
+                if shaft.last_record is not None:
+                    # NA4 belongs to a record of the run ensemble: the latest complete one,
+                    # over the records before it (Zakrajsek et al. 1993).
+                    metrics = dataclasses.replace(
+                        metrics, na4=na4(shaft.last_record, shaft.record_sums[:-1]))
+            out.append(ShaftIntegration(
+                shaft=shaft.name, teeth=shaft.teeth, tsa=raw.mean, metrics=metrics,
+                detection=best, band_hz=band, revolutions=best_env.revolutions,
+                envelope=best_env, coherent=best_coh))
+        pinion, gear = out
+        chosen = max((pinion, gear), key=lambda s: s.detection.score)
+        detected = chosen.detection.detected
+        return IntegratedResult(
+            fault_detected=detected,
+            faulty_shaft=chosen.shaft if detected else None,
+            kind=chosen.detection.kind,
+            h_estimate=chosen.detection.h_estimate,
+            tooth_positions=chosen.detection.tooth_positions,
+            revolutions=pinion.revolutions,
+            integration_s=self.integration_s,
+            pinion=pinion, gear=gear)
+
+
+def integrate_record(
+    x: np.ndarray,
+    fs_hz: float,
+    shaft_hz: float,
+    *,
+    config: IntegrationConfig | None = None,
+    angle_rev: np.ndarray | None = None,
+    window_s: float = 1.0,
+    progress: Callable[[float], None] | None = None,
+) -> IntegratedResult:
+    """Synchronous averages of a whole record (the offline form of the running average).
+
+    The record is fed through :class:`SynchronousIntegrator` in windows of ``window_s``
+    overlapping by twice the guard, so the result equals what the node reaches after
+    streaming the same samples. With ``config.angle_source == 'mesh_phase'`` and no
+    ``angle_rev``, the angle is tracked over the whole record at once.
+
+    Parameters
+    ----------
+    x : numpy.ndarray
+        The record, m/s^2.
+    fs_hz : float
+        Sample rate, Hz.
+    shaft_hz : float
+        Nominal pinion rotation frequency, Hz.
+    config : IntegrationConfig, optional
+        Settings.
+    angle_rev : numpy.ndarray, optional
+        Pinion angle of every sample, rev (e.g. from a tacho).
+    window_s : float
+        Window length, s.
+    progress : callable, optional
+        Called with the fraction of the record done, in [0, 1].
+
+    Returns
+    -------
+    IntegratedResult
+    """
+    cfg = config or IntegrationConfig()
+    y = np.asarray(x, dtype=np.float64)
+    if y.ndim != 1:
+        msg = f'x must be 1-D, got shape {y.shape}'
+        raise DiagnosisError(msg)
+    if angle_rev is None and cfg.angle_source == 'mesh_phase':
+        angle_rev = angle_from_mesh_phase(y, fs_hz, shaft_hz, int(cfg.teeth_pinion))
+    elif angle_rev is None:
+        angle_rev = constant_speed_angle(y.shape[0], fs_hz, shaft_hz)
+    theta = np.asarray(angle_rev, dtype=np.float64)
+    if theta.shape != y.shape:
+        msg = f'angle_rev has shape {theta.shape}, x {y.shape}'
+        raise DiagnosisError(msg)
+    integ = SynchronousIntegrator(fs_hz, cfg)
+    n = y.shape[0]
+    win = min(n, int(round(window_s * fs_hz)))
+    guard = min(int(round(cfg.guard_s * fs_hz)), win // 4)
+    hop = max(1, win - 2 * guard)
+    start = 0
+    while True:
+        stop = min(n, start + win)
+        begin = max(0, stop - win)
+        integ.update(y[begin:stop], shaft_hz, start_sample=begin, angle_rev=theta[begin:stop],
+                     evaluate=False)
+        if progress is not None:
+            progress(stop / n)
+        if stop >= n:
+            break
+        start += hop
+    return integ.result()
