@@ -32,7 +32,7 @@ def test_node_sees_h_in_30_s_at_minus_10_db_through_the_integrated_topics(
     node_proc = start_process([
         venv_bin / 'diag_node', '--ros-args', '-r', '__ns:=/box9', '--params-file',
         REPO / 'src/gear_diag_node/config/diag.yaml', '-p', 'rpm:=1500.0',
-        '-p', 'stale_timeout_s:=30.0'])
+        '-p', 'stale_timeout_s:=30.0', '-p', 'integration_level:=error'])
     monitor = ros_monitor('diag_node_integrated_test', 'box9/diag_node')
     node, statuses, spin_until = monitor.node, monitor.statuses, monitor.spin_until
     seen: dict[str, list[float]] = {}
