@@ -69,3 +69,18 @@ def test_an_unknown_effect_id_is_refused_naming_the_library(clean):
 def test_a_model_duration_out_of_range_is_refused(clean):
     with pytest.raises(ModelGapError, match=r'model_duration_s=0.1 is outside'):
         run_model_gap(clean, FS, _rig(), model_duration_s=0.1)
+
+
+def test_evidence_is_the_plain_bic_decrease_when_the_fit_reaches_the_noise():
+    from gear_model_gap.workflow import _evidence
+
+    n = 70
+    assert _evidence(500.0, 60.0, 2, 0, n) == pytest.approx(440.0 - 2 * np.log(n))
+
+
+def test_evidence_shrinks_by_the_overdispersion_of_a_fit_that_stays_far_off():
+    from gear_model_gap.workflow import _evidence
+
+    n = 70
+    # chi^2 680 over 68 degrees of freedom: c-hat = 10, so a drop of 100 counts as 10.
+    assert _evidence(780.0, 680.0, 2, 0, n) == pytest.approx(10.0 - 2 * np.log(n))

@@ -159,10 +159,12 @@ def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, .
     median = float(np.median([v for _, v in bands])) if bands else 0.0
     best = sorted(bands, key=lambda kv: -kv[1])[:3]
     out = []
-    for k, lift in best:
-        fc = math.sqrt(edges[k] * edges[k + 1])
+    for rank, (k, lift) in enumerate(best):
         g = max(10.0 ** (max(lift - median, 1.0) / 20.0) - 1.0, 0.1)
-        out.append((fc, 0.05, min(g, 100.0)))
+        # Across the most lifted band (bands are 27 % wide) five frequencies, else its centre.
+        for u in (np.linspace(0.1, 0.9, 5) if rank == 0 else (0.5,)):
+            fc = edges[k] * (edges[k + 1] / edges[k]) ** u
+            out.append((float(fc), 0.05, min(g, 100.0)))
     return out
 
 

@@ -10,7 +10,10 @@
    evaluated at its starting points; the best :data:`FULL_FITS` are fitted by least squares
    (``scipy.optimize.least_squares``, trust region, on z) and scored with the Bayesian
    information criterion BIC = chi^2 + k ln n (chi^2 = sum z^2, n features, k parameters;
-   Schwarz 1978). The best one is kept when it lowers the BIC by more than
+   Schwarz 1978), the chi^2 change divided by the overdispersion c-hat = chi^2 / (n - k)
+   of the fitted model when that exceeds 1 (quasi-likelihood, Burnham & Anderson 2002):
+   a misfit that stays far above the noise does not count as evidence for a small
+   improvement. The best one is kept when it lowers this BIC by more than
    :data:`BIC_EVIDENCE` (strong evidence, Kass & Raftery 1995); otherwise, or once the gap
    is at the noise of the features (<= :data:`GAP_AT_NOISE`), the search stops.
    Parameter uncertainties are the square roots of the diagonal of (J^T J)^-1 at the
@@ -78,11 +81,12 @@ class Step:
     gap_before, gap_after : float
         The gap without and with the effect.
     score : float
-        BIC decrease (positive: the effect is supported).
+        BIC decrease, overdispersion-corrected (positive: the effect is supported).
     bic : float
-        BIC of the model with the effect.
+        Running BIC of the model with the effect (chi^2 of the plain model minus the
+        scores).
     competitors : dict
-        BIC decrease of the other candidates of this step.
+        Score of the other candidates of this step (at their best start when not fitted).
     """
 
     effect: str
@@ -370,7 +374,8 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         raise ModelGapError(msg)
     z0 = ev.z(feats0)
     z_cur, feats_cur = z0, feats0
-    bic_cur = float(z0 @ z0)
+    chi2_cur = float(z0 @ z0)
+    bic_cur = chi2_cur
     n = ev.n
     steps: list[Step] = []
     stages = [feats0]
@@ -397,26 +402,30 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
             break
         scored.sort(key=lambda s: s[0])
         fits = []
+        k_on = sum(len(a.params) for a in current)
         for _, eff, start in scored[:FULL_FITS]:
             nfev = max_nfev if eff.kind == 'output' else 2
             fit = _fit(ev, current, eff, start, nfev)
-            fits.append((fit.chi2 + len(fit.params) * math.log(n), fit))
-        fits.sort(key=lambda f: f[0])
-        bic_new, fit = fits[0]
-        competitors = {f.effect.key: bic_cur - b for b, f in fits[1:]}
-        competitors.update({e.key: bic_cur - b for b, e, _ in scored[FULL_FITS:]})
-        say(f'best candidate {fit.effect.key}: BIC decrease {bic_cur - bic_new:.1f}')
-        if bic_cur - bic_new <= BIC_EVIDENCE or fit.feats is None:
+            fits.append((_evidence(chi2_cur, fit.chi2, len(fit.params), k_on, n), fit))
+        fits.sort(key=lambda f: -f[0])
+        score, fit = fits[0]
+        competitors = {f.effect.key: sc for sc, f in fits[1:]}
+        competitors.update({e.key: _evidence(chi2_cur, b - len(e.params(ctx)) * math.log(n),
+                                             len(e.params(ctx)), k_on, n)
+                            for b, e, _ in scored[FULL_FITS:]})
+        say(f'best candidate {fit.effect.key}: evidence {score:.1f}')
+        if score <= BIC_EVIDENCE or fit.feats is None:
             break
         specs = list(fit.effect.params(ctx))
+        bic_cur += -score
         steps.append(Step(
             effect=fit.effect.id, variant=fit.effect.variant,
             description=fit.effect.description,
             params={s.name: v for s, v in zip(specs, fit.params, strict=True)},
             uncertainty=fit.uncertainty, gap_before=_gap(z_cur), gap_after=_gap(fit.z),
-            score=bic_cur - bic_new, bic=bic_new, competitors=competitors))
+            score=score, bic=bic_cur, competitors=competitors))
         current.append(_Applied(fit.effect, fit.params))
-        z_cur, feats_cur, bic_cur = fit.z, fit.feats, bic_new
+        z_cur, feats_cur, chi2_cur = fit.z, fit.feats, fit.chi2
         stages.append(feats_cur)
     unexplained = _unexplained(measured, z_cur)
     revolution = {}
@@ -428,6 +437,18 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
                      initial=feats0, final=feats_cur, z_initial=z0, z_final=z_cur,
                      sources=rig.sources, simulations=ev.runs, revolution=revolution,
                      stage_features=tuple(stages))
+
+
+def _evidence(chi2_before: float, chi2_after: float, k: int, k_on: int, n: int) -> float:
+    """BIC decrease of adding ``k`` parameters, with the chi^2 change divided by c-hat.
+
+    c-hat = chi^2_after / (n - k_on - k), at least 1: when the model with the effect still
+    misfits by more than the noise (other causes are missing, or the features are not
+    independent), the chi^2 change is overdispersed and counts 1 / c-hat as much, as in the
+    quasi-likelihood criteria (QAIC) of Burnham & Anderson (2002), sect. 2.5.
+    """
+    c_hat = max(1.0, chi2_after / max(n - k_on - k, 1))
+    return (chi2_before - chi2_after) / c_hat - k * math.log(n)
 
 
 def _unexplained(measured: FeatureSet, z: np.ndarray) -> list[dict[str, object]]:
