@@ -74,6 +74,7 @@ class EffectContext:
     mesh_hz: float
     base: SimConfig
     pm_peak_hz: float
+    pm_peak_rad: float = 0.0
     seed: int = 12345
 
     def white(self, n: int) -> np.ndarray:
@@ -239,6 +240,10 @@ def _speed_apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.
 
 def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
     out = []
+    if ctx.pm_peak_hz > 0:
+        # The measured phase-modulation line of index beta at f_v: eps = beta f_v / f_m.
+        eps = ctx.pm_peak_rad * ctx.pm_peak_hz / ctx.mesh_hz
+        out.append((ctx.pm_peak_hz, min(max(eps, 1.2e-5), 0.09)))
     freqs = [ctx.pm_peak_hz] if ctx.pm_peak_hz > 0 else []
     freqs += [2.0, ctx.gear_hz, ctx.pinion_hz]
     # Phase modulation at harmonic 1 of std s needs eps = sqrt(2) s f_v / f_m.

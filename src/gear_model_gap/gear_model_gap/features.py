@@ -379,12 +379,12 @@ def _envelope_orders(x: np.ndarray, spec: FeatureSpec, n_seg: int, seg_len: int
     return out, prof / max(float(prof.mean()), 1e-300)
 
 
-def phase_modulation_peak_hz(signal: np.ndarray, spec: FeatureSpec) -> float:
-    """Frequency of the strongest phase modulation of the 1x mesh line off the shaft orders.
+def phase_modulation_peak(signal: np.ndarray, spec: FeatureSpec) -> tuple[float, float]:
+    """Frequency (Hz) and amplitude (rad) of the strongest phase modulation of the 1x line.
 
     The phase of the band f_m +- f_m / 2 (mesh rotation and its mean slope removed) over the
     whole record, Hann-windowed amplitude spectrum from 0.2 Hz to 0.45 f_m, bins within 2 of
-    a pinion or gear order left out. Returns 0 when no bin exceeds 5 times the median
+    a pinion or gear order left out. Returns (0, 0) when no bin exceeds 5 times the median
     (nothing periodic besides the shaft orders).
     """
     x = np.asarray(signal, dtype=np.float64).ravel()
@@ -400,6 +400,8 @@ def phase_modulation_peak_hz(signal: np.ndarray, spec: FeatureSpec) -> float:
         order = f / shaft
         ok &= np.abs(order - np.round(order)) * shaft > 2.0 * df
     if np.count_nonzero(ok) < 8:
-        return 0.0
+        return 0.0, 0.0
     i = np.flatnonzero(ok)[int(np.argmax(amp[ok]))]
-    return float(f[i]) if amp[i] > 5.0 * float(np.median(amp[ok])) else 0.0
+    if amp[i] <= 5.0 * float(np.median(amp[ok])):
+        return 0.0, 0.0
+    return float(f[i]), float(2.0 * amp[i] / np.sum(w))
