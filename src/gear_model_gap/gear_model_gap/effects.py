@@ -74,6 +74,7 @@ class EffectContext:
     mesh_hz: float
     base: SimConfig
     pm_peak_hz: float
+    pm_peak_rad: float = 0.0
     seed: int = 12345
 
     def white(self, n: int) -> np.ndarray:
@@ -159,10 +160,12 @@ def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, .
     median = float(np.median([v for _, v in bands])) if bands else 0.0
     best = sorted(bands, key=lambda kv: -kv[1])[:3]
     out = []
-    for k, lift in best:
-        fc = math.sqrt(edges[k] * edges[k + 1])
+    for rank, (k, lift) in enumerate(best):
         g = max(10.0 ** (max(lift - median, 1.0) / 20.0) - 1.0, 0.1)
-        out.append((fc, 0.05, min(g, 100.0)))
+        # Across the most lifted band (bands are 27 % wide) five frequencies, else its centre.
+        for u in (np.linspace(0.1, 0.9, 5) if rank == 0 else (0.5,)):
+            fc = edges[k] * (edges[k + 1] / edges[k]) ** u
+            out.append((float(fc), 0.05, min(g, 100.0)))
     return out
 
 
@@ -237,6 +240,10 @@ def _speed_apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.
 
 def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
     out = []
+    if ctx.pm_peak_hz > 0:
+        # The measured phase-modulation line of index beta at f_v: eps = beta f_v / f_m.
+        eps = ctx.pm_peak_rad * ctx.pm_peak_hz / ctx.mesh_hz
+        out.append((ctx.pm_peak_hz, min(max(eps, 1.2e-5), 0.09)))
     freqs = [ctx.pm_peak_hz] if ctx.pm_peak_hz > 0 else []
     freqs += [2.0, ctx.gear_hz, ctx.pinion_hz]
     # Phase modulation at harmonic 1 of std s needs eps = sqrt(2) s f_v / f_m.
