@@ -312,14 +312,7 @@ def diagnose(
         band_kurtosis=band.kurtosis,
         band_kurtosis_z=band.z_score,
         fk_level=band.level,
-        kurtosis=ind.kurtosis,
-        rms=ind.rms,
-        sa=ind.sa,
-        crest_factor=ind.crest_factor,
-        shaft_hz=speeds.pinion_hz,
-        gear_hz=speeds.gear_hz,
-        mesh_hz=speeds.mesh_hz,
-        speed_source=speeds.source,
+        **_indicator_fields(ind, speeds),
         method=config.method,
         selected_imfs=selection.selected if selection is not None else (),
         imf_correlations=(tuple(float(r) for r in selection.correlations)
@@ -347,6 +340,14 @@ def diagnose(
         tsa=tsa,
         vmd_warm_start=warm_next,
     )
+
+
+def _indicator_fields(ind: Any, speeds: ShaftSpeeds) -> dict[str, Any]:
+    """The Diagnosis fields every chain fills alike: Eqs. 15-17, crest factor, speeds."""
+    return {'kurtosis': ind.kurtosis, 'rms': ind.rms, 'sa': ind.sa,
+            'crest_factor': ind.crest_factor, 'shaft_hz': speeds.pinion_hz,
+            'gear_hz': speeds.gear_hz, 'mesh_hz': speeds.mesh_hz,
+            'speed_source': speeds.source}
 
 
 def _paper_candidates(fam: FamilyAnalysis, detected: bool) -> tuple[dict[str, Any], ...]:
@@ -416,14 +417,7 @@ def _diagnose_established(x: np.ndarray, config: DiagnosisConfig, speeds: ShaftS
         band_kurtosis=band.kurtosis,
         band_kurtosis_z=band.z_score if band.null_sd > 0 else float('nan'),
         fk_level=band.level,
-        kurtosis=ind.kurtosis,
-        rms=ind.rms,
-        sa=ind.sa,
-        crest_factor=ind.crest_factor,
-        shaft_hz=speeds.pinion_hz,
-        gear_hz=speeds.gear_hz,
-        mesh_hz=speeds.mesh_hz,
-        speed_source=speeds.source,
+        **_indicator_fields(ind, speeds),
         method=f'established-{branch.name}',
         selected_imfs=(),
         imf_correlations=(),
