@@ -98,7 +98,8 @@ def test_vmd_fk_selects_imfs_and_hands_over_its_warm_start():
 def test_tracking_vmd_budget_applies_to_warm_started_windows_only():
     x = gear_signal(spalled=(3, 5), noise_std=0.3, seed=6, duration_s=1.25)
     hop = 16384
-    c = cfg(method='vmd-fk', vmd_tol=1e-30, vmd_max_iter=120, vmd_warm_max_iter=15)
+    c = cfg(method='vmd-fk', vmd_tol=1e-30, vmd_max_iter=120, vmd_warm_max_iter=15,
+            vmd_solver='admm')
     cold = diagnose(x[hop:hop + 65536], c)  # offline: no warm start, the full budget
     assert cold.vmd_n_iter == 120
     d1 = diagnose(x[:65536], c, next_hop_samples=hop)
@@ -114,6 +115,45 @@ def test_tracking_vmd_budget_applies_to_warm_started_windows_only():
         n_iter.append(diagnose(scale * x[hop:hop + 65536], rel,
                                warm_start=d.vmd_warm_start).vmd_n_iter)
     assert n_iter[0] == n_iter[1] < 15
+
+
+def _verdict(d):
+    return (d.fault_detected, d.fault_kind, d.fault_family, d.faulty_shaft, d.h_estimate,
+            d.selected_imfs, d.band_center_hz, d.band_width_hz)
+
+
+@pytest.mark.parametrize(('spalled', 'rpm', 'seed', 'gain'), [
+    ((), 1500.0, 0, 1.0),
+    ((3,), 1500.0, 1, 1.0),
+    ((3, 5), 1500.0, 2, 1e3),
+    ((3, 4), 4500.0, 3, 1e-2),
+    ((3, 6), 3000.0, 4, 1.0),
+])
+def test_cold_vmd_by_anderson_gives_the_diagnosis_of_the_admm_sweeps(spalled, rpm, seed, gain):
+    x = gain * gear_signal(spalled=spalled, rpm=rpm, noise_std=0.3, seed=seed)
+    c = cfg(method='vmd-fk', rpm=rpm, vmd_tol=1e-7 * gain**2)
+    fast = diagnose(x, c.replace(vmd_solver='anderson'))
+    ref = diagnose(x, c.replace(vmd_solver='admm'))
+    assert _verdict(fast) == _verdict(ref)
+    if ref.fault_detected:
+        assert fast.fault_frequency_hz == pytest.approx(ref.fault_frequency_hz, rel=1e-6)
+    assert fast.vmd_converged and fast.vmd_n_iter < ref.vmd_n_iter
+    if ref.vmd_converged:
+        # where the sweeps converge they are on the way to the fixed point anderson returns
+        np.testing.assert_allclose(fast.modes_center_hz, ref.modes_center_hz, rtol=1e-3)
+
+
+def test_the_shipped_default_solves_cold_windows_by_anderson_and_warm_ones_by_sweeps():
+    assert DiagnosisConfig(fs_hz=FS).vmd_solver == 'anderson'
+    x = gear_signal(spalled=(3, 5), noise_std=0.3, seed=6, duration_s=1.25)
+    hop = 16384
+    c = cfg(method='vmd-fk', vmd_warm_max_iter=15, vmd_tol=1e-30)
+    d1 = diagnose(x[:65536], c, next_hop_samples=hop)
+    # anderson: ANDERSON_FIRST_SWEEPS + 1 ADMM sweeps, whatever vmd_tol asks of the sweeps
+    assert d1.vmd_n_iter == 11
+    warm = diagnose(x[hop:hop + 65536], c, warm_start=d1.vmd_warm_start)
+    assert warm.vmd_n_iter == 15
+    assert d1.h_estimate == warm.h_estimate == 1
 
 
 def test_emd_fk_baseline_runs_the_same_chain_and_its_imfs_carry_the_impulses():
@@ -189,6 +229,8 @@ def test_an_unusable_yaml_file_is_refused_naming_the_problem(tmp_path, text, mat
     ({'vmd_warm_max_iter': -1}, r'vmd_warm_max_iter=-1 must be an integer >= 0'),
     ({'vmd_warm_modes': 'zero'}, "vmd_warm_modes='zero' must be 'shifted' or 'fixed_point'"),
     ({'vmd_warm_rel_tol': 1.5}, r'vmd_warm_rel_tol=1.5 must be in \[0, 1\)'),
+    ({'vmd_solver': 'lbfgs'}, "vmd_solver='lbfgs' must be 'anderson' or 'admm'"),
+    ({'vmd_tau': 1.0}, "vmd_solver='anderson' must be 'admm' when vmd_tau=1.0 is not 0"),
 ])
 def test_bad_configuration_is_refused_naming_the_field(kw, match):
     with pytest.raises(DiagnosisError, match=match):

@@ -47,6 +47,12 @@
     vmd_tol: 1.0e-7
     vmd_max_iter: 500
     vmd_init: 1
+    # Solver of a cold VMD (`gear-diag analyze`, and diag_node's first window and the first
+    # after a gap): anderson (tau = 0 only) returns the fixed point of the ADMM sweeps by
+    # safeguarded Anderson acceleration, ~5x fewer passes, agreeing with vmdpy to per-mode
+    # correlation >= 0.999999 where vmdpy converges (docs/vmd.md); admm runs the reference
+    # codes' sweeps to vmd_tol / vmd_max_iter. Warm-started windows always sweep (below).
+    vmd_solver: anderson
     # Streaming (tracking) VMD, diag_node only: each window starts from the previous window's
     # centre frequencies with its mode spectra at the fixed point of the ADMM mode update for
     # them (vmd_warm_modes: fixed_point; 'shifted' reuses the previous modes shifted by the

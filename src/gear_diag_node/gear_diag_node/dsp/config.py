@@ -46,6 +46,14 @@ class DiagnosisConfig:
     vmd_K, vmd_alpha, vmd_tau, vmd_tol, vmd_max_iter, vmd_init
         VMD parameters (paper: K = 7, alpha = 2000, tau = 0). ``vmd_tol`` is the reference
         codes' absolute test on ``u_diff``, (signal unit)^2.
+    vmd_solver : {'anderson', 'admm'}
+        Solver of a cold (not warm-started) VMD: offline analysis and the first streaming
+        window. ``'anderson'`` (default, tau = 0 only): the fixed point of the ADMM sweeps by
+        safeguarded Anderson acceleration of the centre frequencies (Walker & Ni 2011; see
+        :func:`~gear_diag_node.dsp.vmd.vmd` and docs/vmd.md), about 5x fewer passes over the
+        spectrum, the same answer as vmdpy's sweeps where those converge (per-mode
+        correlation >= 0.999999). ``'admm'``: the reference codes' sweeps until ``vmd_tol``
+        or ``vmd_max_iter``. Warm-started (streaming) windows always run ADMM sweeps.
     vmd_warm_max_iter : int
         Streaming (tracking) VMD: ADMM sweeps allowed for a window that is warm-started from
         the previous window's modes and centre frequencies (``diagnose(warm_start=...)``), so
@@ -107,6 +115,7 @@ class DiagnosisConfig:
     vmd_tol: float = 1e-7
     vmd_max_iter: int = 500
     vmd_init: int = 1
+    vmd_solver: Literal['anderson', 'admm'] = 'anderson'
     vmd_warm_max_iter: int = 0
     vmd_warm_modes: Literal['shifted', 'fixed_point'] = 'shifted'
     vmd_warm_rel_tol: float = 0.0
@@ -164,6 +173,11 @@ class DiagnosisConfig:
             raise bad('vmd_tol', 'a positive tolerance')
         if int(self.vmd_max_iter) != self.vmd_max_iter or self.vmd_max_iter < 1:
             raise bad('vmd_max_iter', 'an integer >= 1')
+        if self.vmd_solver not in ('anderson', 'admm'):
+            raise bad('vmd_solver', "'anderson' or 'admm'")
+        if self.vmd_solver == 'anderson' and self.vmd_tau != 0.0:
+            raise bad('vmd_solver', f"'admm' when vmd_tau={self.vmd_tau!r} is not 0 (the "
+                      "'anderson' fixed-point map is that of tau = 0)")
         if int(self.vmd_warm_max_iter) != self.vmd_warm_max_iter or self.vmd_warm_max_iter < 0:
             raise bad('vmd_warm_max_iter', 'an integer >= 0 (0: vmd_max_iter)')
         if self.vmd_warm_modes not in ('shifted', 'fixed_point'):

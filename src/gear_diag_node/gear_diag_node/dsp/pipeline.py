@@ -100,6 +100,9 @@ def _decompose(
     if config.method == 'vmd-fk':
         max_iter, tol, relative = int(config.vmd_max_iter), config.vmd_tol, False
         init_modes = 'zero'
+        # Cold (offline, or the first streaming window): the configured solver; warm-started
+        # windows track the previous state with a few ADMM sweeps.
+        solver = config.vmd_solver if warm_start is None else 'admm'
         if warm_start is not None:
             # Tracking VMD: the ADMM continues from the previous window's state.
             if config.vmd_warm_max_iter > 0:
@@ -112,7 +115,8 @@ def _decompose(
                     warm_start = VMDWarmStart(center_freqs=warm_start.center_freqs)
         res = vmd(x, alpha=config.vmd_alpha, tau=config.vmd_tau, K=int(config.vmd_K),
                   DC=False, init=int(config.vmd_init), tol=tol, max_iter=max_iter,
-                  warm_start=warm_start, relative_tol=relative, init_modes=init_modes)
+                  warm_start=warm_start, relative_tol=relative, init_modes=init_modes,
+                  solver=solver)
         modes = np.asarray(res.modes)
         return modes, select_imfs(x, modes, threshold=config.corr_threshold), res
     modes = emd_modes(x, max_imf=int(config.emd_max_imf),
