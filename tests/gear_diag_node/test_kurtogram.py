@@ -5,6 +5,7 @@ import pytest
 
 from gear_diag_node.dsp.errors import KurtogramError
 from gear_diag_node.dsp.kurtogram import (
+    _firwin_lowpass,
     band_signal,
     complex_kurtosis,
     fast_kurtogram,
@@ -176,3 +177,12 @@ def test_fast_tree_matches_a_direct_lfilter_implementation_of_antonis_tree():
     np.testing.assert_allclose(complex_kurtosis(band_signal(x, level, b)), res.kurtosis,
                                rtol=1e-4)
     assert 0 < center < FS / 2
+
+
+@pytest.mark.parametrize(('numtaps', 'cutoff'), [(17, 0.4), (25, 2.0 / 3.0 * 0.4), (64, 0.1)])
+def test_the_analysis_low_pass_is_matlab_fir1_as_scipy_firwin_computes_it(numtaps, cutoff):
+    from scipy.signal import firwin
+
+    h = _firwin_lowpass(numtaps, cutoff)
+    np.testing.assert_allclose(h, firwin(numtaps, cutoff), rtol=0, atol=1e-15)
+    assert h.sum() == pytest.approx(1.0, abs=1e-15)  # unit gain at DC

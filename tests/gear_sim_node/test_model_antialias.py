@@ -137,3 +137,13 @@ def test_run_time_update_keeps_the_filtered_output_continuous() -> None:
     jumps = np.abs(np.diff(out[n1 - 200:n1 + 200]))
     typical = np.abs(np.diff(out[:n1])).max()
     assert jumps.max() < 1.2 * typical
+
+
+@pytest.mark.parametrize(('rows', 'cols', 'taps'), [(3, 257, 65), (7, 1601, 1601), (1, 64, 3)])
+def test_row_convolution_is_scipys_fftconvolve_bit_for_bit(rows, cols, taps):
+    from gear_sim_node.model.antialias import _convolve_rows
+
+    rng = np.random.default_rng(rows * cols + taps)
+    x, k = rng.standard_normal((rows, cols)), rng.standard_normal(taps)
+    assert np.array_equal(_convolve_rows(x, k),
+                          scipy.signal.fftconvolve(x, k[None, :], axes=1))

@@ -16,25 +16,25 @@ import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gear_msgs_py.cli_progress import progress_bar
 from gear_msgs_py.metadata import FS_HZ
-from gear_sim_node.model import (
-    ModelConfigError,
-    SimConfig,
-    build_mesh_stiffness,
-    load_config,
-    parse_teeth,
-    simulate,
-)
-from gear_sim_node.model.ground_truth import metadata_for
+
+if TYPE_CHECKING:
+    from gear_sim_node.model import SimConfig
 
 __all__ = ['build_parser', 'main', 'synth_command', 'tvms_command']
 
+# The model (scipy.linalg, numba kernels) is imported by the commands that run it, so that
+# `gear-sim --help` and argument errors answer at once (bench/bench_startup.py).
+
 
 def _teeth(text: str) -> tuple[int, ...]:
+    from gear_sim_node.model import ModelConfigError, parse_teeth
+
     try:
         return parse_teeth(text)
     except ModelConfigError as exc:
@@ -42,6 +42,8 @@ def _teeth(text: str) -> tuple[int, ...]:
 
 
 def _config(args: argparse.Namespace) -> SimConfig:
+    from gear_sim_node.model import SimConfig, load_config
+
     overrides = {'rpm': args.rpm, 'spalled_teeth': args.spalled_teeth}
     for key in ('duration_s', 'input_torque_nm', 'load_torque_nm', 'noise_std_ms2', 'seed'):
         value = getattr(args, key, None)
@@ -58,6 +60,9 @@ def _config(args: argparse.Namespace) -> SimConfig:
 
 def synth_command(args: argparse.Namespace) -> int:
     """Simulate and write a rosbag2 MCAP bag, ``a_py.npy`` + ``meta.json``, or ``a_py.csv``."""
+    from gear_sim_node.model import ModelConfigError, simulate
+    from gear_sim_node.model.ground_truth import metadata_for
+
     try:
         config = _config(args)
     except ModelConfigError as exc:
@@ -105,6 +110,8 @@ def synth_command(args: argparse.Namespace) -> int:
 
 def tvms_command(args: argparse.Namespace) -> int:
     """Print the mesh-stiffness summary and optionally plot k_m over one revolution."""
+    from gear_sim_node.model import ModelConfigError, SimConfig, build_mesh_stiffness, load_config
+
     try:
         config = load_config(args.config) if args.config else SimConfig()
         stiff = build_mesh_stiffness(config.pair, args.spalled_teeth, config.spall)

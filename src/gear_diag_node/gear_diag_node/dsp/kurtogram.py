@@ -36,7 +36,6 @@ from functools import lru_cache
 
 import numpy as np
 from numba import njit
-from scipy.signal import firwin
 
 from gear_diag_node.dsp.errors import KurtogramError
 from gear_msgs_py.validation import real_signal
@@ -66,15 +65,27 @@ def _filters() -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarr
     """Return the binary pair (h, g) and the ternary bank (h1, h2, h3)."""
     n2 = np.arange(17)
     # fir1(16, 0.4): 17 taps, Hamming window, cut-off 0.4 of Nyquist, unit DC gain.
-    h = firwin(17, 0.4) * np.exp(1j * np.pi * n2 / 4)
+    h = _firwin_lowpass(17, 0.4) * np.exp(1j * np.pi * n2 / 4)
     # Quadrature mirror: time reversal moves the pass band to -fs/8, (-1)^n adds fs/2,
     # so g is centred on 3 fs / 8 and passes the upper half [fs/4, fs/2].
     g = h[::-1] * (-1.0) ** n2
     n3 = np.arange(25)
-    h1 = firwin(25, 2.0 / 3.0 * 0.4) * np.exp(2j * np.pi * n3 / 12)
+    h1 = _firwin_lowpass(25, 2.0 / 3.0 * 0.4) * np.exp(2j * np.pi * n3 / 12)
     h2 = h1 * np.exp(2j * np.pi * n3 / 6)
     h3 = h1 * np.exp(2j * np.pi * n3 / 3)
     return h, g, h1, h2, h3
+
+
+def _firwin_lowpass(numtaps: int, cutoff: float) -> np.ndarray:
+    """Windowed-sinc low-pass: MATLAB ``fir1(numtaps - 1, cutoff)``, ``scipy.signal.firwin``.
+
+    Hamming window (symmetric), cut-off as a fraction of Nyquist, scaled to unit gain at
+    DC; the same numbers as ``scipy.signal.firwin(numtaps, cutoff)`` to rounding (tested),
+    without importing ``scipy.signal`` (about 0.5 s of start-up).
+    """
+    m = np.arange(numtaps) - 0.5 * (numtaps - 1)
+    h = cutoff * np.sinc(cutoff * m) * np.hamming(numtaps)
+    return h / h.sum()
 
 
 def max_level(n_samples: int) -> int:

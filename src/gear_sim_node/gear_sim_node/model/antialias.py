@@ -38,8 +38,8 @@ from functools import lru_cache
 
 import numba
 import numpy as np
+import scipy.fft
 import scipy.linalg
-import scipy.signal
 
 __all__ = ['DEFAULT_SPAN_RATIO', 'HALF_WIDTH', 'AntiAliasKernel', 'BandLimitedStream',
            'JumpTables', 'anti_alias_kernel', 'jump_tables']
@@ -176,6 +176,20 @@ def _responses(a_x: np.ndarray, c_x: np.ndarray, t_max: int, q: int) -> np.ndarr
     return (out / d[None, :]).T
 
 
+def _convolve_rows(rows: np.ndarray, kernel: np.ndarray) -> np.ndarray:
+    """Full linear convolution of every row of ``rows`` with ``kernel``, by FFT.
+
+    The same transforms, padding (the next fast length) and order of operations as
+    ``scipy.signal.fftconvolve(rows, kernel[None, :], axes=1)``, hence the same numbers
+    bit for bit (tested), without importing ``scipy.signal`` (about 0.5 s of start-up).
+    """
+    full = rows.shape[1] + kernel.shape[0] - 1
+    n_fft = scipy.fft.next_fast_len(full, True)
+    sp1 = scipy.fft.rfftn(rows, [n_fft], axes=[1])
+    sp2 = scipy.fft.rfftn(kernel[None, :], [n_fft], axes=[1])
+    return scipy.fft.irfftn(sp1 * sp2, [n_fft], axes=[1])[:, :full]
+
+
 def jump_tables(kernel: AntiAliasKernel, before: tuple[np.ndarray, np.ndarray],
                 after: tuple[np.ndarray, np.ndarray], step_s: float) -> JumpTables:
     """Tables for a jump from system ``before`` to ``after`` ((A_x, c_x) pairs, SI, 1/s).
@@ -199,7 +213,7 @@ def jump_tables(kernel: AntiAliasKernel, before: tuple[np.ndarray, np.ndarray],
     x = np.arange(-w * q, w * q + 1) / q
     hx = kernel.impulse(x)
     hx /= hx.sum() / q
-    full = scipy.signal.fftconvolve(resp * weights, hx[None, :], axes=1)
+    full = _convolve_rows(resp * weights, hx)
     # full[:, m] = sum_k Y(k/q) h((m - k)/q - W): x_i = i/q - W for i = 0 .. 2Wq.
     filtered = np.ascontiguousarray(full[:, :2 * w * q + 1])
     response = np.ascontiguousarray(resp[:, :w * q + 1])

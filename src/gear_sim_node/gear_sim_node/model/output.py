@@ -10,7 +10,6 @@ import math
 from typing import Protocol
 
 import numpy as np
-import scipy.signal
 
 from gear_sim_node.model.params import SimConfig
 
@@ -33,6 +32,9 @@ class TransferPath:
     """
 
     def __init__(self, natural_hz: float, damping: float, fs_hz: float) -> None:
+        # Imported here: only a configured transfer path needs scipy.signal (~0.5 s to load).
+        import scipy.signal
+
         w = 2.0 * math.pi * natural_hz
         # Prewarp so that the discrete resonance sits exactly at natural_hz.
         wp = 2.0 * fs_hz * math.tan(w / (2.0 * fs_hz))
@@ -41,10 +43,11 @@ class TransferPath:
         self._b = num
         self._a = den
         self._zi = np.zeros(max(len(num), len(den)) - 1)
+        self._lfilter = scipy.signal.lfilter
 
     def process(self, signal: np.ndarray) -> np.ndarray:
         """Filter one chunk, keeping the filter state."""
-        out, self._zi = scipy.signal.lfilter(self._b, self._a, signal, zi=self._zi)
+        out, self._zi = self._lfilter(self._b, self._a, signal, zi=self._zi)
         return out
 
 

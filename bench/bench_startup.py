@@ -1,0 +1,125 @@
+"""Start-up of the command-line tools, measured as whole processes (issue 12, target 4).
+
+Runs each command as a fresh process several times, the commands interleaved (A B C A B C
+...) so that a change in the machine's load hits all of them alike, and prints per command
+the median wall-clock time (start of the process to its exit: interpreter start, imports,
+numba cache loads, the work, the output file) and the median CPU time of the child
+(user + system, ``resource.getrusage(RUSAGE_CHILDREN)``, which other load inflates less),
+beside the targets:
+
+* ``gear-sim synth --duration 1`` (default format: a bag) <= 0.6 s;
+* ``gear-diag analyze`` of a 1-s file (the bag just written, and the same second as .npy)
+  <= 0.8 s;
+* ``gear-sim --help`` and ``gear-diag --help``: instant.
+
+``--blas-threads N`` adds the same synth run with ``OPENBLAS_NUM_THREADS=N`` (the processes
+default to one BLAS thread, :mod:`gear_msgs_py.blas_threads`), side by side in the same run.
+The load average of the machine is printed with the results: on a shared machine the wall
+times are only comparable with each other, not with a quiet machine.
+
+    .venv/bin/python bench/bench_startup.py [--runs 7] [--blas-threads 2]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+BIN = Path(sys.executable).parent
+
+
+@dataclass(frozen=True)
+class Case:
+    """One command line, its environment additions and its target (s, wall; None: none)."""
+
+    name: str
+    argv: tuple[str, ...]
+    target_s: float | None
+    env: tuple[tuple[str, str], ...] = ()
+
+
+def run_once(case: Case) -> tuple[float, float]:
+    """(wall s, CPU s) of one whole process; raises if it fails."""
+    env = {**os.environ, **dict(case.env)}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    proc = subprocess.run(case.argv, env=env, capture_output=True, check=False)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        msg = f'{case.name}: exit {proc.returncode}: {proc.stderr.decode()[-500:]}'
+        raise RuntimeError(msg)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return wall, cpu
+
+
+def cases(tmp: Path, blas_threads: int | None) -> list[Case]:
+    """The commands measured; the synth runs write the files the analyze runs read."""
+    sim, diag = str(BIN / 'gear-sim'), str(BIN / 'gear-diag')
+    synth = (sim, 'synth', '--rpm', '1500', '--spalled-teeth', '0,2', '--duration', '1',
+             '--overwrite', '--quiet')
+    out = [
+        Case('gear-sim synth --duration 1 (bag)', (*synth, '--out', str(tmp / 'h1')), 0.6),
+        Case('gear-sim synth --duration 1 --format npy',
+             (*synth, '--format', 'npy', '--out', str(tmp / 'h1_npy')), 0.6),
+        Case('gear-diag analyze <1-s bag> --json', (diag, 'analyze', str(tmp / 'h1'), '--json'),
+             0.8),
+        Case('gear-diag analyze <1-s .npy> --json',
+             (diag, 'analyze', str(tmp / 'h1_npy' / 'a_py.npy'), '--fs', '65536', '--rpm',
+              '1500', '--json'), 0.8),
+        Case('gear-sim --help', (sim, '--help'), None),
+        Case('gear-diag --help', (diag, '--help'), None),
+    ]
+    if blas_threads is not None:
+        out.insert(1, Case(f'gear-sim synth --duration 1 (bag), OPENBLAS_NUM_THREADS='
+                           f'{blas_threads}', (*synth, '--out', str(tmp / 'h1_blas')), 0.6,
+                           (('OPENBLAS_NUM_THREADS', str(blas_threads)),)))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Measure and print the table; 0 when every run succeeded."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    parser.add_argument('--runs', type=int, default=7, help='timed runs per command')
+    parser.add_argument('--blas-threads', type=int, default=None,
+                        help='also run synth with this many OpenBLAS threads')
+    args = parser.parse_args(argv)
+    with tempfile.TemporaryDirectory(prefix='bench_startup_') as tmp_dir:
+        tmp = Path(tmp_dir)
+        todo = cases(tmp, args.blas_threads)
+        for case in todo:  # warm-up: files for the analyze runs, numba caches, page cache
+            run_once(case)
+        walls: dict[str, list[float]] = {c.name: [] for c in todo}
+        cpus: dict[str, list[float]] = {c.name: [] for c in todo}
+        load_before = os.getloadavg()
+        for _ in range(args.runs):
+            for case in todo:
+                wall, cpu = run_once(case)
+                walls[case.name].append(wall)
+                cpus[case.name].append(cpu)
+        load_after = os.getloadavg()
+    print(f'{args.runs} runs per command, interleaved; {os.cpu_count()} cores; load average '
+          f'(1 min) {load_before[0]:.2f} before, {load_after[0]:.2f} after')
+    print(f'{"command":58s} {"wall median":>11s} {"min-max":>13s} {"CPU median":>10s} '
+          f'{"target":>7s}  verdict (wall)')
+    for case in todo:
+        w, c = walls[case.name], cpus[case.name]
+        med = statistics.median(w)
+        target = f'{case.target_s:.2f} s' if case.target_s is not None else '-'
+        verdict = '' if case.target_s is None else ('met' if med <= case.target_s else
+                                                     'NOT met')
+        print(f'{case.name:58s} {med:9.3f} s {min(w):6.3f}-{max(w):6.3f} '
+              f'{statistics.median(c):8.3f} s {target:>7s}  {verdict}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
