@@ -10,8 +10,9 @@ gearbox:
 * the CPU time of its diagnosis and simulator processes over the run as a fraction of one
   core (``/proc/<pid>/stat``, user + system), and their resident memory at the end and peak
   (``VmRSS``, ``VmHWM``);
-* windows diagnosed and skipped (the node's own ``windows`` and ``skipped_windows``
-  counters) and the largest ``processing_time_s`` it reported;
+* windows cut and skipped during the measured time (differences of the node's own
+  ``windows`` and ``skipped_windows`` counters between its first and last update) and the
+  largest ``processing_time_s`` it reported;
 * the verdict: the share of its diagnosis updates that name the simulated fault (shaft,
   frequency within 5 %, single/double tooth and H; no fault for a healthy gearbox), and the
   last one.
@@ -221,13 +222,15 @@ def main(argv: list[str] | None = None) -> int:
         last_ok = bool(live) and box.scenario.matches(live[-1])
         all_ok &= last_ok
         final = box.updates[-1] if box.updates else {}
+        first = box.updates[0] if box.updates else {}
+        counts = {k: (str(int(final[k]) - int(first[k])) if k in final and k in first else '-')
+                  for k in ('windows', 'skipped_windows')}
         times = [float(u['processing_time_s']) for u in live if u.get('processing_time_s')]
         tot_cpu += cpu['diag'] + cpu['sim']
         tot_rss += mem['diag'][0] + mem['sim'][0]
         print(f'{box.namespace:10s} {box.scenario.describe():20s} {100 * cpu["diag"]:7.1f}% '
               f'{100 * cpu["sim"]:7.1f}% {mem["diag"][0]:8.0f}/{mem["diag"][1]:<8.0f} '
-              f'{mem["sim"][0]:10.0f} {final.get("windows", "-"):>7s} '
-              f'{final.get("skipped_windows", "-"):>7s} '
+              f'{mem["sim"][0]:10.0f} {counts["windows"]:>7s} {counts["skipped_windows"]:>7s} '
               f'{max(times) if times else math.nan:10.3f} {right:>3d}/{len(live):<3d} '
               f'{"right" if last_ok else "WRONG"}')
     print(f'per gearbox: {100 * tot_cpu / len(rows):.1f} % of a core, '
