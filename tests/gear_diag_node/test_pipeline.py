@@ -249,6 +249,22 @@ def test_bad_signals_are_refused_naming_the_problem():
         diagnose(x, c)
     with pytest.raises(DiagnosisError, match='constant'):
         diagnose(np.ones(4096), c)
+    with pytest.raises(DiagnosisError, match=r'signal peak 1.17e\+254 is out of range'):
+        diagnose(np.r_[np.zeros(4095), 1.17e254], c)
+
+
+def test_a_window_at_the_sample_limit_gives_finite_statistics_and_no_warning():
+    import warnings
+
+    from gear_diag_node.dsp.pipeline import MAX_ABS_SAMPLE
+
+    x = gear_signal(spalled=(3, 5), noise_std=0.3, seed=6)
+    x *= MAX_ABS_SAMPLE / np.max(np.abs(x))
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        d = diagnose(x, cfg(method='vmd-fk'))
+    assert np.isfinite([d.rms, d.kurtosis, d.sa, d.crest_factor]).all()
+    assert d.fault_detected and d.h_estimate == 1  # the verdict does not depend on the unit
 
 
 @pytest.fixture(scope='module')

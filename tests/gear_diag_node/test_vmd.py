@@ -270,7 +270,18 @@ BAD_SIGNALS = [
     (np.ones(VMD_MIN_LENGTH - 1), f'signal has {VMD_MIN_LENGTH - 1} samples, need at least 16'),
     (np.r_[np.ones(20), np.nan, np.ones(20)], r'signal\[20\] = nan is not finite \(1 non-fin'),
     (np.r_[np.ones(20), np.inf], r'signal\[20\] = inf is not finite'),
+    (np.full(64, 1e160), r'signal power overflows float64 \(max \|x\| = 1e\+160 over 64 sa'),
 ]
+
+
+@pytest.mark.parametrize('solver', ['admm', 'anderson'])
+def test_finite_samples_whose_power_overflows_are_refused_by_both_solvers(solver):
+    x = 1e160 * np.cos(0.1 * np.arange(512))
+    with pytest.raises(VMDSignalError, match='signal power overflows float64'):
+        vmd(x, K=2, solver=solver)
+    # inside the range (1e140 m/s^2 here) it decomposes, with finite modes
+    big = vmd(x * 1e-20, K=2, solver=solver)
+    assert np.isfinite(big.modes).all() and np.isfinite(big.center_freqs).all()
 
 
 @pytest.mark.parametrize(('signal', 'match'), BAD_SIGNALS)

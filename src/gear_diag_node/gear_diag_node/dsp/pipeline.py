@@ -73,10 +73,14 @@ from gear_diag_node.dsp.selection import SelectionResult, select_imfs
 from gear_diag_node.dsp.vmd import VMDResult, VMDWarmStart, vmd
 from gear_msgs_py.validation import real_signal
 
-__all__ = ['MIN_SAMPLES', 'diagnose']
+__all__ = ['MAX_ABS_SAMPLE', 'MIN_SAMPLES', 'diagnose']
 
 #: Fewest samples accepted: the Fast Kurtogram needs 2**8 for one level.
 MIN_SAMPLES = 256
+#: Largest |sample| accepted, far above any accelerometer (m/s^2): the Fast Kurtogram filters
+#: in float32 (largest 3.4e38) and the statistics take fourth powers in float64, both finite
+#: with a wide margin below it.
+MAX_ABS_SAMPLE = 1e30
 
 
 def _guard_s(bandwidth_hz: float) -> float:
@@ -88,6 +92,13 @@ def _as_signal(signal: Any, config: DiagnosisConfig) -> np.ndarray:
     x = real_signal(signal, min_length=MIN_SAMPLES, error=DiagnosisError)
     if not np.ptp(x) > 0:
         msg = 'signal is constant: nothing to diagnose'
+        raise DiagnosisError(msg)
+    peak = float(np.max(np.abs(x)))
+    if peak > MAX_ABS_SAMPLE:
+        # Beyond this the float32 kurtogram nodes, the fourth moment (kurtosis, Eq. 16) or
+        # the VMD's spectral power overflow: refuse the window instead of computing with inf.
+        msg = (f'signal peak {peak:.3g} is out of range: samples must stay within '
+               f'+-{MAX_ABS_SAMPLE:g} (m/s^2) for the kurtogram and statistics to stay finite')
         raise DiagnosisError(msg)
     return x
 

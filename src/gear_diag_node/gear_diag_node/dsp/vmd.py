@@ -496,6 +496,14 @@ def _vmd_native(
     # DFT on bin j is the mirror phase (_mirror_phase) times the DCT-II of x: the kernels work
     # on those real amplitudes, and one length-N DCT replaces the length-2N FFT and the rotation.
     f = scipy.fft.dct(x, type=2, workers=1)
+    with np.errstate(over='ignore', invalid='ignore'):
+        energy = float(np.dot(f, f))
+    if not math.isfinite(energy):
+        # Finite samples whose spectral power overflows float64: the sweeps would turn the
+        # modes into NaN and the accelerated solver's least-squares step would fail.
+        msg = (f'signal power overflows float64 (max |x| = {float(np.max(np.abs(x))):.3g} '
+               f'over {n} samples); scale the signal (e.g. to m/s^2) below about 1e150 / N.')
+        raise VMDSignalError(msg)
 
     if warm_start is not None:
         omega = np.array(warm_start.center_freqs, dtype=np.float64)
