@@ -90,15 +90,15 @@ def _guard_s(bandwidth_hz: float) -> float:
 
 def _as_signal(signal: Any, config: DiagnosisConfig) -> np.ndarray:
     x = real_signal(signal, min_length=MIN_SAMPLES, error=DiagnosisError)
-    if not np.ptp(x) > 0:
-        msg = 'signal is constant: nothing to diagnose'
-        raise DiagnosisError(msg)
     peak = float(np.max(np.abs(x)))
     if peak > MAX_ABS_SAMPLE:
         # Beyond this the float32 kurtogram nodes, the fourth moment (kurtosis, Eq. 16) or
         # the VMD's spectral power overflow: refuse the window instead of computing with inf.
         msg = (f'signal peak {peak:.3g} is out of range: samples must stay within '
                f'+-{MAX_ABS_SAMPLE:g} (m/s^2) for the kurtogram and statistics to stay finite')
+        raise DiagnosisError(msg)
+    if not np.ptp(x) > 0:
+        msg = 'signal is constant: nothing to diagnose'
         raise DiagnosisError(msg)
     return x
 
