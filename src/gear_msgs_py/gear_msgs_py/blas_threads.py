@@ -5,10 +5,10 @@ its BLAS work is on tiny matrices: the 6-DOF model's 13 x 13 exponentials and pr
 (``scipy.linalg.expm`` of a stack runs LAPACK and BLAS per matrix). A multi-threaded BLAS
 splits each of those across cores and spins waiting for its threads; on a machine whose cores
 are shared with other processes (a monitoring box running eight gearboxes, or a loaded
-build host) that costs far more than it gains: ``gear-sim synth --duration 1`` took 15.7 s
-wall and 6.3 s CPU with OpenBLAS's default two threads against 5.8 s and 2.0 s with one,
-measured side by side on this repository's 2-core machine under a load average of 8
-(``bench/bench_startup.py`` prints the comparison).
+build host) that costs far more than it gains: ``gear-sim synth --duration 1`` took 5.7 s
+wall and 4.4 s CPU with two OpenBLAS threads against 1.7 s and 1.6 s with one, side by side
+in one run of ``bench/bench_startup.py --blas-threads 2`` on a 2-core machine under a load
+average of 5 (README, Benchmarks).
 
 :func:`limit_blas_threads` sets ``OPENBLAS_NUM_THREADS`` (numpy's and scipy's OpenBLAS),
 ``MKL_NUM_THREADS`` and ``OMP_NUM_THREADS`` to 1 where they are unset, before numpy is
