@@ -74,10 +74,14 @@ from gear_diag_node.dsp.selection import SelectionResult, select_imfs
 from gear_diag_node.dsp.vmd import VMDResult, VMDWarmStart, vmd
 from gear_msgs_py.validation import real_signal
 
-__all__ = ['MIN_SAMPLES', 'diagnose']
+__all__ = ['MAX_ABS_SAMPLE', 'MIN_SAMPLES', 'diagnose']
 
 #: Fewest samples accepted: the Fast Kurtogram needs 2**8 for one level.
 MIN_SAMPLES = 256
+#: Largest |sample| accepted, far above any accelerometer (m/s^2): the Fast Kurtogram filters
+#: in float32 (largest 3.4e38) and the statistics take fourth powers in float64, both finite
+#: with a wide margin below it.
+MAX_ABS_SAMPLE = 1e30
 
 
 def _guard_s(bandwidth_hz: float) -> float:
@@ -87,6 +91,13 @@ def _guard_s(bandwidth_hz: float) -> float:
 
 def _as_signal(signal: Any, config: DiagnosisConfig) -> np.ndarray:
     x = real_signal(signal, min_length=MIN_SAMPLES, error=DiagnosisError)
+    peak = float(np.max(np.abs(x)))
+    if peak > MAX_ABS_SAMPLE:
+        # Beyond this the float32 kurtogram nodes, the fourth moment (kurtosis, Eq. 16) or
+        # the VMD's spectral power overflow: refuse the window instead of computing with inf.
+        msg = (f'signal peak {peak:.3g} is out of range: samples must stay within '
+               f'+-{MAX_ABS_SAMPLE:g} (m/s^2) for the kurtogram and statistics to stay finite')
+        raise DiagnosisError(msg)
     if not np.ptp(x) > 0:
         msg = 'signal is constant: nothing to diagnose'
         raise DiagnosisError(msg)
@@ -101,6 +112,9 @@ def _decompose(
     if config.method == 'vmd-fk':
         max_iter, tol, relative = int(config.vmd_max_iter), config.vmd_tol, False
         init_modes = 'zero'
+        # Cold (offline, or the first streaming window): the configured solver; warm-started
+        # windows track the previous state with a few ADMM sweeps.
+        solver = config.vmd_solver if warm_start is None else 'admm'
         if warm_start is not None:
             # Tracking VMD: the ADMM continues from the previous window's state.
             if config.vmd_warm_max_iter > 0:
@@ -113,7 +127,8 @@ def _decompose(
                     warm_start = VMDWarmStart(center_freqs=warm_start.center_freqs)
         res = vmd(x, alpha=config.vmd_alpha, tau=config.vmd_tau, K=int(config.vmd_K),
                   DC=False, init=int(config.vmd_init), tol=tol, max_iter=max_iter,
-                  warm_start=warm_start, relative_tol=relative, init_modes=init_modes)
+                  warm_start=warm_start, relative_tol=relative, init_modes=init_modes,
+                  solver=solver)
         modes = np.asarray(res.modes)
         return modes, select_imfs(x, modes, threshold=config.corr_threshold), res
     modes = emd_modes(x, max_imf=int(config.emd_max_imf),
