@@ -153,7 +153,7 @@ def test_mutated_recordings_give_recording_errors_or_read(kind, tmp_path):
 
     seed = _recording_seeds(tmp_path)[kind]
     data = seed.read_bytes()
-    rng = np.random.default_rng(SEED + hash(kind) % 1000)
+    rng = np.random.default_rng(SEED + ['npy', 'csv', 'wav', 'mat'].index(kind))
     column = 'a_py' if kind in ('csv', 'mat') else None
     caught = 0
     n = 1_000

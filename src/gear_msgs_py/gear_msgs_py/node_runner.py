@@ -77,6 +77,28 @@ def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = N
         Exit code for a bad parameter or input (the exception), :data:`EXIT_BAD_INPUT` by
         default.
     """
+    try:
+        return _run(name, factory, args, spin=spin, input_error_code=input_error_code)
+    except KeyboardInterrupt:
+        # rclpy's handler shuts the context down *and* chains Python's, whose
+        # KeyboardInterrupt may surface at any later bytecode (even in the shutdown code):
+        # a signal still ends the node normally, not by re-raising SIGINT (exit -2).
+        return 0
+
+
+def _ignore_further_signals() -> None:
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
+
+
+def _run(name: str, factory: Callable[[], _Node], args: list[str] | None = None, *,
+         spin: Callable[[_Node], int | None] | None = None,
+         input_error_code: Callable[[BaseException], int] | None = None) -> int:
+    """:func:`run_node` itself (which only adds the last guard against a late signal)."""
     import rclpy
     from rclpy.executors import ExternalShutdownException
 
@@ -114,6 +136,7 @@ def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = N
         else:
             raise
     finally:
+        _ignore_further_signals()  # one signal ends the node; a second must not cut shutdown
         if node is not None:
             close = getattr(node, 'close', None)
             if close is not None:

@@ -7,6 +7,7 @@ One loader serves every tool that reads plain files (the DAQ file bridge, ``gear
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -230,7 +231,11 @@ def load_recording(path: str | Path, *, fs_hz: float | None = None,
         msg = f'{path}: unsupported file type {suffix!r}, expected one of {SUPPORTED_SUFFIXES}'
         raise RecordingError(msg)
     try:
-        samples, name, fs_hz = _parse(path, suffix, column, fs_hz)
+        with warnings.catch_warnings():
+            # A parser's warning is a damaged file (wavfile: "Reached EOF prematurely" with
+            # the samples cut short; loadtxt: no data): refused like any other damage.
+            warnings.simplefilter('error')
+            samples, name, fs_hz = _parse(path, suffix, column, fs_hz)
     except RecordingError:
         raise
     except Exception as exc:  # noqa: BLE001 - numpy's and scipy's parsers raise any type
