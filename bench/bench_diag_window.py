@@ -119,7 +119,7 @@ def stage_timers(clock: StageClock) -> Iterator[None]:
     patched: list[tuple[object, str, Callable]] = []
 
     def wrap(stage: str, fn: Callable) -> Callable:
-        def timed_call(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        def timed_call(*args, **kwargs):
             if clock.depth:
                 return fn(*args, **kwargs)
             clock.depth += 1

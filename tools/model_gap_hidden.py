@@ -109,7 +109,7 @@ def simulate_changed(config: SimConfig, **changes: object) -> np.ndarray:
            if '.' not in k and k != 'bearing_scale'}
     pair = dataclasses.replace(config.pair, **pair_changes)
     if bearing is not None:
-        def scale(g):  # noqa: ANN001, ANN202
+        def scale(g):
             k = g.bearing.stiffness_n_per_m * float(bearing)
             return dataclasses.replace(g, bearing=dataclasses.replace(
                 g.bearing, stiffness_n_per_m=k))

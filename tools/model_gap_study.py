@@ -183,7 +183,7 @@ def make_record(case: Case, rms_cache: dict[tuple, float]) -> tuple[np.ndarray, 
     return x, model
 
 
-def run(cases: list[Case], progress) -> list[dict]:  # noqa: ANN001
+def run(cases: list[Case], progress) -> list[dict]:
     """Run the workflow on every case; one result dict per case."""
     caches: dict[tuple, dict] = defaultdict(dict)
     rms_cache: dict[tuple, float] = {}

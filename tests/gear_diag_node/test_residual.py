@@ -82,7 +82,7 @@ def test_bad_arguments_are_rejected_naming_the_problem(n, fs, mesh, field):
 
 def _reference_residual(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
     """The residual as computed before the window geometry was cached (every step per call)."""
-    from gear_diag_node.dsp.residual import PHASE_GRID  # noqa: PLC0415
+    from gear_diag_node.dsp.residual import PHASE_GRID
 
     y = x - x.mean()
     n = y.shape[0]
@@ -113,7 +113,7 @@ def test_reused_window_geometry_gives_bitwise_the_residual_computed_from_scratch
 
 
 def test_cached_window_geometry_cannot_be_modified_by_a_caller():
-    from gear_diag_node.dsp.residual import _window_geometry  # noqa: PLC0415
+    from gear_diag_node.dsp.residual import _window_geometry
 
     cell, frac, nxt, w, _ = _window_geometry(4096, FS, 400.0)
     for arr in (cell, frac, nxt, w):

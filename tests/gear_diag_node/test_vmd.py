@@ -573,9 +573,9 @@ def test_anderson_solver_follows_the_references_path_from_init_zero() -> None:
 
 
 def test_fixed_point_map_is_a_descent_step_of_the_reduced_objective() -> None:
-    import scipy.fft  # noqa: PLC0415
+    import scipy.fft
 
-    from gear_diag_node.dsp._vmd_kernels import fixed_point_map, fixed_point_modes  # noqa: PLC0415
+    from gear_diag_node.dsp._vmd_kernels import fixed_point_map, fixed_point_modes
 
     x = _gear_burst_signal(N, 3)
     f = scipy.fft.dct(x, type=2)
@@ -601,7 +601,7 @@ def test_fixed_point_map_is_a_descent_step_of_the_reduced_objective() -> None:
 
 
 def test_coarse_bins_keep_the_power_and_its_first_moment() -> None:
-    from gear_diag_node.dsp._vmd_kernels import coarse_bins  # noqa: PLC0415
+    from gear_diag_node.dsp._vmd_kernels import coarse_bins
 
     rng = np.random.default_rng(0)
     power = rng.random(1000) ** 4
@@ -616,9 +616,9 @@ def test_coarse_bins_keep_the_power_and_its_first_moment() -> None:
 
 def test_signal_spectrum_is_the_dct_of_the_signal() -> None:
     """The native code takes the mirrored spectrum's real amplitude as a DCT-II of length N."""
-    import scipy.fft  # noqa: PLC0415
+    import scipy.fft
 
-    from gear_diag_node.dsp.vmd import _amplitude, _mirror, _mirror_phase  # noqa: PLC0415
+    from gear_diag_node.dsp.vmd import _amplitude, _mirror, _mirror_phase
 
     for n_samples in (4096, 4095):
         x = _tones(n_samples)
@@ -640,7 +640,7 @@ def test_bad_solver_options_raise_naming_them(kwargs: dict, match: str) -> None:
 
 
 def test_fixed_point_map_leaves_out_a_bin_shared_by_two_centres_instead_of_nan() -> None:
-    from gear_diag_node.dsp._vmd_kernels import fixed_point_map  # noqa: PLC0415
+    from gear_diag_node.dsp._vmd_kernels import fixed_point_map
 
     power = np.ones(64)
     freq = np.arange(64) / 128.0

@@ -421,7 +421,7 @@ class DiagNode(Node):
             self._last_message = _summary(values, raw, level)
             self._publish(level, window.stamp_ns)
 
-    def _integrate(self, window, epoch: int, config: DiagnosisConfig,  # noqa: ANN001
+    def _integrate(self, window, epoch: int, config: DiagnosisConfig,
                    values: Mapping[str, object]) -> dict[str, object]:
         """The window's contribution to the running synchronous averages (integrated_*)."""
         if not self._p('integrate'):

@@ -200,7 +200,7 @@ def _ecc_params(ctx: EffectContext) -> list[ParamSpec]:
     return [depth, ParamSpec('phase_rad', -math.pi, math.pi, log=False)]
 
 
-def _ecc_apply(shaft: str):  # noqa: ANN202
+def _ecc_apply(shaft: str):
     def apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.ndarray:
         f = ctx.pinion_hz if shaft == 'pinion' else ctx.gear_hz
         t = np.arange(x.size) / ctx.fs_hz
@@ -281,7 +281,7 @@ def _spall_params(ctx: EffectContext) -> list[ParamSpec]:
     return [ParamSpec('radius_m', 1e-4, 4e-3)]
 
 
-def _spall_apply(tooth_choice: str):  # noqa: ANN202
+def _spall_apply(tooth_choice: str):
     def apply(c: SimConfig, p: tuple[float, ...], ctx: EffectContext) -> SimConfig:
         tooth = _extra_tooth(c, tooth_choice)
         # The extra pit keeps the model's depth and count; its radius is fitted when the
@@ -316,7 +316,7 @@ def _bearing_params(ctx: EffectContext) -> list[ParamSpec]:
 
 
 def _bearing_apply(c: SimConfig, p: tuple[float, ...], ctx: EffectContext) -> SimConfig:
-    def scaled(g):  # noqa: ANN001, ANN202
+    def scaled(g):
         b = dataclasses.replace(g.bearing, stiffness_n_per_m=min(
             max(g.bearing.stiffness_n_per_m * p[0], 1e5), 1e12))
         return dataclasses.replace(g, bearing=b)

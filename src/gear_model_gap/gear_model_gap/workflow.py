@@ -188,7 +188,7 @@ class _Applied:
 class _Evaluator:
     """Simulate (cached per configuration), apply output effects, compute z."""
 
-    def __init__(self, measured: FeatureSet, ctx: EffectContext, spec, base: SimConfig,  # noqa: ANN001
+    def __init__(self, measured: FeatureSet, ctx: EffectContext, spec, base: SimConfig,
                  sim_cache: dict[SimConfig, np.ndarray] | None) -> None:
         self.measured = measured
         self.ctx = ctx
@@ -243,11 +243,11 @@ def _gap(z: np.ndarray) -> float:
     return float(np.sqrt(np.mean(z * z)))
 
 
-def _to_internal(specs, values) -> np.ndarray:  # noqa: ANN001
+def _to_internal(specs, values) -> np.ndarray:
     return np.array([math.log10(v) if s.log else v for s, v in zip(specs, values, strict=True)])
 
 
-def _to_physical(specs, u) -> tuple[float, ...]:  # noqa: ANN001
+def _to_physical(specs, u) -> tuple[float, ...]:
     return tuple(float(10.0 ** x) if s.log else float(x) for s, x in zip(specs, u, strict=True))
 
 

@@ -109,7 +109,7 @@ def _load_csv(path: Path, column: str | int | None) -> tuple[np.ndarray, str]:
 MAT_PARSE_TIMEOUT_S = 120.0
 
 
-def _loadmat_child(path: str, conn) -> None:  # noqa: ANN001 - a multiprocessing Connection
+def _loadmat_child(path: str, conn) -> None:
     import faulthandler
 
     from scipy.io import loadmat
