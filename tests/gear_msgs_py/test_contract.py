@@ -34,7 +34,7 @@ def _all_modules() -> list[str]:
     import pkgutil
 
     names = []
-    for package in ('gear_msgs_py', 'gear_sim_node', 'gear_diag_node'):
+    for package in ('gear_msgs_py', 'gear_sim_node', 'gear_diag_node', 'gear_model_gap'):
         spec = importlib.util.find_spec(package)
         names.append(package)
         names += [m.name for m in pkgutil.walk_packages(spec.submodule_search_locations,
