@@ -12,7 +12,17 @@ if [ ! -x "$venv/bin/python" ]; then
 fi
 pip=("$venv/bin/python" -m pip --disable-pip-version-check -q)
 echo "[bootstrap] installing pinned dependencies (requirements.txt, constraints.txt)"
-"${pip[@]}" install -r requirements.txt -c constraints.txt
+# A registry hiccup must not fail a fresh machine's first run: up to 3 tries, the last loud.
+for attempt in 1 2 3; do
+    if [ "$attempt" -lt 3 ]; then
+        "${pip[@]}" install -r requirements.txt -c constraints.txt && break
+        echo "[bootstrap] pip install failed (attempt $attempt), retrying in 10 s" >&2
+        sleep 10
+    else
+        "$venv/bin/python" -m pip --disable-pip-version-check install \
+            -r requirements.txt -c constraints.txt
+    fi
+done
 echo "[bootstrap] installing gear_msgs_py, gear_sim_node, gear_diag_node, gear_model_gap (editable)"
 "${pip[@]}" install --no-build-isolation --no-deps \
     -e src/gear_msgs_py -e src/gear_sim_node -e src/gear_diag_node -e src/gear_model_gap
