@@ -27,7 +27,6 @@ entry point (the kurtosis-matched noise level of Section 5).
 from __future__ import annotations
 
 import csv
-import math
 import sys
 import time
 from collections import defaultdict
@@ -37,14 +36,10 @@ from pathlib import Path
 
 import numpy as np
 
-REPO = Path(__file__).resolve().parents[1]
-DOCS = REPO / 'docs'
-OUT = DOCS / 'accuracy'
-FS = 65536.0
-STATES: dict[str, tuple[int, ...]] = {
-    'healthy': (), 'single': (3,), 'H0': (3, 4), 'H1': (3, 5), 'H2': (3, 6)}
-TRUE_H = {'H0': 0, 'H1': 1, 'H2': 2}
-RPMS = (1500.0, 3000.0, 4500.0)
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+# The per-window study's cases and statistics, shared (one definition of each).
+from accuracy_study import DOCS, FS, OUT, REPO, RPMS, STATES, TRUE_H, wilson  # noqa: E402
+
 DURATIONS_S = (1.0, 5.0, 10.0, 30.0, 60.0)
 SNRS_DB = (-20.0, -15.0, -10.0, -5.0, 0.0, 10.0, 30.0)
 WINDOW_S, HOP_S, FAST_HOP_S = 1.0, 0.25, 0.9
@@ -192,17 +187,6 @@ def run_dataset(name: str, snrs: Iterable[float], seeds: int, rpms: Sequence[flo
                 if progress is not None:
                     progress(done / total)
     return outcomes, healthy
-
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    """95 % Wilson score interval of a binomial proportion k/n."""
-    if n == 0:
-        return math.nan, math.nan
-    p = k / n
-    den = 1 + z * z / n
-    centre = (p + z * z / (2 * n)) / den
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 @dataclass(frozen=True)
