@@ -98,13 +98,15 @@ def config_from_parameter_file(path: str | Path, **overrides: Any) -> DiagnosisC
 
 
 def default_config_path() -> Path:
-    """``config/diag.yaml`` of the source tree, else of the installed package share."""
-    here = Path(__file__).resolve().parents[1] / 'config' / 'diag.yaml'
-    if here.is_file():
-        return here
-    try:
-        from ament_index_python.packages import get_package_share_directory
+    """``config/diag.yaml`` of the source tree, else of the installed package share.
 
-        return Path(get_package_share_directory('gear_diag_node')) / 'config' / 'diag.yaml'
-    except Exception:  # noqa: BLE001 - any failure means: no installed share either
-        return here
+    The lookup is the contract's (:func:`gear_msgs_py.node_config.package_config_path`, which
+    also finds the nodes' other parameter files); when the file is nowhere, the source-tree
+    path is returned so that the caller's ``is_file()`` check or read names it.
+    """
+    from gear_msgs_py.node_config import ConfigFileError, package_config_path
+
+    try:
+        return package_config_path('gear_diag_node', 'diag.yaml')
+    except ConfigFileError:
+        return Path(__file__).resolve().parents[1] / 'config' / 'diag.yaml'
