@@ -272,12 +272,16 @@ def integration_cost(x: np.ndarray, n_windows: int, rpm: float) -> Run:
 def show_integration(r: Run, stream: Run | None) -> None:
     p50, p95 = np.percentile(r.times, 50), np.percentile(r.times, 95)
     c50, c95 = np.percentile(r.cpu, 50), np.percentile(r.cpu, 95)
+    c_mean = float(np.mean(r.cpu))
     last = r.verdicts[-1]
+    # The detection is re-run once per integration_evaluate_s (every 4th window at the 0.25 s
+    # hop): p95 is such a window; the mean is what the averages add to each window.
     text = (f'{r.label:22s} n={r.times.size:3d}  p50 {p50 * 1e3:6.1f}  p95 {p95 * 1e3:6.1f} ms'
-            f'  cpu p50 {c50 * 1e3:6.1f} p95 {c95 * 1e3:6.1f} ms  first '
-            f'{r.first_s * 1e3:6.0f} ms; target <= 5 ms per window: thread CPU p50 '
-            f'{"met" if c50 <= 5e-3 else "MISSED"}, wall p50 '
-            f'{"met" if p50 <= 5e-3 else "MISSED"}; after {len(r.verdicts)} windows: '
+            f'  cpu p50 {c50 * 1e3:6.1f} p95 {c95 * 1e3:6.1f} mean {c_mean * 1e3:6.1f} ms  '
+            f'first {r.first_s * 1e3:6.0f} ms; target <= 5 ms per window: thread CPU mean '
+            f'{"met" if c_mean <= 5e-3 else "MISSED"}, p50 '
+            f'{"met" if c50 <= 5e-3 else "MISSED"}, p95 '
+            f'{"met" if c95 <= 5e-3 else "MISSED"}; after {len(r.verdicts)} windows: '
             f'detected {last[0]}, {last[1]}, H {last[4]}')
     if stream is not None:
         text += (f'; integration / streaming diagnosis p50: wall '

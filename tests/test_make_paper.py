@@ -215,6 +215,10 @@ def test_quick_run_writes_the_page_the_figures_and_a_verdict_for_every_claim(tmp
     assert len(ctx.claims) >= 20
     assert all(c.verdict in verdicts for c in ctx.claims)
     assert page.count('| **') >= len(ctx.claims)
+    # Section 5's record at its own noise level, by synchronous averaging (the node's method).
+    averaged = [c for c in ctx.claims if 'synchronous averaging' in c.claim]
+    assert len(averaged) == 1 and len(ctx.integrated) == 1
+    assert ctx.integrated[0].h_true == 0 and ctx.integrated[0].revolutions >= 100
     # The paper's own values are quoted beside ours.
     for quoted in ('10.376', '17.098', '15.912', '20992', '0.019', '126.24'):
         assert quoted in page

@@ -331,21 +331,22 @@ class Section5Result:
     kurtosis: float
 
 
-def section5_integrated(*, snr_db: float = -7.0, duration_s: float = 30.0, seed: int = 0
-                        ) -> Section5Result:
-    """H = 1 at 1500 rpm (the paper's Section 5 gearbox) with noise at ``snr_db``.
+def section5_integrated(*, snr_db: float = -7.0, duration_s: float = 30.0, seed: int = 0,
+                        state: str = 'H0') -> Section5Result:
+    """The paper's Section 5 record (H = 0 at 1500 rpm) with noise at ``snr_db``.
 
     The default -7 dB is the level at which the simulated record's kurtosis matches the
     paper's measured one (docs/paper); the record is streamed through the node's integrator.
+    ``state`` is a key of ``STATES`` with a true H (``H0``, ``H1``, ``H2``).
     """
     from gear_diag_node.dsp.stats import kurtosis
 
-    clean = clean_sim('H1', 1500.0, duration_s + 0.01)
+    clean = clean_sim(state, 1500.0, duration_s + 0.01)
     rng = np.random.default_rng(seed)
     x = clean + rng.standard_normal(clean.size) * np.std(clean) / 10 ** (snr_db / 20)
     res, *_ = stream(x, 25.0, [duration_s])
     r = res[duration_s]
-    return Section5Result(snr_db=snr_db, duration_s=duration_s, h_true=1,
+    return Section5Result(snr_db=snr_db, duration_s=duration_s, h_true=TRUE_H[state],
                           h_estimate=r.h_estimate, kind=r.kind, detected=r.fault_detected,
                           revolutions=r.revolutions, score=float(r.best.detection.score),
                           method=r.best.detection.method, kurtosis=kurtosis(x[:65536]))

@@ -27,12 +27,17 @@ def gear_signal(
     seed: int = 0,
     gear_fault_teeth: int | None = None,
     jitter_s: float = 0.0,
+    tooth_variation: float = 0.0,
+    teeth_gear: int = 24,
 ) -> np.ndarray:
     """One channel in m/s^2. ``spalled``: indices of spalled pinion teeth.
 
     ``gear_fault_teeth``: put the impulses on the gear instead (its tooth count), once per
     gear revolution. ``jitter_s``: standard deviation of a random shift of every impulse
-    (contact-time jitter from one revolution to the next), s.
+    (contact-time jitter from one revolution to the next), s. ``tooth_variation``: relative
+    standard deviation of a gain of the mesh vibration per tooth of both wheels (pinion and a
+    ``teeth_gear`` wheel; every real wheel differs from tooth to tooth), linear between tooth
+    centres, drawn from its own random stream (the other draws do not change with it).
     """
     rng = np.random.default_rng(seed)
     n = int(round(fs_hz * duration_s))
@@ -41,6 +46,13 @@ def gear_signal(
     fm = fp * teeth_pinion
     am = 1.0 + am_depth * np.cos(2 * np.pi * fp * t + 0.7)
     x = np.zeros(n)
+    if tooth_variation:
+        teeth_rng = np.random.default_rng([seed, 1])
+        for teeth, turns in ((teeth_pinion, fp * t), (teeth_gear, fp * t * teeth_pinion
+                                                      / teeth_gear)):
+            g = 1.0 + tooth_variation * teeth_rng.standard_normal(teeth)
+            am = am * np.interp((turns * teeth) % teeth, np.arange(teeth + 1),
+                                np.append(g, g[0]))
     for k, a in enumerate((1.0, 0.5, 0.3, 0.15), start=1):
         x += mesh_amp * a * am * np.sin(2 * np.pi * k * fm * t + 0.3 * k)
     t_m = 1.0 / fm

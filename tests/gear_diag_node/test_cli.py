@@ -202,3 +202,18 @@ def test_a_one_window_recording_has_no_integrated_result(h1_npy):
                         '--method', 'fk', '--json'])
     assert code == 0
     assert 'integrated' not in json.loads(out)
+
+
+def test_a_given_config_file_is_read_including_its_window(long_h1_npy, tmp_path):
+    # --config PATH used to crash (the path stayed a str) before any diagnosis.
+    from gear_diag_node.parameters import default_config_path
+
+    text = default_config_path().read_text()
+    assert 'window_s: 1.0' in text
+    for window_s, integrated in ((1.0, True), (10.0, False)):
+        cfg = tmp_path / f'diag_{window_s:g}.yaml'
+        cfg.write_text(text.replace('window_s: 1.0', f'window_s: {window_s}'))
+        code, out, err = run(['analyze', str(long_h1_npy), '--fs', str(FS), '--rpm', '1500',
+                              '--method', 'fk', '--json', '--config', str(cfg)])
+        assert code == 0, err
+        assert ('integrated' in json.loads(out)) is integrated

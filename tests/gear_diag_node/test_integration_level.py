@@ -1,4 +1,4 @@
-"""What an integrated detection does to the node's level, and why it raises none by default."""
+"""What an integrated detection does to the node's level, and its healthy negative control."""
 
 from __future__ import annotations
 
@@ -32,21 +32,27 @@ def test_an_unknown_integration_level_is_refused_naming_it():
 
 
 @pytest.mark.slow
-def test_the_integrated_detector_flags_a_healthy_gear_after_40_s_so_it_raises_no_level():
-    # Measured limit behind the default integration_level: off (config/diag.yaml): a
-    # deterministic gear-synchronous residual of the healthy, noise-free model grows above
-    # the detector's noise-based threshold with integration time. When this test fails
-    # because the detector no longer does so, revisit the default and the README.
+@pytest.mark.parametrize('rpm', [900.0, 1500.0, 3000.0, 4500.0])
+def test_the_healthy_model_raises_no_integrated_alarm_for_two_minutes(rpm):
+    # The model's own healthy output is the negative control of the integrated detector,
+    # noise-free and at 30 dB, over 2 min (a deterministic residual would grow with the
+    # revolutions averaged: before the angle binner's edge guard the gear shaft was flagged
+    # after 40 s at 1500 rpm; before the tooth test, a numerical comb of the simulator at
+    # 900 rpm after 30 s). The default level stays off for what real wheels add
+    # (docs/accuracy.md).
     from gear_diag_node.dsp.tsa import integrate_record
     from gear_diag_node.parameters import default_config_path, read_parameter_file
     from gear_sim_node.model import SimConfig, simulate
 
-    x = simulate(SimConfig(rpm=1500.0, spalled_teeth=(), duration_s=40.0)).a_py
-    short = integrate_record(x[:10 * 65536], 65536.0, 25.0)
-    long = integrate_record(x, 65536.0, 25.0)
-    assert not short.fault_detected
-    assert long.fault_detected and long.faulty_shaft == 'gear'
-    assert read_parameter_file(default_config_path())['integration_level'] == 'off'
-    values = {**QUIET, 'integrated_fault_detected': bool(long.fault_detected)}
-    assert classify_window(values, integration_level='off') is Level.OK
-    assert np.isfinite(x).all()
+    clean = simulate(SimConfig(rpm=rpm, spalled_teeth=(), duration_s=120.0)).a_py
+    noisy = clean + np.random.default_rng(int(rpm)).standard_normal(clean.size) * (
+        np.std(clean) / 10 ** (30.0 / 20.0))
+    for x in (clean, noisy):
+        for seconds in (30, 120):
+            r = integrate_record(x[:seconds * 65536], 65536.0, rpm / 60.0)
+            assert not r.fault_detected, (rpm, seconds, r.best.shaft, r.best.detection.score)
+            assert r.best.detection.score < 1.0
+    level = read_parameter_file(default_config_path())['integration_level']
+    assert level == 'off'
+    assert classify_window({**QUIET, 'integrated_fault_detected': False},
+                           integration_level=level) is Level.OK

@@ -7,6 +7,9 @@ teeth whose timing may jitter from one revolution to the next, white noise at a 
 
 from __future__ import annotations
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -18,26 +21,42 @@ from gear_diag_node.dsp.tsa import (
     SynchronousIntegrator,
     detect_impulse_pair,
     integrate_record,
+    raw_points_per_rev,
+    tooth_outlier_scores,
 )
 
 FS = 65536.0
 Z = 16
+Z_GEAR = 24
 
 
 def gear_record(*, duration_s: float, rpm: float = 1500.0, spalled: tuple[int, ...] = (),
                 snr_db: float = -10.0, seed: int = 0, drift: float = 0.0,
                 jitter_s: float = 0.0, gain: float = 1.0, resonance_hz: float = 6000.0,
-                zeta: float = 0.03, phase_teeth: float = 0.3) -> np.ndarray:
-    """Pinion acceleration, m/s^2; the speed ramps by ``drift`` (relative) over the record."""
+                zeta: float = 0.03, phase_teeth: float = 0.3,
+                tooth_variation: float = 0.0) -> np.ndarray:
+    """Pinion acceleration, m/s^2; the speed ramps by ``drift`` (relative) over the record.
+
+    ``tooth_variation``: relative standard deviation of a per-tooth gain of the mesh
+    vibration on both wheels (every real wheel differs from tooth to tooth), linear between
+    tooth centres.
+    """
     rng = np.random.default_rng(seed)
     n = int(round(duration_s * FS))
     t = np.arange(n) / FS
     f0 = rpm / 60.0
     theta = f0 * (t + 0.5 * drift * t * t / duration_s)
+    gain_teeth = np.ones(n)
+    if tooth_variation:
+        for teeth, turns in ((Z, theta), (Z_GEAR, theta * Z / Z_GEAR)):
+            g = 1.0 + tooth_variation * rng.standard_normal(teeth)
+            gain_teeth *= np.interp((turns * teeth) % teeth, np.arange(teeth + 1),
+                                    np.append(g, g[0]))
     x = np.zeros(n)
     for k, a in enumerate((1.0, 0.4, 0.25), start=1):
         x += a * (1 + 0.2 * np.cos(2 * np.pi * theta + 0.7)) * np.sin(
             2 * np.pi * k * Z * theta + 0.3 * k)
+    x *= gain_teeth
     wn = 2 * np.pi * resonance_hz
     ir_t = np.arange(int(8 / (zeta * wn) * FS)) / FS
     ir = np.exp(-zeta * wn * ir_t) * np.sin(wn * np.sqrt(1 - zeta**2) * ir_t)
@@ -196,6 +215,115 @@ def test_angle_binner_gives_the_same_average_in_one_block_or_in_pieces():
     assert pieces.revolutions == whole.revolutions == int(theta[-1]) - 1  # first is partial
     assert np.allclose(pieces.average().mean, whole.average().mean)
     assert np.allclose(pieces.average().rev_variance, whole.average().rev_variance)
+
+
+@pytest.mark.parametrize('rpm', [1500.0, 3000.0])
+def test_a_mesh_periodic_signal_on_an_exact_sample_lattice_leaves_no_other_order(rpm):
+    # At these speeds the gear angle of every 32nd sample is exactly a bin edge (a simulated
+    # record: fs / shaft rate is a simple fraction). Those samples must all go to one side of
+    # their edge; if the last bit of the rounding of n f / fs decides, they fall either way
+    # in a fixed pattern that leaves lines at non-mesh orders which do not average away
+    # (measured without the guard: 6.4e-5 and 1.3e-4 of the mesh line, at any length).
+    from gear_diag_node.dsp.angle import constant_speed_angle
+
+    n = 40 * int(FS)
+    pinion = constant_speed_angle(n, FS, rpm / 60.0)
+    gear = pinion * (Z / Z_GEAR)
+    x = sum(a * np.sin(2 * np.pi * k * Z * pinion + 0.3 * k)
+            for k, a in enumerate((1.0, 0.4, 0.25), start=1))
+    p = raw_points_per_rev(FS, rpm / 60.0 * Z, Z_GEAR)
+    lines = []
+    for seconds in (10, 40):
+        binner = AngleBinner(p)
+        m = seconds * int(FS)
+        for i in range(0, m, 65536):  # frame by frame, as the node feeds it
+            binner.add(x[i:i + 65536][:m - i], gear[i:i + 65536][:m - i])
+        spec = np.abs(np.fft.rfft(binner.average().mean)) / p
+        orders = np.arange(spec.size)
+        lines.append(spec[orders % Z_GEAR != 0].max() / spec[Z_GEAR])
+    # What is left shrinks with the revolutions (the sample pattern of an unfinished
+    # lattice cycle) and stays far below the lines a bad rounding leaves.
+    assert lines[1] < 0.5 * lines[0]
+    assert lines[1] < 2.5e-5
+
+
+def test_the_tooth_outlier_test_keeps_its_level_on_gaussian_teeth_and_finds_spalls():
+    rng = np.random.default_rng(3)
+    for z in (16, 24):
+        healthy = rng.standard_normal((4000, 8 * z))
+        rate = float((tooth_outlier_scores(healthy, z).max(axis=1) > 1.0).mean())
+        # Level 1e-3 for Gaussian tooth values; a tooth's value is a maximum over its pitch,
+        # whose longer upper tail raises the rate (measured 0.7 % for 16 teeth, 1.1 % for 24).
+        assert rate < 0.02, (z, rate)
+        # Two spalled teeth, 10 and 8 noise standard deviations up in one bin of their pitch
+        # (the sample standard deviation of 16 or 24 teeth is itself uncertain: Student's
+        # quantile at 1 - 1e-3 / z is 5-6 standard deviations).
+        spalled = healthy.copy()
+        spalled[:, 3 * 8 + 4] += 10.0
+        spalled[:, 5 * 8 + 2] += 8.0
+        scores = tooth_outlier_scores(spalled, z)
+        assert (scores[:, 3] > 1.0).mean() > 0.99 and (scores[:, 5] > 1.0).mean() > 0.99
+        others = np.delete(scores, [3, 5], axis=1)
+        assert (others.max(axis=1) > 1.0).mean() < 0.02
+
+
+def test_tooth_to_tooth_variation_stays_under_the_envelope_floor_and_a_spall_is_still_found():
+    # Every real wheel differs from tooth to tooth; over a long average this deterministic
+    # pattern outgrows the noise. The envelope detector's clutter floor (neighbour-tooth
+    # differences) keeps it near its threshold: without the floor one of these records
+    # scores 16.6 at 1 %. The coherent detector has no such floor and does flag such wheels
+    # (docs/accuracy.md, "Tooth-to-tooth variation": why integration_level is off by
+    # default). A double spall on the same wheels must still give H.
+    envelope_scores = []
+    for seed in range(6):
+        for variation in (0.01, 0.05):
+            healthy = analyse(gear_record(duration_s=60.0, snr_db=30.0, seed=seed,
+                                          tooth_variation=variation))
+            envelope_scores += [healthy.pinion.envelope.score, healthy.gear.envelope.score]
+        spalled = analyse(gear_record(duration_s=30.0, snr_db=-10.0, seed=seed,
+                                      tooth_variation=0.01, spalled=(3, 5)))
+        assert spalled.faulty_shaft == 'pinion' and spalled.h_estimate == 1, seed
+    assert max(envelope_scores) < 2.0, envelope_scores
+    assert sum(score > 1.0 for score in envelope_scores) <= 2, envelope_scores
+
+
+@pytest.mark.parametrize(('fs', 'zp', 'zg', 'rpm', 'resonance'), [
+    (65536.0, 16, 24, 1500.0, 5000.0),   # the paper's pair: 3 pinion faults per gear turn
+    (12800.0, 32, 80, 1785.0, 3000.0),   # SpectraQuest-like: 13 samples per pitch, 5 per turn
+])
+@pytest.mark.parametrize('snr_db', [10.0, -5.0])
+def test_the_faulty_shaft_is_the_one_whose_period_the_other_average_repeats(
+        fs, zp, zg, rpm, resonance, snr_db):
+    # Where the tooth counts share factors, a pinion fault lands on the same gear angles
+    # every few pinion turns, so both averages show it (and a gear fault likewise); the
+    # larger score alone named the wrong shaft (H = 15 on the gear for a 32/80 pinion pair).
+    # At 12.8 kHz the 16 envelope bins per pitch were more than the samples per pitch: no
+    # revolution ever filled them, so none was averaged.
+    sys.path.insert(0, str(Path(__file__).parent))
+    from gear_signals import gear_signal
+
+    cfg = IntegrationConfig(teeth_pinion=zp, teeth_gear=zg)
+    rng = np.random.default_rng(int(snr_db) + zp)
+    for fault, shaft, h in ((dict(spalled=(3, 5)), 'pinion', 1),
+                            (dict(spalled=(3,), gear_fault_teeth=zg), 'gear', None)):
+        clean = gear_signal(fs_hz=fs, rpm=rpm, teeth_pinion=zp, teeth_gear=zg, noise_std=0.0,
+                            seed=1, duration_s=20.0, resonance_hz=resonance, damping=0.05,
+                            **fault)
+        x = clean + rng.standard_normal(clean.size) * np.std(clean) / 10 ** (snr_db / 20)
+        r = integrate_record(x, fs, rpm / 60.0, config=cfg)
+        assert r.revolutions > 0.9 * 20.0 * rpm / 60.0
+        assert r.fault_detected and r.faulty_shaft == shaft, (shaft, r.faulty_shaft)
+        # H when the two impulses are resolved; at -5 dB in the 12.8 kHz record the band that
+        # scores best merges them into one ridge over teeth 3-6, and its largest other
+        # maximum (tooth 8, no outlier) gave H = 2: a single impulse is the honest answer
+        # there, a wrong H never is.
+        resolved = snr_db > 0 or fs > 50e3
+        assert r.h_estimate == h if resolved or h is None else r.h_estimate in (h, None), (
+            shaft, r.kind, r.h_estimate)
+    healthy = gear_signal(fs_hz=fs, rpm=rpm, teeth_pinion=zp, teeth_gear=zg, noise_std=0.0,
+                          seed=1, duration_s=20.0)
+    healthy = healthy + rng.standard_normal(healthy.size) * np.std(healthy) / 10 ** (snr_db / 20)
+    assert not integrate_record(healthy, fs, rpm / 60.0, config=cfg).fault_detected
 
 
 def test_envelope_detection_keeps_its_false_alarm_rate_on_noise():

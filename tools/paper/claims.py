@@ -322,6 +322,24 @@ def build_claims(ctx: Context) -> None:
            'removed, docs/accuracy.md); at this SNR the spalls\' own contribution lies far '
            'under the noise; see the sweep for the SNRs at which each method finds them.'
            + _high_snr_note(dg))
+    runs = ctx.integrated
+    if runs:
+        r0 = runs[0]
+        exact = sum(r.detected and r.h_estimate == r.h_true for r in runs)
+        _claim(ctx, 'the double spall (two impulses per revolution t_m apart, H = 0) found in '
+               'the measured record (Sec. 5), here by synchronous averaging over many '
+               'revolutions', 'H = 0 from one record (experiment)',
+               f'H = {r0.h_true} exact in {exact} of {len(runs)} noise seeds after '
+               f'{r0.duration_s:g} s ({r0.revolutions} revolutions; found by the '
+               + ', '.join(sorted({r.method for r in runs})) + ' detector; H found: '
+               + ', '.join('-' if r.h_estimate is None else str(r.h_estimate) for r in runs)
+               + ')',
+               REPRODUCED if exact == len(runs) else PARTLY if exact else NOT_REPRODUCED,
+               f'H = 0 record + white noise, SNR {r0.snr_db:.1f} dB (kurtosis {r0.kurtosis:.2f} '
+               'of the first second), streamed through the integrator of diag_node '
+               '(gear_diag_node.dsp.tsa, 1 s windows; tools/accuracy_integrated.py). Not the '
+               "paper's method: one window of VMD-FK finds nothing at this noise (rows above); "
+               'a monitoring node averages the revolutions of minutes.')
 
 
 def _clean_band_note(dc: Any, sg: dict[str, Any]) -> str:

@@ -184,6 +184,7 @@ class Context:
     signals: SignalsResult | None = None
     table2: Table2Result | None = None
     diag: DiagResult | None = None
+    integrated: list[Any] = dataclasses.field(default_factory=list)  # Section5Result
     claims: list[Any] = dataclasses.field(default_factory=list)  # claims.Claim
     figures: dict[str, str] = dataclasses.field(default_factory=dict)
 
@@ -459,3 +460,18 @@ def step_diagnosis(ctx: Context) -> None:
                           clean_rms=clean_rms, main=records[MAIN],
                           clean=records[('none', 'noise-free')],
                           noise_std=clean_rms / 10 ** (snr_kurt / 20.0))
+
+
+def step_integrated(ctx: Context) -> None:
+    """The Section 5 record at its kurtosis-matched noise, averaged over 30 s of revolutions.
+
+    ``tools/accuracy_integrated.section5_integrated`` (the node's integrator, 1 s windows) on
+    three noise seeds; quick: one seed, 5 s.
+    """
+    import accuracy_integrated
+
+    t2 = ctx.table2
+    assert t2 is not None
+    seeds, seconds = ((0,), 5.0) if ctx.quick else ((0, 1, 2), 30.0)
+    ctx.integrated = [accuracy_integrated.section5_integrated(
+        snr_db=t2.snr_kurt_db, duration_s=seconds, seed=seed) for seed in seeds]

@@ -9,7 +9,14 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from paper.claims import build_claims
-from paper.compute import Context, step_diagnosis, step_signals, step_table2, step_tvms
+from paper.compute import (
+    Context,
+    step_diagnosis,
+    step_integrated,
+    step_signals,
+    step_table2,
+    step_tvms,
+)
 from paper.constants import DEFAULT_OUT
 from paper.figures import fig_diagnosis, fig_sidebands, fig_signals, fig_table2, fig_tvms
 from paper.page import write_page
@@ -26,7 +33,8 @@ def run(out: Path, *, quick: bool = False, progress: bool = True) -> Context:
     ctx = Context(quick=quick, progress=show, duration_s=duration, diag_duration_s=duration,
                   out=out)
     steps = [('TVMS', step_tvms), ('signals', step_signals), ('Table 2', step_table2),
-             ('diagnosis (VMD/FK/EMD)', step_diagnosis), ('claims', build_claims),
+             ('diagnosis (VMD/FK/EMD)', step_diagnosis),
+             ('synchronous averaging', step_integrated), ('claims', build_claims),
              ('figures', lambda c: (fig_tvms(c), fig_signals(c), fig_sidebands(c),
                                     fig_table2(c), fig_diagnosis(c)))]
     bar = tqdm(total=len(steps), desc='make paper', file=sys.stderr, unit='step',

@@ -39,11 +39,12 @@
     # result is published): the averages of tens of revolutions change little in a second.
     integration_evaluate_s: 1.0
     # diag_node only: level an integrated detection raises: off (published on
-    # diagnosis/integrated/* and in /diagnostics only), warn or error. Off by default: on the
-    # healthy, noise-free simulator the integrated detector flags the gear shaft after 40 s
-    # (a deterministic gear-synchronous residual grows above a noise-based threshold;
-    # tests/gear_diag_node/test_integration_level.py measures it), so it may not raise an
-    # alarm until its decision asks for an impulse, not only for something that is not noise.
+    # diagnosis/integrated/* and in /diagnostics only), warn or error, through the same
+    # hysteresis as the window's. Off by default, from measurements: the healthy model stays
+    # quiet for minutes at 900-4500 rpm (tests/gear_diag_node/test_integration_level.py),
+    # but wheels with a few per cent of tooth-to-tooth variation and the healthy SpectraQuest
+    # records (7 of 16) are flagged too (docs/accuracy.md); a window spall is an error
+    # whatever this says.
     integration_level: "off"
     # Pinion speed, rev/min; -1: from the tachometer topic if it publishes, else estimated
     # from the mesh frequency and the tooth counts.

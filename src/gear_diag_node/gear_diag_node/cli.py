@@ -19,6 +19,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from pathlib import Path
 from typing import TextIO
 
 from gear_diag_node.dsp.errors import DiagnosisError, MissingSampleRateError
@@ -163,7 +164,7 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
                 overrides[key] = value
             elif key in loaded.settings:
                 overrides[key] = loaded.settings[key]
-        path = args.config if args.config is not None else default_config_path()
+        path = Path(args.config) if args.config is not None else default_config_path()
         base = (config_from_parameter_file(path, **overrides)
                 if args.config is not None or path.is_file()
                 else DiagnosisConfig.from_mapping(overrides))

@@ -48,10 +48,26 @@ its threshold reports the impulses. Before enveloping, the regular part of both 
 TSAs (shaft orders, mesh orders, first-order sidebands: a healthy gear with run-out) is
 subtracted from the signal in the angle domain, so that neither detector sees it.
 
+Over a long average the noise shrinks and what every real wheel has is left: a
+tooth-to-tooth variation (pitch and profile errors of a few per cent), deterministic, not
+noise, and no spall. Two guards keep it from being detected: the envelope detector's
+threshold grows with the spread of its excess between neighbouring teeth where that exceeds
+the noise's, and the first peak of a pair counts only where its tooth stands out from the
+other teeth of its wheel (Rosner's generalized ESD test, :func:`tooth_outlier_scores`). The
+coherent detector has no floor of its own beyond the noise, and that is a known limit: in
+its squared envelope a tooth-to-tooth variation of 1-5 % makes two to four teeth stand 3-11
+times above the median tooth, as the simulator's spalls do (their ring-down raises four or
+five teeth), so the tooth test cannot tell them apart and such healthy wheels are flagged at
+high SNR. Floors tried and rejected because they lost the simulator's spalls at 3000 and
+4500 rpm: the band's median over the revolution (an order-statistic CFAR), the envelope's
+neighbour-tooth clutter floor, and the tooth test on the envelope's modulus instead of its
+square. Telling a spall from a wheel's own pattern needs that wheel's healthy reference
+(a baseline), which is why an integrated detection raises no level by default.
+
 The impulse pair: the largest significant peak is the first spall; the largest other local
 maximum a whole number of pitches away (within a quarter pitch: two teeth are a whole number
 of pitches apart, a lobe of one impulse's ring-down need not be) is the second when it is
-significant too and at least ``min_second_ratio`` of the first. Their
+significant too, its tooth an outlier too, and at least ``min_second_ratio`` of the first. Their
 spacing is ``(H + 1)`` pitches, the shorter way round (:func:`.impulses.h_from_spacing`); their
 angles times ``z`` are the tooth positions from the angle reference (the once-per-revolution
 pulse when the angle comes from a tacho).
@@ -60,6 +76,7 @@ pulse when the angle comes from a tacho).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import operator
 from collections.abc import Callable
@@ -82,10 +99,10 @@ from gear_diag_node.dsp.gear_metrics import (
 )
 from gear_diag_node.dsp.impulses import h_from_spacing
 
-__all__ = ['AngleAverage', 'AngleBinner', 'EnvelopeDetection', 'IntegratedResult',
-           'detect_coherent_pair',
-           'IntegrationConfig', 'ShaftIntegration', 'SynchronousIntegrator',
-           'detect_impulse_pair', 'integrate_record', 'raw_points_per_rev']
+__all__ = ['BIN_EDGE_OFFSET', 'TOOTH_OUTLIER_ALPHA', 'AngleAverage', 'AngleBinner',
+           'EnvelopeDetection', 'IntegratedResult', 'IntegrationConfig', 'ShaftIntegration',
+           'SynchronousIntegrator', 'detect_coherent_pair', 'detect_impulse_pair',
+           'integrate_record', 'raw_points_per_rev', 'tooth_outlier_scores']
 
 ShaftName = Literal['pinion', 'gear']
 AngleSource = Literal['speed', 'mesh_phase']
@@ -100,7 +117,8 @@ class AngleAverage:
     ----------
     mean : numpy.ndarray
         ``(P,)`` mean over revolutions of each bin's mean; bin ``i`` covers
-        ``[i / P, (i + 1) / P)`` rev from the angle reference.
+        ``[(i - d) / P, (i + 1 - d) / P)`` rev from the angle reference, ``d`` =
+        :data:`BIN_EDGE_OFFSET` (a 2^-7 bin guard against edge rounding).
     rev_variance : numpy.ndarray
         ``(P,)`` variance over revolutions of the bin means (ddof 1), so the standard error of
         ``mean`` is ``sqrt(rev_variance / revolutions)``.
@@ -116,6 +134,14 @@ class AngleAverage:
     rev_variance: np.ndarray
     revolutions: int
     order_variance: np.ndarray | None = None
+
+
+BIN_EDGE_OFFSET = 2.0**-7
+"""Bins of :class:`AngleBinner` start this fraction of a bin before their nominal angle.
+
+Far above the float64 rounding of an angle (< 1e-5 bin up to 1e8 revolutions on a few
+thousand bins) and far below a bin (it moves the angle reference by 2^-7 / P rev).
+"""
 
 
 class AngleBinner:
@@ -187,13 +213,20 @@ class AngleBinner:
         p = self.n_bins
         if a.size == 0:
             return np.empty((0, p))
-        rev = np.floor(a).astype(np.int64)
+        # The bin edges sit BIN_EDGE_OFFSET of a bin before the nominal ones, so that an angle
+        # exactly on an edge (every sample of a record whose samples per revolution are a
+        # simple fraction, e.g. a simulation) goes to the same side of it whatever the last
+        # bit of its rounding: without it, the edge samples fall either way in a pattern set by
+        # the rounding of ``n * f / fs``, and that pattern puts lines into the average at
+        # orders where the signal has none.
+        shifted = a + BIN_EDGE_OFFSET / p
+        rev = np.floor(shifted).astype(np.int64)
         last = int(rev[-1])
         cut = int(np.searchsorted(rev, last))  # rev is non-decreasing
-        self._pending_v, self._pending_a = v[:, cut:], a[cut:]
+        self._pending_v, self._pending_a = v[:, cut:], a[cut:]  # unshifted: shifted once
         if cut == 0:
             return np.empty((0, p))
-        rev, a, v = rev[:cut], a[:cut], v[:, :cut]
+        rev, a, v = rev[:cut], shifted[:cut], v[:, :cut]
         r0 = int(rev[0])
         n_rev = int(rev[-1]) - r0 + 1
         bins = np.minimum(((a - rev) * p).astype(np.int64), p - 1)
@@ -267,7 +300,8 @@ class EnvelopeDetection:
     threshold : float
         Excess the gamma quantile allows under noise at the first peak.
     score : float
-        First peak's excess over its threshold (> 1: detected).
+        First peak's excess over its threshold if its tooth is an outlier among the teeth
+        (:func:`tooth_outlier_scores` > 1), else the smaller of the two (> 1: detected).
     false_alarm : float
         False-alarm probability per decision the threshold was set for.
     revolutions : int
@@ -387,23 +421,176 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
     # independent sample, the exponential distribution); 1 is therefore the conservative
     # value, and a larger measured one (impulsive, non-Gaussian noise) is kept.
     shape = n / np.maximum(cv2, 1.0)
-    thr = _envelope_threshold(shape, shape * (2.0 * z / math.pi), p, band_orders, alpha)
-    return ratio - 1.0, np.tile(thr, (1, z))
+    base_shape = shape * (2.0 * z / math.pi)
+    thr = _envelope_threshold(shape, base_shape, p, band_orders, alpha)
+    excess = ratio - 1.0
+    # Clutter floor: every real wheel differs from tooth to tooth, a deterministic spread of
+    # the excess over the teeth that stays when the noise's shrinks with the revolutions;
+    # where it exceeds the noise's (Var X/Y ~ 1/a + 1/a_b for the F ratio) it scales the
+    # threshold (_clutter_scale).
+    noise_sd = np.median(np.sqrt(1.0 / shape + 1.0 / base_shape), axis=1)
+    thr = thr * _clutter_scale(excess, z, noise_sd)[:, np.newaxis]
+    return excess, np.tile(thr, (1, z))
+
+
+def _clutter_scale(values: np.ndarray, z: int, noise_sd: np.ndarray | float) -> np.ndarray:
+    """Per band, how much the tooth-to-tooth clutter exceeds the noise (>= 1), (B,).
+
+    ``values`` (B, z T) over the angle. The clutter's standard deviation is estimated from
+    the differences between neighbouring teeth at the same position in the pitch
+    (1.4826 MAD / sqrt 2: blind to smooth once-per-revolution modulation and to what removing
+    it leaves, and moved little by the few differences a spall takes part in).
+    """
+    b, p = values.shape
+    by_tooth = values.reshape(b, z, p // z)
+    steps = by_tooth - np.roll(by_tooth, 1, axis=1)
+    clutter = 1.4826 / math.sqrt(2.0) * np.median(np.abs(steps).reshape(b, -1), axis=1)
+    return np.maximum(1.0, clutter / noise_sd)
+
+
+#: Significance of the tooth-outlier test per average: the probability that a healthy wheel
+#: whose tooth values are Gaussian has a tooth called an outlier. A tooth's value is the
+#: maximum over its pitch, whose upper tail is longer: on maxima of 8 Gaussian bins per pitch
+#: the rate is 0.7 % for 16 teeth, 1.1 % for 24 and 1.9 % for 80
+#: (tests/gear_diag_node/test_tsa.py). It is a second condition beside the significance
+#: against the noise, not a false-alarm budget.
+TOOTH_OUTLIER_ALPHA = 1e-3
+
+
+def tooth_outlier_scores(excess: np.ndarray, teeth: int, *,
+                         alpha: float = TOOTH_OUTLIER_ALPHA) -> np.ndarray:
+    """How far each tooth stands out from the other teeth of its wheel (> 1: an outlier).
+
+    Significance against the noise is not enough over a long average: every real wheel
+    differs from tooth to tooth (pitch and profile errors of a few per cent), a deterministic
+    pattern whose excess grows against the shrinking noise of the average without being a
+    fault. A spall makes one or two teeth (and a neighbour where an impulse straddles a pitch
+    boundary) stand out from the others. Each tooth's value ``v_t`` is the largest ``excess``
+    in its pitch; the outliers among the ``v_t`` are found by Rosner's generalized ESD test
+    (Rosner 1983, "Percentage points for a generalized ESD many-outlier procedure",
+    Technometrics 25(2)), one-sided (upwards), for up to ``min(max(2, z // 2 - 1), z - 3)``
+    outliers (a spall's ring-down can raise several teeth after it), at level ``alpha`` for a
+    Gaussian tooth population: step ``i`` removes the largest remaining
+    value and compares ``R_i = (v - mean) / std`` of the remaining ``m = z - i + 1`` values with
+    ``lambda_i = (m - 1) t / sqrt((m - 2 + t^2) m)``, ``t`` Student's quantile at
+    ``1 - alpha / m`` with ``m - 2`` degrees of freedom; the outliers are the values removed
+    up to the last step with ``R_i > lambda_i``.
+
+    Parameters
+    ----------
+    excess : numpy.ndarray
+        ``(..., z T)`` excess (or ratio) over the angle, ``T`` bins per pitch.
+    teeth : int
+        Tooth count ``z`` (>= 3).
+    alpha : float
+        Level of the test per wheel, in (0, 1).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(..., z)`` per tooth: ``R / lambda`` at its step for the outliers (> 1), and for
+        the others their ``(v - mean) / std`` over the non-outliers divided by the next step's
+        ``lambda`` (<= 1 for the value removed next).
+    """
+    x = np.asarray(excess, dtype=np.float64)
+    z = operator.index(teeth)
+    v = x.reshape(-1, z, x.shape[-1] // z).max(axis=-1)
+    rows = v.shape[0]
+    r_max, lam = _esd_critical_values(z, float(alpha))
+    # Step i removes the i-th largest value: the remaining values are a tail of the sorted
+    # ones, whose means and variances come from suffix sums (all rows at once).
+    order = np.argsort(-v, axis=1, kind='stable')
+    srt = np.take_along_axis(v, order, axis=1)
+    s1 = np.cumsum(srt[:, ::-1], axis=1)[:, ::-1]
+    s2 = np.cumsum((srt * srt)[:, ::-1], axis=1)[:, ::-1]
+
+    steps = np.arange(r_max + 1)
+    n_left = z - steps
+    mean = s1[:, :r_max + 1] / n_left
+    sd = np.sqrt(np.maximum(s2[:, :r_max + 1] - n_left * mean * mean, 0.0) / (n_left - 1))
+    dev = srt[:, :r_max + 1] - mean
+    with np.errstate(divide='ignore', invalid='ignore'):
+        r = np.where(sd > 0, dev / np.where(sd > 0, sd, 1.0), np.where(dev > 0, np.inf, 0.0))
+    ratio = r / lam
+    hit = ratio[:, :r_max] > 1.0
+    # k outliers: up to the last step that rejects (Rosner), 0 if none.
+    k = np.where(hit.any(axis=1), r_max - np.argmax(hit[:, ::-1], axis=1), 0)
+    every = np.arange(rows)
+    n_rest = z - k
+    rest_mean = s1[every, k] / n_rest
+    rest_sd = np.sqrt(np.maximum(s2[every, k] - n_rest * rest_mean**2, 0.0) / (n_rest - 1))
+    dev_all = srt - rest_mean[:, np.newaxis]
+    scale = (rest_sd * lam[k])[:, np.newaxis]
+    with np.errstate(divide='ignore', invalid='ignore'):
+        out_sorted = np.where(scale > 0, dev_all / np.where(scale > 0, scale, 1.0),
+                              np.where(dev_all > 0, np.inf, 0.0))
+    # Rosner: everything removed up to step k is an outlier, even where R_i < lambda_i; its
+    # score is the largest ratio from its step to step k.
+    masked = np.where(steps[np.newaxis, :r_max] < k[:, np.newaxis], ratio[:, :r_max], -np.inf)
+    tail_max = np.maximum.accumulate(masked[:, ::-1], axis=1)[:, ::-1]
+    is_out = steps[np.newaxis, :r_max] < k[:, np.newaxis]
+    out_sorted[:, :r_max] = np.where(is_out, np.maximum(tail_max, 1.0 + 1e-12),
+                                     out_sorted[:, :r_max])
+    out = np.empty_like(v)
+    np.put_along_axis(out, order, out_sorted, axis=1)
+    return out.reshape(*x.shape[:-1], z)
+
+
+@functools.lru_cache(maxsize=64)
+def _esd_critical_values(z: int, alpha: float) -> tuple[int, np.ndarray]:
+    """Rosner's ``lambda_i`` for ``i = 1 .. r_max + 1`` (one-sided), and ``r_max``."""
+    r_max = min(max(2, z // 2 - 1), z - 3)
+    m = z - np.arange(r_max + 1)  # values left at each step
+    t = special.stdtrit(m - 2, 1.0 - alpha / m)
+    lam = (m - 1) * t / np.sqrt((m - 2 + t * t) * m)
+    lam.setflags(write=False)
+    return r_max, lam
+
+
+def _combined_scores(excess: np.ndarray, thr: np.ndarray, z: int
+                     ) -> tuple[np.ndarray, np.ndarray]:
+    """Per band, the best tooth's score (B,) and the tooth outlier scores (B, z).
+
+    See :func:`_tooth_score` and :func:`tooth_outlier_scores`.
+    """
+    b, p = excess.shape
+    sig = (excess / thr).reshape(b, z, p // z).max(axis=2)
+    outlier = tooth_outlier_scores(excess, z)
+    return _tooth_score(sig, outlier).max(axis=1), outlier
+
+
+def _tooth_score(significance: np.ndarray, outlier: np.ndarray) -> np.ndarray:
+    """The significance of an outlying tooth; of another, the smaller of the two (<= 1).
+
+    So a score > 1 needs both tests, and among the teeth that pass, bands and shafts are
+    ranked by how far they stand above the noise.
+    """
+    return np.where(outlier > 1.0, significance, np.minimum(significance, outlier))
 
 
 def _pair(excess: np.ndarray, thr: np.ndarray, z: int, min_second_ratio: float,
-          false_alarm: float, n: int, ratio: np.ndarray, method: DetectionMethod
-          ) -> EnvelopeDetection:
-    """First and second peaks of ``excess`` against the per-bin threshold ``thr``."""
+          false_alarm: float, n: int, ratio: np.ndarray, method: DetectionMethod,
+          outlier: np.ndarray | None = None) -> EnvelopeDetection:
+    """First and second peaks of ``excess`` against the per-bin threshold ``thr``.
+
+    A peak counts when it exceeds the threshold *and* its tooth is an outlier among the teeth
+    (:func:`tooth_outlier_scores`, computed here unless given); the score is as
+    :func:`_tooth_score` ranks it. The second peak needs both as well: where the two impulses
+    merge into one ridge (a narrow band, few bins per pitch), the largest maximum left a whole
+    number of pitches away is noise or ring-down on an ordinary tooth, and its spacing would
+    give a wrong H; the result is then a single impulse.
+    """
     p = excess.shape[0]
     per_tooth = p // z
+    if outlier is None:
+        outlier = tooth_outlier_scores(excess, z)
     left, right = np.roll(excess, 1), np.roll(excess, -1)
     maxima = np.flatnonzero((excess > left) & (excess >= right))
     if maxima.size == 0:
         maxima = np.array([int(np.argmax(excess))])
     i1 = int(maxima[np.argmax(excess[maxima])])
     e1 = float(excess[i1])
-    score = e1 / float(thr[i1])
+    score = float(_tooth_score(np.float64(e1 / float(thr[i1])), outlier[i1 // per_tooth]))
     # Two spalled teeth lie a whole number (>= 1) of pitches apart: a second peak within a
     # quarter pitch of that is a candidate; a lobe of the first one's ring-down is not.
     pitches = _circ_dist(maxima, i1, p) / per_tooth
@@ -421,7 +608,8 @@ def _pair(excess: np.ndarray, thr: np.ndarray, z: int, min_second_ratio: float,
     if score <= 1.0:
         return EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
                                  peak_angles_rev=(), tooth_positions=(), **common)
-    second = i2 >= 0 and e2 > float(thr[i2]) and e2 >= min_second_ratio * e1
+    second = (i2 >= 0 and e2 > float(thr[i2]) and e2 >= min_second_ratio * e1
+              and float(outlier[i2 // per_tooth]) > 1.0)
     if not second:
         return EnvelopeDetection(detected=True, kind='single', h_estimate=None, h_raw=None,
                                  peak_angles_rev=(angle(i1),), tooth_positions=(angle(i1) * z,),
@@ -457,6 +645,15 @@ def detect_coherent_pair(
     threshold is ``ln(n_tests / false_alarm)`` with ``n_tests`` the independent angles
     (the band's width in orders) times ``tests`` (Bonferroni).
 
+    Over a long average the noise shrinks and what every real wheel has, a tooth-to-tooth
+    variation (pitch and profile errors), is left: deterministic, not noise, and no spall.
+    The first peak of a pair counts only where its tooth stands out from the other teeth
+    (:func:`tooth_outlier_scores`), which does not keep a variation of a few per cent from
+    being detected at high SNR (see the module notes). The squared modulus is divided by the
+    noise mean alone: a spall's ring-down in the raw average spreads over much of the
+    revolution, so a floor taken from the band's own median (an order-statistic CFAR) rises
+    with the fault it should reveal.
+
     Parameters
     ----------
     average : AngleAverage
@@ -473,7 +670,7 @@ def detect_coherent_pair(
     Returns
     -------
     EnvelopeDetection
-        ``ratio`` is the squared envelope over its noise mean (1 under noise).
+        ``ratio`` is the squared envelope over the noise's mean (mean 1 under noise).
     """
     z = operator.index(teeth)
     mean = np.asarray(average.mean, dtype=np.float64)
@@ -587,7 +784,8 @@ class IntegrationConfig:
     max_frequency_hz : float or None
         Top of the highest band; ``None``: ``fs / 2.56`` (the analysis span).
     points_per_tooth : int
-        Envelope-average bins per tooth pitch.
+        Envelope-average bins per tooth pitch, at most (as a power of two) the samples per
+        pitch.
     false_alarm : float
         False-alarm probability per decision (all bands and both shafts together).
     smooth_orders : int
@@ -828,7 +1026,12 @@ class SynchronousIntegrator:
         self._bands = [(i * width, (i + 1) * width) for i in range(cfg.n_bands)]
         shafts = []
         for name, z, ratio in (('pinion', zp, 1.0), ('gear', zg, zp / zg)):
-            bins = z * int(cfg.points_per_tooth)
+            # No more bins than samples per revolution (rounded down to z 2^m, as the raw
+            # TSA's), or a revolution never fills every bin and none is averaged (a 12.8 kHz
+            # record of an 80-tooth wheel at 12 Hz has 13 samples per pitch).
+            per_tooth = min(int(cfg.points_per_tooth),
+                            raw_points_per_rev(self.fs_hz, mesh, z) // z)
+            bins = z * per_tooth
             shafts.append(_Shaft(
                 name=name, teeth=z, ratio=ratio,
                 raw=AngleBinner(raw_points_per_rev(self.fs_hz, mesh, z), orders=True),
@@ -1041,11 +1244,10 @@ class SynchronousIntegrator:
         widths = np.array([hi - lo for lo, hi in orders])
         excess, thr = _envelope_batch(mean, rev_var, n, z, widths, alpha,
                                       int(cfg.smooth_orders))
-        peak = np.argmax(excess, axis=1)
-        rows = np.arange(excess.shape[0])
-        k = int(np.argmax(excess[rows, peak] / thr[rows, peak]))
+        scores, outlier = _combined_scores(excess, thr, z)
+        k = int(np.argmax(scores))
         det = _pair(excess[k], thr[k], z, cfg.min_second_ratio, cfg.false_alarm, n,
-                    excess[k] + 1.0, 'envelope')
+                    excess[k] + 1.0, 'envelope', outlier[k])
         return det, self._bands[k]
 
     def _best_coherent(self, shaft: _Shaft, raw: AngleAverage,
@@ -1062,9 +1264,11 @@ class SynchronousIntegrator:
                                      method='coherent')
             return none, self._bands[0]
         ratio, thr = _coherent_batch(raw, z, orders, alpha, int(cfg.shaft_orders))
-        k = int(np.argmax(ratio.max(axis=1) / thr))
+        scores, outlier = _combined_scores(
+            ratio, np.broadcast_to(thr[:, np.newaxis], ratio.shape), z)
+        k = int(np.argmax(scores))
         det = _pair(ratio[k], np.full(p, thr[k]), z, cfg.min_second_ratio, cfg.false_alarm,
-                    raw.revolutions, ratio[k], 'coherent')
+                    raw.revolutions, ratio[k], 'coherent', outlier[k])
         return det, self._bands[k]
 
     def result(self) -> IntegratedResult:
@@ -1097,6 +1301,8 @@ class SynchronousIntegrator:
                 envelope=best_env, coherent=best_coh))
         pinion, gear = out
         chosen = max((pinion, gear), key=lambda s: s.detection.score)
+        if pinion.detection.detected and gear.detection.detected:
+            chosen = pinion if _source_is_pinion(pinion, gear) else gear
         detected = chosen.detection.detected
         return IntegratedResult(
             fault_detected=detected,
@@ -1107,6 +1313,37 @@ class SynchronousIntegrator:
             revolutions=pinion.revolutions,
             integration_s=self.integration_s,
             pinion=pinion, gear=gear)
+
+
+def _repetition(det: EnvelopeDetection, shift_rev: float) -> float:
+    """Correlation of a detection's ratio over the angle with itself shifted by ``shift_rev``.
+
+    0 where the shift is a whole revolution (no evidence either way) or nothing varies.
+    """
+    r = np.asarray(det.ratio, dtype=np.float64)
+    p = r.shape[0]
+    k = int(round((shift_rev % 1.0) * p)) % p
+    if k == 0:
+        return 0.0
+    d = r - r.mean()
+    norm = float(np.dot(d, d))
+    return float(np.dot(d, np.roll(d, -k)) / norm) if norm > 0 else 0.0
+
+
+def _source_is_pinion(pinion: ShaftIntegration, gear: ShaftIntegration) -> bool:
+    """Which shaft's fault both averages show: the other one sees it at its own period.
+
+    A fault of the pinion recurs every pinion revolution, ``z_p / z_g`` of a gear revolution:
+    where the two tooth counts share factors it lands on the same gear angles again and again,
+    so the gear's average shows it too, repeated at that shift (16/24 teeth: three times per
+    gear revolution; 32/80: five). A gear fault seen in the pinion's average repeats at
+    ``z_g / z_p`` of a pinion revolution. The shaft whose fault explains the other's pattern
+    is the one whose *partner's* average repeats at its period.
+    """
+    zp, zg = pinion.teeth, gear.teeth
+    in_gear = _repetition(gear.detection, zp / zg)
+    in_pinion = _repetition(pinion.detection, zg / zp)
+    return in_gear >= in_pinion
 
 
 def integrate_record(
