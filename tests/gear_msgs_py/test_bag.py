@@ -120,6 +120,31 @@ def test_type_hashes_equal_the_installed_jazzy_type_descriptions(written):
 # ------------------------------------------------------------------ reading with both libraries
 
 
+def test_the_bag_typestore_is_the_jazzy_store_for_every_type_it_holds(written):
+    # Registered from gear_msgs_py's own definitions (the whole Jazzy store costs ~0.1 s of
+    # start-up): the schemas, hashes and bytes must be the Jazzy store's.
+    from rosbags.typesys import Stores, get_typestore
+
+    from gear_msgs_py.bag.cdr import JAZZY_MSG_DEFINITIONS
+
+    ours, jazzy = typestore().store, get_typestore(Stores.ROS2_JAZZY)
+    assert set(JAZZY_MSG_DEFINITIONS) <= set(ours.fielddefs)
+    for name in JAZZY_MSG_DEFINITIONS:
+        assert ours.fielddefs[name] == jazzy.fielddefs[name], name
+        assert ours.hash_rihs01(name) == jazzy.hash_rihs01(name), name
+        assert ours.generate_msgdef(name, ros_version=2) == \
+            jazzy.generate_msgdef(name, ros_version=2), name
+    from rosbags.rosbag2 import Reader
+
+    path, _ = written
+    with Reader(path) as reader:
+        for conn, _, raw in reader.messages():
+            assert bytes(ours.serialize_cdr(ours.deserialize_cdr(raw, conn.msgtype),
+                                            conn.msgtype)) == \
+                bytes(jazzy.serialize_cdr(jazzy.deserialize_cdr(raw, conn.msgtype),
+                                          conn.msgtype)) == bytes(raw)
+
+
 def test_rosbags_reader_sees_both_topics_with_their_qos_and_counts(written):
     from rosbags.interfaces import QosDurability
     from rosbags.rosbag2 import Reader

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 
@@ -17,7 +17,8 @@ from gear_msgs_py.bag.layout import FRAMES_TYPE, METADATA_TYPE
 from gear_msgs_py.codec import Frame, laser_scan_fields
 from gear_msgs_py.metadata import METADATA_STATUS_NAME
 
-__all__ = ['Types', 'frame_to_cdr', 'metadata_to_cdr', 'status_values', 'typestore']
+__all__ = ['JAZZY_MSG_DEFINITIONS', 'Types', 'frame_to_cdr', 'metadata_to_cdr', 'status_values',
+           'typestore']
 
 
 @dataclass(frozen=True)
@@ -34,14 +35,37 @@ class Types:
 
 _TYPES: Types | None = None
 
+#: The ROS 2 Jazzy definitions (``common_interfaces`` 5.3) of the types a bag holds and of
+#: those they contain, fields and constants only. Registered into an empty typestore: the
+#: whole Jazzy store is built from every distribution since Dashing (about 0.1 s of every
+#: command that reads or writes a bag). Schemas, RIHS01 hashes and CDR bytes equal the
+#: Jazzy store's (tests/gear_msgs_py/test_bag.py).
+JAZZY_MSG_DEFINITIONS: Final[Mapping[str, str]] = {
+    'builtin_interfaces/msg/Time': 'int32 sec\nuint32 nanosec\n',
+    'std_msgs/msg/Header': 'builtin_interfaces/Time stamp\nstring frame_id\n',
+    FRAMES_TYPE: (
+        'std_msgs/Header header\n'
+        'float32 angle_min\nfloat32 angle_max\nfloat32 angle_increment\n'
+        'float32 time_increment\nfloat32 scan_time\n'
+        'float32 range_min\nfloat32 range_max\n'
+        'float32[] ranges\nfloat32[] intensities\n'),
+    'diagnostic_msgs/msg/KeyValue': 'string key\nstring value\n',
+    METADATA_TYPE: (
+        'byte OK=0\nbyte WARN=1\nbyte ERROR=2\nbyte STALE=3\n'
+        'byte level\nstring name\nstring message\nstring hardware_id\n'
+        'diagnostic_msgs/KeyValue[] values\n'),
+}
+
 
 def typestore() -> Types:
-    """The process's one typestore, built on first use (about 50 ms)."""
-    global _TYPES  # noqa: PLW0603 - one typestore per process, built lazily (≈ 50 ms)
+    """The process's one typestore, from :data:`JAZZY_MSG_DEFINITIONS` on first use."""
+    global _TYPES  # noqa: PLW0603 - one typestore per process, built lazily
     if _TYPES is None:
-        from rosbags.typesys import Stores, get_typestore
+        from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-        store = get_typestore(Stores.ROS2_JAZZY)
+        store = get_typestore(Stores.EMPTY)
+        for name, text in JAZZY_MSG_DEFINITIONS.items():
+            store.register(get_types_from_msg(text, name))
         t = store.types
         _TYPES = Types(store, t[FRAMES_TYPE], t['std_msgs/msg/Header'],
                        t['builtin_interfaces/msg/Time'], t[METADATA_TYPE],
