@@ -38,3 +38,18 @@ def test_rates_count_h_only_on_double_spalls_named_on_the_pinion():
     assert (h.hits, h.trials) == (1, 2)
     fa = accuracy_integrated.rates(rows, 'false_alarm')[('d', -10.0, 30.0)]
     assert (fa.hits, fa.trials) == (0, 1)
+
+
+def test_h_precision_counts_every_reported_h_and_names_the_wrong_ones():
+    o = accuracy_integrated.Outcome
+    rows = [o('d', 'H1', 1500.0, -10.0, 0, 30.0, True, 'pinion', 'double', 1, 700, 3.0, 'c'),
+            o('d', 'H1', 4500.0, -10.0, 1, 30.0, True, 'pinion', 'double', 0, 700, 3.0, 'c'),
+            o('d', 'H0', 4500.0, -10.0, 1, 30.0, True, 'gear', 'double', 0, 700, 3.0, 'c'),
+            o('d', 'healthy', 1500.0, 30.0, 0, 60.0, True, 'gear', 'double', 7, 700, 3.0, 'c'),
+            o('d', 'H2', 1500.0, -20.0, 0, 30.0, False, '', 'none', -1, 700, 0.4, 'e')]
+    text = accuracy_integrated.h_precision(rows)
+    assert 'right in 1 of 4' in text
+    assert 'H1 at 4500 rpm read as pinion H = 0 (1)' in text
+    assert 'H0 at 4500 rpm read as gear H = 0 (1)' in text  # right H, wrong shaft
+    assert 'healthy at 1500 rpm read as gear H = 7 (1)' in text
+    assert 'right in 1 of 1' in accuracy_integrated.h_precision(rows[:1])

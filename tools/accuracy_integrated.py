@@ -224,6 +224,23 @@ def rates(outcomes: Sequence[Outcome], metric: str) -> dict[tuple[str, float, fl
     return {k: Rate(v[0], v[1]) for k, v in acc.items()}
 
 
+def h_precision(outcomes: Sequence[Outcome]) -> str:
+    """How often a reported H is right: every read-out that names a double spall."""
+    given = [o for o in outcomes if o.kind == 'double']
+    wrong = [o for o in given if not (o.state in TRUE_H and o.h_estimate == TRUE_H[o.state]
+                                      and o.faulty_shaft == 'pinion')]
+    right = len(given) - len(wrong)
+    text = (f'When an H is reported (every state, SNR and read-out time), it is right in '
+            f'{right} of {len(given)}: {Rate(right, len(given)).text()}')
+    if wrong:
+        cells: dict[str, int] = defaultdict(int)
+        for o in wrong:
+            named = f'{o.faulty_shaft} H = {o.h_estimate}'
+            cells[f'{o.state} at {o.rpm:g} rpm read as {named}'] += 1
+        text += '; wrong: ' + ', '.join(f'{k} ({v})' for k, v in sorted(cells.items()))
+    return text + '.'
+
+
 def tables(outcomes: Sequence[Outcome], healthy: Sequence[HealthyRun], datasets: Sequence[str],
            snrs: Sequence[float], durations: Sequence[float], seeds: int, rpms: Sequence[float],
            elapsed_s: float) -> str:
@@ -248,6 +265,7 @@ def tables(outcomes: Sequence[Outcome], healthy: Sequence[HealthyRun], datasets:
                 cells = [r.get((ds, snr, d), Rate(0, 0)).text() for d in durations]
                 lines.append(f'| {snr:g} | ' + ' | '.join(cells) + ' |')
             lines.append('')
+        lines += [h_precision([o for o in outcomes if o.dataset == ds]), '']
         runs = [h for h in healthy if h.dataset == ds]
         hours = sum(h.duration_s for h in runs) / 3600.0
         events = sum(h.alarm_events for h in runs)
