@@ -74,3 +74,57 @@ def test_node_sees_h_in_30_s_at_minus_10_db_through_the_integrated_topics(
     finally:
         monitor.close()
     assert node_proc.interrupt() == 0, node_proc.output()
+
+
+def _stream(monitor, pub, signal):
+    frame = 4096
+    for start in range(0, signal.size, frame):  # real time, as a DAQ would
+        pub.publish(signal[start:start + frame])
+        monitor.spin_once()
+        time.sleep(frame / 65536.0)
+
+
+def test_node_tests_against_its_baseline_file_and_reports_an_unusable_one(
+        start_process, venv_bin, ros_monitor, tmp_path):
+    from gear_diag_node.dsp.tsa import record_baseline
+    from gear_msgs_py.bridge import FramePublisher, wait_for_subscribers
+    from gear_sim_node.model import SimConfig, simulate
+
+    clean = simulate(SimConfig(rpm=1500.0, spalled_teeth=(), duration_s=16.0)).a_py
+    rng = np.random.default_rng(7)
+    noisy = clean + rng.standard_normal(clean.size) * np.std(clean) / 10  # 20 dB
+    # The baseline: the first 10 s; the node then sees the last 6 s (another start angle).
+    baseline = record_baseline(noisy[:10 * 65536], 65536.0, 25.0).save(tmp_path / 'box.npz')
+    later = noisy[10 * 65536:]
+    for name, path in (('good', baseline), ('missing', tmp_path / 'other.npz')):
+        node_proc = start_process([
+            venv_bin / 'diag_node', '--ros-args', '-r', f'__ns:=/base_{name}',
+            '--params-file', REPO / 'src/gear_diag_node/config/diag.yaml',
+            '-p', 'rpm:=1500.0', '-p', 'stale_timeout_s:=30.0',
+            '-p', f'integration_baseline:={path}'])
+        monitor = ros_monitor(f'diag_node_baseline_{name}', f'base_{name}/diag_node')
+        pub = FramePublisher(monitor.node, fs_hz=65536.0, channel='a_py', start_ns=10**18,
+                             topic=f'/base_{name}/vibration/frames')
+        try:
+            assert wait_for_subscribers(pub.publisher, 1, timeout_s=30), node_proc.output()
+            time.sleep(0.5)
+            _stream(monitor, pub, later)
+            last_window = str(10**18 + 5 * 10**9)
+            statuses = monitor.statuses
+            assert monitor.spin_until(
+                lambda s=statuses, w=last_window: s and _values(s[-1]).get(
+                    'window_stamp_ns') == w, 60), node_proc.output()
+            last = _values(monitor.statuses[-1])
+            assert int(last['windows']) >= 15, last  # the windows go on either way
+            if name == 'good':
+                assert last['failed_integrations'] == '0', last
+                assert last['integrated_fault_detected'] == 'false', last
+                assert 0.0 <= float(last['integrated_baseline_shift_rev']) < 1.0, last
+            else:
+                # Logged and counted; no integrated result without the baseline it was given.
+                assert int(last['failed_integrations']) >= 15, last
+                assert int(last['integrated_revolutions']) == 0, last
+                assert 'other.npz' in node_proc.output()
+        finally:
+            monitor.close()
+        assert node_proc.interrupt() == 0, node_proc.output()

@@ -43,9 +43,15 @@
     # hysteresis as the window's. Off by default, from measurements: the healthy model stays
     # quiet for minutes at 900-4500 rpm (tests/gear_diag_node/test_integration_level.py),
     # but wheels with a few per cent of tooth-to-tooth variation and the healthy SpectraQuest
-    # records (7 of 16) are flagged too (docs/accuracy.md); a window spall is an error
+    # records (13-15 of 16) are flagged too (docs/accuracy.md); a window spall is an error
     # whatever this says.
     integration_level: "off"
+    # diag_node only: .npz of the averages of the same machine, sensor, speed and load when
+    # healthy (gear-diag analyze HEALTHY --save-baseline FILE.npz); the integrated detection
+    # then tests what changed since, its own tooth-to-tooth pattern cancelled. '' : none. A
+    # file that cannot be used (missing, another machine or speed) is logged and no
+    # integrated result is published until it is fixed.
+    integration_baseline: ""
     # Pinion speed, rev/min; -1: from the tachometer topic if it publishes, else estimated
     # from the mesh frequency and the tooth counts.
     rpm: -1.0

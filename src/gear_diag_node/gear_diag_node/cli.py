@@ -60,6 +60,12 @@ def build_parser() -> argparse.ArgumentParser:
     a.add_argument('--window-only', action='store_true',
                    help='only the single-window chain (no synchronous averages over the '
                         'whole record)')
+    a.add_argument('--baseline', default=None, metavar='FILE.npz',
+                   help='synchronous averages of the same machine when healthy (from '
+                        '--save-baseline): the integrated result tests what changed since')
+    a.add_argument('--save-baseline', default=None, metavar='FILE.npz',
+                   help='this recording is healthy: save its synchronous averages as a '
+                        'baseline for later recordings of the same machine, speed and load')
     a.add_argument('--json', action='store_true', help='print one JSON object')
     a.add_argument('--plot', default=None, metavar='DIR', help='write PNG figures into DIR')
     return parser
@@ -184,8 +190,14 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
         result = diagnose(x, base)
         integrated = None
         window_s = float(read_parameter_file(path).get('window_s', 1.0)) if path.is_file() else 1.0
+        wanted = args.baseline is not None or args.save_baseline is not None
+        if wanted and (args.window_only or x.shape[0] <= window_s * base.fs_hz):
+            msg = (f'--baseline / --save-baseline need the synchronous averages: a recording '
+                   f'longer than one window ({window_s:g} s) and no --window-only')
+            raise DiagnosisError(msg)
         if not args.window_only and x.shape[0] > window_s * base.fs_hz:
-            integrated = _integrate(x, base, result.shaft_hz)
+            integrated = _integrate(x, base, result.shaft_hz, baseline=args.baseline,
+                                    save_baseline=args.save_baseline)
     except MissingSampleRateError as exc:
         print(f'gear-diag analyze: error: {exc}; give it with --fs HZ', file=err)
         return 2
@@ -208,10 +220,17 @@ def analyze(args: argparse.Namespace, *, stdout: TextIO | None = None,
     return 0
 
 
-def _integrate(x: object, config: object, estimated_shaft_hz: float) -> dict[str, object]:
-    """Whole-record synchronous averages with the chain's speed (given, or estimated)."""
+def _integrate(x: object, config: object, estimated_shaft_hz: float, *,
+               baseline: str | None = None, save_baseline: str | None = None
+               ) -> dict[str, object]:
+    """Whole-record synchronous averages with the chain's speed (given, or estimated).
+
+    With ``baseline`` (a ``.npz`` path) against that healthy reference; with
+    ``save_baseline`` the averages are also written there as one.
+    """
+    from gear_diag_node.dsp import tsa_baseline
     from gear_diag_node.dsp.config import DiagnosisConfig
-    from gear_diag_node.dsp.tsa import IntegrationConfig, integrate_record
+    from gear_diag_node.dsp.tsa import IntegrationConfig, feed_record
 
     assert isinstance(config, DiagnosisConfig)
     # A given speed (tacho, metadata, --rpm) counts the angle exactly; an estimated one is
@@ -221,8 +240,14 @@ def _integrate(x: object, config: object, estimated_shaft_hz: float) -> dict[str
                                  teeth_gear=config.teeth_gear,
                                  angle_source='speed' if given else 'mesh_phase')
     shaft_hz = config.rpm / 60.0 if config.rpm is not None else estimated_shaft_hz
-    values = integrate_record(x, config.fs_hz, shaft_hz, config=settings).to_dict()
+    reference = tsa_baseline.load(baseline) if baseline is not None else None
+    integrator = feed_record(x, config.fs_hz, shaft_hz, config=settings, baseline=reference)
+    result = integrator.result()
+    values = result.to_dict()
     values['angle_source'] = settings.angle_source
+    values['baseline'] = baseline
+    if save_baseline is not None:
+        values['baseline_saved'] = str(integrator.baseline().save(save_baseline))
     return values
 
 

@@ -66,6 +66,7 @@ from gear_diag_node.parameters import (
 )
 from gear_diag_node.streaming import (
     INTEGRATION_LEVELS,
+    BaselineFiles,
     Level,
     LevelHysteresis,
     SlidingWindow,
@@ -131,6 +132,9 @@ NODE_PARAMETERS: dict[str, tuple[str, object]] = {
                                's (0: every window)', _float_range(0.0, 3600.0)),
     'integration_level': ("level an integrated detection raises: 'off' (published only), "
                           "'warn' or 'error'", None),
+    'integration_baseline': ('.npz of the same machine when healthy (gear-diag analyze '
+                             '--save-baseline): the integrated detection tests what changed '
+                             "since ('': none)", None),
 }
 
 
@@ -220,6 +224,7 @@ class DiagNode(Node):
         self._failed_windows = 0
         self._failed_integrations = 0
         self._integration = WindowIntegration()
+        self._baselines = BaselineFiles()
         self._last_values: dict[str, object] = {}
         self._last_message = 'waiting for frames'
         self._config(65536.0)  # invalid YAML values stop the node here, with the reason
@@ -438,7 +443,9 @@ class DiagNode(Node):
                 false_alarm=self._p('integration_false_alarm'),
                 speed_tolerance=self._p('integration_speed_tolerance'),
                 evaluate_every_s=self._p('integration_evaluate_s'))
-            result = self._integration.update(window, shaft_hz, settings, epoch=epoch)
+            baseline = self._baselines.get(self._p('integration_baseline'))
+            result = self._integration.update(window, shaft_hz, settings, epoch=epoch,
+                                              baseline=baseline)
         except (GearError, ValueError) as exc:
             self._failed_integrations += 1
             self._integration.reset()

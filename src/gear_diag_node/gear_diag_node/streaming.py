@@ -18,19 +18,22 @@ from __future__ import annotations
 
 import enum
 import math
+import os
 import threading
 from collections.abc import Mapping
 from dataclasses import dataclass
 
 import numpy as np
 
-from gear_diag_node.dsp.errors import StreamError
+from gear_diag_node.dsp.errors import DiagnosisError, StreamError
 from gear_diag_node.dsp.result import TOOTH_FAULT_KINDS
 from gear_diag_node.dsp.tsa import IntegratedResult, IntegrationConfig, SynchronousIntegrator
+from gear_diag_node.dsp.tsa_baseline import SynchronousBaseline
+from gear_diag_node.dsp.tsa_baseline import load as load_baseline
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame
 
-__all__ = ['Level', 'LevelHysteresis', 'SlidingWindow', 'StreamCounters', 'Window',
-           'WindowHandoff', 'WindowIntegration', 'classify_window', 'integrated_values']
+__all__ = ['BaselineFiles', 'Level', 'LevelHysteresis', 'SlidingWindow', 'StreamCounters',
+           'Window', 'WindowHandoff', 'WindowIntegration', 'classify_window', 'integrated_values']
 
 
 
@@ -378,7 +381,9 @@ def integrated_values(result: IntegratedResult | None) -> dict[str, object]:
 
     Keys: ``integrated_fault_detected``, ``_kind``, ``_faulty_shaft``, ``_h_estimate``,
     ``_tooth_positions``, ``_revolutions``, ``_integration_s``, ``_score``, ``_method``,
-    ``_band_hz``, ``_fm0``, ``_fm4``, ``_na4``, ``_m6a``, ``_m8a``, ``_energy_ratio`` (see
+    ``_band_hz``, ``_fm0``, ``_fm4``, ``_na4``, ``_m6a``, ``_m8a``, ``_energy_ratio``,
+    ``_baseline_shift_rev`` (the rotation that aligned ``integration_baseline``, rev; NaN
+    without one) (see
     :meth:`~gear_diag_node.dsp.tsa.IntegratedResult.to_dict`).
     """
     if result is None:
@@ -389,6 +394,34 @@ def integrated_values(result: IntegratedResult | None) -> dict[str, object]:
     if d['h_estimate'] is None:
         d['h_estimate'] = math.nan
     return {f'integrated_{k}': v for k, v in d.items()}
+
+
+class BaselineFiles:
+    """The healthy references named by a parameter, each read once (again when it changes).
+
+    :meth:`get` returns None for ``''`` and raises :class:`DiagnosisError` naming the file
+    and the problem when it cannot be used, every time it is asked (a monitoring node logs it
+    and publishes no integrated result rather than one without the reference it was told to
+    use).
+    """
+
+    def __init__(self) -> None:
+        self._cache: dict[str, tuple[float, SynchronousBaseline]] = {}
+
+    def get(self, path: str) -> SynchronousBaseline | None:
+        """The baseline at ``path`` (None for an empty path)."""
+        if not path:
+            return None
+        try:
+            mtime = os.stat(path).st_mtime
+        except OSError as exc:
+            msg = f'integration_baseline {path!r}: {exc.strerror or exc}'
+            raise DiagnosisError(msg) from None
+        cached = self._cache.get(path)
+        if cached is None or cached[0] != mtime:
+            cached = (mtime, load_baseline(path))
+            self._cache[path] = cached
+        return cached[1]
 
 
 class WindowIntegration:
@@ -415,7 +448,8 @@ class WindowIntegration:
         self._key = None
 
     def update(self, window: Window, shaft_hz: float | None, config: IntegrationConfig, *,
-               epoch: int = 0) -> IntegratedResult | None:
+               epoch: int = 0, baseline: SynchronousBaseline | None = None
+               ) -> IntegratedResult | None:
         """Average the window's new samples; None when no speed is known (averages dropped).
 
         Parameters
@@ -428,13 +462,15 @@ class WindowIntegration:
             Settings (tooth counts included).
         epoch : int
             Changes when the caller replaces its window ring (a restart).
+        baseline : SynchronousBaseline, optional
+            Healthy reference (a different one restarts the averages).
         """
         if shaft_hz is None or not (math.isfinite(shaft_hz) and shaft_hz > 0):
             self.reset()
             return None
-        key = (window.fs_hz, config)
+        key = (window.fs_hz, config, id(baseline))
         if key != self._key or self._integrator is None:
-            self._integrator = SynchronousIntegrator(window.fs_hz, config)
+            self._integrator = SynchronousIntegrator(window.fs_hz, config, baseline=baseline)
             self._key = key
         return self._integrator.update(window.samples, float(shaft_hz),
                                        start_sample=window.start_sample,

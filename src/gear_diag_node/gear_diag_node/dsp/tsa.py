@@ -98,11 +98,18 @@ from gear_diag_node.dsp.gear_metrics import (
     residual_sum_of_squares,
 )
 from gear_diag_node.dsp.impulses import h_from_spacing
+from gear_diag_node.dsp.tsa_baseline import (
+    ShaftBaseline,
+    SynchronousBaseline,
+    align_shift,
+    rotate,
+)
 
 __all__ = ['BIN_EDGE_OFFSET', 'TOOTH_OUTLIER_ALPHA', 'AngleAverage', 'AngleBinner',
            'EnvelopeDetection', 'IntegratedResult', 'IntegrationConfig', 'ShaftIntegration',
            'SynchronousIntegrator', 'detect_coherent_pair', 'detect_impulse_pair',
-           'integrate_record', 'raw_points_per_rev', 'tooth_outlier_scores']
+           'feed_record', 'integrate_record', 'raw_points_per_rev', 'record_baseline',
+           'tooth_outlier_scores']
 
 ShaftName = Literal['pinion', 'gear']
 AngleSource = Literal['speed', 'mesh_phase']
@@ -404,12 +411,23 @@ def detect_impulse_pair(
 
 
 def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
-                    band_orders: np.ndarray, alpha: float, smooth_orders: int
+                    band_orders: np.ndarray, alpha: float, smooth_orders: int,
+                    reference: tuple[np.ndarray, np.ndarray, int] | None = None
                     ) -> tuple[np.ndarray, np.ndarray]:
-    """Excess ``E / b - 1`` and its threshold for ``B`` envelope averages at once, (B, P)."""
+    """Excess ``E / b - 1`` and its threshold for ``B`` envelope averages at once, (B, P).
+
+    ``b`` is the tooth-periodic median of ``E`` itself, or with ``reference`` (a healthy
+    record's aligned means, revolution variances and revolutions) that record's ``E`` times
+    the band's median gain between the two (a change of load or sensor gain).
+    """
     b, p = mean.shape
     per_tooth = p // z
-    base = np.tile(np.median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
+    if reference is None:
+        base = np.tile(np.median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
+    else:
+        ref_mean = reference[0]
+        gain = np.median(mean / ref_mean, axis=1, keepdims=True)
+        base = gain * ref_mean
     ratio = mean / base
     if smooth_orders:
         spec = np.fft.rfft(ratio, axis=1)
@@ -421,7 +439,13 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
     # independent sample, the exponential distribution); 1 is therefore the conservative
     # value, and a larger measured one (impulsive, non-Gaussian noise) is kept.
     shape = n / np.maximum(cv2, 1.0)
-    base_shape = shape * (2.0 * z / math.pi)
+    if reference is None:
+        # The median over z teeth of gamma means: about 2 z / pi times the shape of one.
+        base_shape = shape * (2.0 * z / math.pi)
+    else:
+        ref_mean, ref_var, ref_n = reference
+        ref_cv2 = np.median((ref_var / (ref_mean * ref_mean)).reshape(b, z, per_tooth), axis=1)
+        base_shape = ref_n / np.maximum(ref_cv2, 1.0)
     thr = _envelope_threshold(shape, base_shape, p, band_orders, alpha)
     excess = ratio - 1.0
     # Clutter floor: every real wheel differs from tooth to tooth, a deterministic spread of
@@ -879,6 +903,8 @@ class ShaftIntegration:
         Revolutions in the envelope average.
     envelope, coherent : EnvelopeDetection
         The best band of each detector alone.
+    baseline_shift_rev : float or None
+        With a baseline, the rotation that aligned it to this average, rev (else None).
     """
 
     shaft: ShaftName
@@ -890,6 +916,7 @@ class ShaftIntegration:
     revolutions: int
     envelope: EnvelopeDetection
     coherent: EnvelopeDetection
+    baseline_shift_rev: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -949,6 +976,8 @@ class IntegratedResult:
             'fm0': m.fm0 if m else nan, 'fm4': m.fm4 if m else nan,
             'na4': m.na4 if m else nan, 'm6a': m.m6a if m else nan,
             'm8a': m.m8a if m else nan, 'energy_ratio': m.energy_ratio if m else nan,
+            'baseline_shift_rev': (nan if self.best.baseline_shift_rev is None
+                                   else self.best.baseline_shift_rev),
         }
 
 
@@ -973,20 +1002,30 @@ class SynchronousIntegrator:
     mesh-phase angle (its phase is lost; with the speed angle the count goes on), and when the
     given speed moves more than ``speed_tolerance`` from the run's first.
 
+    With a ``baseline`` (the averages of the same machine when healthy, :meth:`baseline`,
+    :mod:`.tsa_baseline`) both detectors test what differs from it, aligned by the rotation
+    that matches the raw TSAs best: the envelope averages over the baseline's, the raw TSA minus
+    the baseline's. A baseline of other bins, bands, teeth or speed raises
+    :class:`DiagnosisError` in :meth:`update`.
+
     Parameters
     ----------
     fs_hz : float
         Sample rate, Hz.
     config : IntegrationConfig
         Settings.
+    baseline : SynchronousBaseline, optional
+        Healthy reference.
     """
 
-    def __init__(self, fs_hz: float, config: IntegrationConfig | None = None) -> None:
+    def __init__(self, fs_hz: float, config: IntegrationConfig | None = None, *,
+                 baseline: SynchronousBaseline | None = None) -> None:
         if not (math.isfinite(fs_hz) and fs_hz > 0):
             msg = f'fs_hz={fs_hz!r} must be a positive number of Hz'
             raise DiagnosisError(msg)
         self.fs_hz = float(fs_hz)
         self.config = config or IntegrationConfig()
+        self.reference = baseline
         self.restarts = 0
         self._shafts: list[_Shaft] = []
         self.restart()
@@ -1016,6 +1055,34 @@ class SynchronousIntegrator:
         """Signal time averaged since the restart, s."""
         return self._samples / self.fs_hz
 
+    def baseline(self) -> SynchronousBaseline:
+        """The averages so far as a healthy reference (of a record known to be healthy).
+
+        Raises
+        ------
+        DiagnosisError
+            Fewer than two revolutions of either shaft have been averaged.
+        """
+        shafts = []
+        for shaft in self._shafts:
+            raw = shaft.raw.average()
+            env_mean, env_var, n_env = shaft.envelopes.stacked()
+            if raw.revolutions < 2 or n_env < 2 or raw.order_variance is None:
+                break
+            shafts.append(ShaftBaseline(raw.mean.copy(), raw.order_variance.copy(),
+                                        raw.revolutions, env_mean.copy(), env_var.copy(), n_env))
+        if len(shafts) != 2:
+            msg = (f'a baseline needs >= 2 revolutions of both shafts; '
+                   f'{self.integration_s:.2f} s averaged')
+            raise DiagnosisError(msg)
+        cfg = self.config
+        return SynchronousBaseline(
+            fs_hz=self.fs_hz, shaft_hz=float(self._shaft_hz or 0.0),
+            teeth_pinion=int(cfg.teeth_pinion), teeth_gear=int(cfg.teeth_gear),
+            bands_hz=np.array(self._bands, dtype=np.float64), angle_source=cfg.angle_source,
+            integration_s=self.integration_s,
+            pinion=shafts[0], gear=shafts[1])
+
     def _setup(self, shaft_hz: float) -> None:
         cfg = self.config
         zp, zg = int(cfg.teeth_pinion), int(cfg.teeth_gear)
@@ -1036,6 +1103,11 @@ class SynchronousIntegrator:
                 name=name, teeth=z, ratio=ratio,
                 raw=AngleBinner(raw_points_per_rev(self.fs_hz, mesh, z), orders=True),
                 envelopes=AngleBinner(bins, channels=len(self._bands))))
+        if self.reference is not None:
+            self.reference.check_matches(
+                self.fs_hz, shaft_hz, (zp, zg), self._bands,
+                tuple(sh.raw.n_bins for sh in shafts), tuple(sh.envelopes.n_bins for sh in shafts),
+                cfg.angle_source)
         self._shafts = shafts
         self._shaft_hz = shaft_hz
 
@@ -1229,13 +1301,15 @@ class SynchronousIntegrator:
                 shaft.last_record = parts
                 shaft.record = []
 
-    def _best_envelope(self, shaft: _Shaft, orders: list[tuple[float, float]], alpha: float
+    def _best_envelope(self, shaft: _Shaft, orders: list[tuple[float, float]], alpha: float,
+                       reference: tuple[np.ndarray, np.ndarray, int] | None = None
                        ) -> tuple[EnvelopeDetection, tuple[float, float]]:
         cfg = self.config
         z = shaft.teeth
         mean, rev_var, n = shaft.envelopes.stacked()
         p = mean.shape[1]
-        if n < 2 or not np.all(np.isfinite(mean)) or float(mean.min()) <= 0:
+        if (n < 2 or not np.all(np.isfinite(mean)) or float(mean.min()) <= 0
+                or (reference is not None and float(reference[0].min()) <= 0)):
             none = EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
                                      peak_angles_rev=(), tooth_positions=(), excess=(0.0, 0.0),
                                      threshold=math.inf, score=0.0, false_alarm=cfg.false_alarm,
@@ -1243,7 +1317,7 @@ class SynchronousIntegrator:
             return none, self._bands[0]
         widths = np.array([hi - lo for lo, hi in orders])
         excess, thr = _envelope_batch(mean, rev_var, n, z, widths, alpha,
-                                      int(cfg.smooth_orders))
+                                      int(cfg.smooth_orders), reference)
         scores, outlier = _combined_scores(excess, thr, z)
         k = int(np.argmax(scores))
         det = _pair(excess[k], thr[k], z, cfg.min_second_ratio, cfg.false_alarm, n,
@@ -1282,13 +1356,18 @@ class SynchronousIntegrator:
             raw = shaft.raw.average()
             rate = shaft_hz * shaft.ratio
             orders = [(f_lo / rate, f_hi / rate) for f_lo, f_hi in self._bands]
-            env = self._best_envelope(shaft, orders, alpha)
+            envelope_ref, shift_rev = None, None
+            if self.reference is not None and raw.revolutions >= 2:
+                raw, envelope_ref, shift_rev = _against_baseline(
+                    raw, self.reference.shaft(shaft.name))
+            env = self._best_envelope(shaft, orders, alpha, envelope_ref)
             coh = self._best_coherent(shaft, raw, orders, alpha)
             best_env, best_coh = env[0], coh[0]
             best, band = (coh if coh[0].score > env[0].score else env)
             metrics = None
+            tsa = shaft.raw.average().mean if shift_rev is not None else raw.mean
             if raw.revolutions >= 1:
-                parts = average_parts(raw.mean, shaft.teeth, shaft_orders=cfg.shaft_orders)
+                parts = average_parts(tsa, shaft.teeth, shaft_orders=cfg.shaft_orders)
                 metrics = gear_metrics(parts)
                 if shaft.last_record is not None:
                     # NA4 belongs to a record of the run ensemble: the latest complete one,
@@ -1296,9 +1375,9 @@ class SynchronousIntegrator:
                     metrics = dataclasses.replace(
                         metrics, na4=na4(shaft.last_record, shaft.record_sums[:-1]))
             out.append(ShaftIntegration(
-                shaft=shaft.name, teeth=shaft.teeth, tsa=raw.mean, metrics=metrics,
+                shaft=shaft.name, teeth=shaft.teeth, tsa=tsa, metrics=metrics,
                 detection=best, band_hz=band, revolutions=best_env.revolutions,
-                envelope=best_env, coherent=best_coh))
+                envelope=best_env, coherent=best_coh, baseline_shift_rev=shift_rev))
         pinion, gear = out
         chosen = max((pinion, gear), key=lambda s: s.detection.score)
         if pinion.detection.detected and gear.detection.detected:
@@ -1313,6 +1392,36 @@ class SynchronousIntegrator:
             revolutions=pinion.revolutions,
             integration_s=self.integration_s,
             pinion=pinion, gear=gear)
+
+
+def _against_baseline(raw: AngleAverage, ref: ShaftBaseline
+                      ) -> tuple[AngleAverage, tuple[np.ndarray, np.ndarray, int], float]:
+    """The raw TSA minus the aligned baseline's, and the aligned envelope reference.
+
+    The rotation is the raw TSAs' best circular match to a fraction of a bin
+    (:func:`.tsa_baseline.align_shift`), applied to both of the baseline's averages
+    (:func:`.tsa_baseline.rotate`); the baseline's TSA is scaled by the least-squares gain
+    between the two (load or sensor gain). The difference's per-order noise is the sum of both
+    averages' (independent records).
+    """
+    p = raw.mean.shape[0]
+    shift = align_shift(raw.mean, ref.raw_mean)
+    ref_raw = rotate(ref.raw_mean, shift)
+    gain = float(np.dot(raw.mean, ref_raw) / max(float(np.dot(ref_raw, ref_raw)), 1e-300))
+    order_var = None
+    if raw.order_variance is not None:
+        order_var = raw.order_variance + gain * gain * ref.raw_order_variance
+    diff = AngleAverage(mean=raw.mean - gain * ref_raw, rev_variance=raw.rev_variance,
+                        revolutions=raw.revolutions, order_variance=order_var)
+    q = ref.envelope_mean.shape[1]
+    env_shift = shift * q / p
+    # The envelope averages are smooth and positive; the interpolation's ripple is not let
+    # below a millionth of each band's mean.
+    floor = 1e-6 * ref.envelope_mean.mean(axis=1, keepdims=True)
+    envelope_ref = (np.maximum(rotate(ref.envelope_mean, env_shift), floor),
+                    np.maximum(rotate(ref.envelope_rev_variance, env_shift), 0.0),
+                    ref.envelope_revolutions)
+    return diff, envelope_ref, shift / p
 
 
 def _repetition(det: EnvelopeDetection, shift_rev: float) -> float:
@@ -1355,6 +1464,7 @@ def integrate_record(
     angle_rev: np.ndarray | None = None,
     window_s: float = 1.0,
     progress: Callable[[float], None] | None = None,
+    baseline: SynchronousBaseline | None = None,
 ) -> IntegratedResult:
     """Synchronous averages of a whole record (the offline form of the running average).
 
@@ -1379,10 +1489,51 @@ def integrate_record(
         Window length, s.
     progress : callable, optional
         Called with the fraction of the record done, in [0, 1].
+    baseline : SynchronousBaseline, optional
+        Healthy reference of the same machine (:func:`record_baseline`).
 
     Returns
     -------
     IntegratedResult
+    """
+    return feed_record(x, fs_hz, shaft_hz, config=config, angle_rev=angle_rev,
+                       window_s=window_s, progress=progress, baseline=baseline).result()
+
+
+def record_baseline(
+    x: np.ndarray,
+    fs_hz: float,
+    shaft_hz: float,
+    *,
+    config: IntegrationConfig | None = None,
+    angle_rev: np.ndarray | None = None,
+    window_s: float = 1.0,
+    progress: Callable[[float], None] | None = None,
+) -> SynchronousBaseline:
+    """The averages of a whole record known to be healthy, as a reference for later ones.
+
+    Parameters and averaging as :func:`integrate_record`; the record must hold at least two
+    revolutions of each shaft. Save it with :meth:`.tsa_baseline.SynchronousBaseline.save`.
+    """
+    return feed_record(x, fs_hz, shaft_hz, config=config, angle_rev=angle_rev,
+                       window_s=window_s, progress=progress).baseline()
+
+
+def feed_record(
+    x: np.ndarray,
+    fs_hz: float,
+    shaft_hz: float,
+    *,
+    config: IntegrationConfig | None = None,
+    angle_rev: np.ndarray | None = None,
+    window_s: float = 1.0,
+    progress: Callable[[float], None] | None = None,
+    baseline: SynchronousBaseline | None = None,
+) -> SynchronousIntegrator:
+    """A :class:`SynchronousIntegrator` fed with the whole record.
+
+    Parameters as :func:`integrate_record`; one pass gives both its
+    :meth:`~SynchronousIntegrator.result` and its :meth:`~SynchronousIntegrator.baseline`.
     """
     cfg = config or IntegrationConfig()
     y = np.asarray(x, dtype=np.float64)
@@ -1397,7 +1548,7 @@ def integrate_record(
     if theta.shape != y.shape:
         msg = f'angle_rev has shape {theta.shape}, x {y.shape}'
         raise DiagnosisError(msg)
-    integ = SynchronousIntegrator(fs_hz, cfg)
+    integ = SynchronousIntegrator(fs_hz, cfg, baseline=baseline)
     n = y.shape[0]
     win = min(n, int(round(window_s * fs_hz)))
     guard = min(int(round(cfg.guard_s * fs_hz)), win // 4)
@@ -1413,4 +1564,4 @@ def integrate_record(
         if stop >= n:
             break
         start += hop
-    return integ.result()
+    return integ
