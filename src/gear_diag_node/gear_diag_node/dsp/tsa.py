@@ -1353,19 +1353,19 @@ class SynchronousIntegrator:
         out: list[ShaftIntegration] = []
         alpha = cfg.false_alarm / tests
         for shaft in self._shafts:
-            raw = shaft.raw.average()
+            own = shaft.raw.average()
             rate = shaft_hz * shaft.ratio
             orders = [(f_lo / rate, f_hi / rate) for f_lo, f_hi in self._bands]
-            envelope_ref, shift_rev = None, None
-            if self.reference is not None and raw.revolutions >= 2:
+            raw, envelope_ref, shift_rev = own, None, None
+            if self.reference is not None and own.revolutions >= 2:
                 raw, envelope_ref, shift_rev = _against_baseline(
-                    raw, self.reference.shaft(shaft.name))
+                    own, self.reference.shaft(shaft.name))
             env = self._best_envelope(shaft, orders, alpha, envelope_ref)
             coh = self._best_coherent(shaft, raw, orders, alpha)
             best_env, best_coh = env[0], coh[0]
             best, band = (coh if coh[0].score > env[0].score else env)
             metrics = None
-            tsa = shaft.raw.average().mean if shift_rev is not None else raw.mean
+            tsa = own.mean
             if raw.revolutions >= 1:
                 parts = average_parts(tsa, shaft.teeth, shaft_orders=cfg.shaft_orders)
                 metrics = gear_metrics(parts)
