@@ -131,3 +131,66 @@ def test_out_of_range_parameters_name_the_field() -> None:
         GearPairParams(face_width_m=-1.0)
     with pytest.raises(ModelConfigError, match='width_model'):
         SpallGeometry(width_model='bogus')
+
+
+def _tooth_compliance_by_table(pair, wheel, r_contact, spall=None):
+    """Eqs. 1-4 summed slice by slice over a contacts x slices table (the direct form)."""
+    from gear_sim_node.model.stiffness import _slices, _spall_chord, effective_youngs_modulus
+
+    sl = _slices(wheel)
+    b, e_e, nu = pair.face_width_m, effective_youngs_modulus(pair, wheel), pair.poisson_ratio
+    area, inertia = 2.0 * b * sl.y, b * (2.0 * sl.y) ** 3 / 12.0
+    if spall is not None:
+        chord = _spall_chord(sl.arc, wheel, spall)
+        removed = spall.count * spall.depth_m * chord
+        area_s = area - removed
+        lever = sl.y - spall.depth_m / 2.0
+        inertia = (inertia - spall.count * chord * spall.depth_m**3 / 12.0
+                   - area * removed * lever**2 / area_s)
+        area = area_s
+    xj, yj = wheel.involute_point(r_contact)
+    a1 = wheel.load_angle(r_contact)
+    cos_a, sin_a = np.cos(a1), np.sin(a1)
+    length = np.clip(xj[:, None] - sl.x0[None, :], 0.0, (sl.x1 - sl.x0)[None, :])
+    s_far = np.clip(xj[:, None] - sl.x1[None, :], 0.0, None)
+    inv_ei, inv_ea = 1.0 / (e_e * inertia)[None, :], 1.0 / (e_e * area)[None, :]
+    c2 = (cos_a**2)[:, None]
+    bend = ((c2 * (length**3 + 3 * length**2 * s_far + 3 * length * s_far**2) / 3.0
+             - (cos_a * sin_a * yj)[:, None] * (length**2 + 2 * length * s_far)
+             + (sin_a**2 * yj**2)[:, None] * length) * inv_ei).sum(axis=1)
+    shear = ((12.0 * (1.0 + nu) / 5.0) * c2 * length * inv_ea).sum(axis=1)
+    axial = ((sin_a**2)[:, None] * length * inv_ea).sum(axis=1)
+    return bend, shear, axial
+
+
+@pytest.mark.parametrize('spalled', [False, True])
+@pytest.mark.parametrize('wheel_name', ['pinion', 'gear'])
+def test_slice_sums_by_edge_moments_equal_the_slice_by_slice_table(wheel_name, spalled):
+    # tooth_compliance sums Eqs. 1-4 over the slices by moments of the slice edges (O(N + M),
+    # ~100x faster at start-up); the direct contacts x slices table is the oracle.
+    from gear_sim_node.model import SimConfig, SpallGeometry
+
+    pair = SimConfig().pair
+    geo = PairGeometry.from_params(pair)
+    s = np.linspace(geo.start_m, geo.end_m, 777)
+    r_pinion, r_gear = geo.contact_radii(s)
+    wheel, r = (geo.pinion, r_pinion) if wheel_name == 'pinion' else (geo.gear, r_gear)
+    spall = SpallGeometry() if spalled else None
+    got = tooth_compliance(pair, wheel, r, spall)
+    for name, ref in zip(('bending', 'shear', 'axial'),
+                         _tooth_compliance_by_table(pair, wheel, r, spall), strict=True):
+        assert np.allclose(getattr(got, name), ref, rtol=1e-10, atol=0), name
+
+
+def test_edge_moments_are_the_weighted_powers_of_the_distances_below():
+    from gear_sim_node.model.stiffness import _edge_moments
+
+    rng = np.random.default_rng(4)
+    edges = np.sort(rng.uniform(0.03, 0.04, 300))
+    weights = rng.uniform(0.5, 2.0, 300)
+    x = np.concatenate([rng.uniform(0.029, 0.041, 50), edges[:5]])  # ties with edges too
+    got = _edge_moments(x, edges, weights)
+    d = np.clip(x[:, None] - edges[None, :], 0.0, None)
+    for k in range(4):
+        ref = (weights * np.where(d > 0, d**k, 0.0)).sum(axis=1)
+        assert np.allclose(got[k], ref, rtol=1e-9, atol=1e-300 if k else 0), k

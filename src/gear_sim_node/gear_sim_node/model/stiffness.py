@@ -133,6 +133,27 @@ class ToothCompliance:
         return self.bending + self.shear + self.axial + self.fillet
 
 
+def _edge_moments(x: np.ndarray, edges: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """``F_k(x) = sum_{e_i < x} w_i (x - e_i)^k`` for k = 0 .. 3 at every ``x``: (4, N).
+
+    Binomial expansion over the edges below ``x`` (prefix sums of ``w e^m`` over the sorted
+    edges, in coordinates from the lowest edge so that the expansion cancels little: the
+    result agrees with the direct sum to ~1e-14 relative, tests/gear_sim_node/
+    test_model_stiffness.py).
+    """
+    order = np.argsort(edges, kind='stable')
+    e = edges[order] - edges[order[0]]
+    w = weights[order]
+    u = x - edges[order[0]]
+    prefix = [np.concatenate([[0.0], np.cumsum(w * e**m)]) for m in range(4)]
+    below = np.searchsorted(e, u, side='left')  # edges strictly below u
+    p0, p1, p2, p3 = (q[below] for q in prefix)
+    f1 = u * p0 - p1
+    f2 = u * u * p0 - 2.0 * u * p1 + p2
+    f3 = u**3 * p0 - 3.0 * u * u * p1 + 3.0 * u * p2 - p3
+    return np.stack([p0, f1, f2, f3])
+
+
 def tooth_compliance(pair: GearPairParams, wheel: WheelGeometry, r_contact: np.ndarray,
                      spall: SpallGeometry | None = None) -> ToothCompliance:
     """Eqs. 1-5 (and 8-10 with ``spall``) for contact points at radii ``r_contact``.
@@ -175,18 +196,20 @@ def tooth_compliance(pair: GearPairParams, wheel: WheelGeometry, r_contact: np.n
     xj, yj = wheel.involute_point(r_contact)
     a1 = wheel.load_angle(r_contact)
     cos_a, sin_a = np.cos(a1), np.sin(a1)
-    # Slice i below contact j: lever arms from S to S + L (Eq. 1).
-    length = np.clip(xj[:, None] - sl.x0[None, :], 0.0, (sl.x1 - sl.x0)[None, :])
-    s_far = np.clip(xj[:, None] - sl.x1[None, :], 0.0, None)
-    inv_ei = 1.0 / (e_e * inertia)[None, :]
-    inv_ea = 1.0 / (e_e * area)[None, :]
-    c2 = (cos_a**2)[:, None]
-    cs = (cos_a * sin_a * yj)[:, None]
-    s2 = (sin_a**2 * yj**2)[:, None]
-    bend = ((c2 * (length**3 + 3 * length**2 * s_far + 3 * length * s_far**2) / 3.0
-             - cs * (length**2 + 2 * length * s_far) + s2 * length) * inv_ei).sum(axis=1)
-    shear = ((12.0 * (1.0 + nu) / 5.0) * c2 * length * inv_ea).sum(axis=1)
-    axial = ((sin_a**2)[:, None] * length * inv_ea).sum(axis=1)
+    # Slice i below contact j spans lever arms S to S + L from the contact (Eq. 1), with
+    # S + L = d0 = max(x_j - x0_i, 0) and S = d1 = max(x_j - x1_i, 0); so L^3 + 3 L^2 S +
+    # 3 L S^2 = d0^3 - d1^3, L^2 + 2 L S = d0^2 - d1^2 and L = d0 - d1. The sums over the
+    # slices are moments of the slice edges below x_j (_edge_moments): O(slices + contacts)
+    # instead of a contacts x slices table.
+    inv_ei = 1.0 / (e_e * inertia)
+    inv_ea = 1.0 / (e_e * area)
+    i0, i1 = _edge_moments(xj, sl.x0, inv_ei), _edge_moments(xj, sl.x1, inv_ei)
+    a0, a1_edge = _edge_moments(xj, sl.x0, inv_ea), _edge_moments(xj, sl.x1, inv_ea)
+    c2 = cos_a**2
+    bend = (c2 * (i0[3] - i1[3]) / 3.0 - cos_a * sin_a * yj * (i0[2] - i1[2])
+            + sin_a**2 * yj**2 * (i0[1] - i1[1]))
+    shear = (12.0 * (1.0 + nu) / 5.0) * c2 * (a0[1] - a1_edge[1])
+    axial = sin_a**2 * (a0[1] - a1_edge[1])
 
     # Eq. 5, Sainsot et al. (2004).
     x_root, y_root = wheel.root_point
