@@ -153,9 +153,12 @@ def measured(bags: list[Path], progress: bool = True) -> str:
 def against_baseline(bags: list[Path]) -> list[str]:
     """Markdown lines: the measured records against a healthy baseline.
 
-    Each healthy record's first half is the baseline of its second half and of the broken
-    record of the same load and accelerometer (its last half, as long).
+    Each healthy record's first half is the baseline of its second half, with the angle from
+    the speed, from each half's own mesh-phase track (as two recordings would have), and from
+    one mesh-phase track over the whole record (the angle reference then agrees between the
+    halves: what is left is the machine).
     """
+    from gear_diag_node.dsp.angle import angle_from_mesh_phase
     from gear_diag_node.dsp.io import load_signal
     from gear_diag_node.dsp.tsa import IntegrationConfig, integrate_record, record_baseline
 
@@ -164,41 +167,49 @@ def against_baseline(bags: list[Path]) -> list[str]:
                    if 'healthy' in b.name and b.name.replace('healthy', 'broken') in by_name)
     if not pairs:
         return []
-    counts = {(source, state): 0 for source in ('speed', 'mesh_phase')
-              for state in ('healthy', 'broken')}
+    variants = ('speed', 'mesh_phase', 'one track')
+    counts = {(v, state): 0 for v in variants for state in ('healthy', 'broken')}
     rows = []
     for healthy_bag, broken_bag in pairs:
         h, b = load_signal(healthy_bag), load_signal(broken_bag)
         fs = float(h.fs_hz)
+        zp, zg = int(h.settings['teeth_pinion']), int(h.settings['teeth_gear'])
         xh = np.asarray(h.samples, dtype=np.float64)
         xb = np.asarray(b.samples, dtype=np.float64)
         half = xh.shape[0] // 2
+        hz_h, hz_b = float(h.settings['rpm']) / 60.0, float(b.settings['rpm']) / 60.0
         cells = []
-        for source in ('speed', 'mesh_phase'):
-            cfg = IntegrationConfig(teeth_pinion=int(h.settings['teeth_pinion']),
-                                    teeth_gear=int(h.settings['teeth_gear']),
-                                    angle_source=source)
-            hz_h, hz_b = float(h.settings['rpm']) / 60.0, float(b.settings['rpm']) / 60.0
-            reference = record_baseline(xh[:half], fs, hz_h, config=cfg)
-            for state, x, hz in (('healthy', xh[half:], hz_h),
-                                 ('broken', xb[-(xh.shape[0] - half):], hz_b)):
-                r = integrate_record(x, fs, hz, config=cfg, baseline=reference)
-                counts[source, state] += int(r.fault_detected)
+        for variant in variants:
+            source = 'speed' if variant == 'speed' else 'mesh_phase'
+            cfg = IntegrationConfig(teeth_pinion=zp, teeth_gear=zg, angle_source=source)
+            track = (angle_from_mesh_phase(xh, fs, hz_h, zp) if variant == 'one track'
+                     else None)
+            reference = record_baseline(xh[:half], fs, hz_h, config=cfg,
+                                        angle_rev=None if track is None else track[:half])
+            tests = [('healthy', xh[half:], hz_h, None if track is None else track[half:])]
+            if variant != 'one track':
+                tests.append(('broken', xb[-(xh.shape[0] - half):], hz_b, None))
+            for state, x, hz, angle in tests:
+                r = integrate_record(x, fs, hz, config=cfg, baseline=reference,
+                                     angle_rev=angle)
+                counts[variant, state] += int(r.fault_detected)
                 det = r.best.detection
                 cells.append((f'**{r.faulty_shaft} {r.kind}**' if r.fault_detected else 'none')
                              + f' ({det.method} {det.score:.2f})')
         rows.append(f'| {healthy_bag.name.replace("spectraquest_healthy_", "")} | '
                     + ' | '.join(cells) + ' |')
     n = len(pairs)
-    summary = '; '.join(f'angle from {source}: healthy second halves {counts[source, "healthy"]} '
-                        f'of {n} flagged, broken records {counts[source, "broken"]} of {n}'
-                        for source in ('speed', 'mesh_phase'))
+    summary = '; '.join(
+        f'angle from {v}: healthy second halves {counts[v, "healthy"]} of {n} flagged'
+        + (f', broken records {counts[v, "broken"]} of {n}' if v != 'one track' else '')
+        for v in variants)
     return ['Against a healthy baseline (`record_baseline` of the first half of each healthy '
             'record; tested: its second half, and the broken record of the same load and '
             f'accelerometer, the same length): {summary}.', '',
             '| load, accelerometer | speed: healthy 2nd half | speed: broken | '
-            'mesh phase: healthy 2nd half | mesh phase: broken |',
-            '|---|---|---|---|---|', *rows]
+            'mesh phase: healthy 2nd half | mesh phase: broken | one mesh-phase track: '
+            'healthy 2nd half |',
+            '|---|---|---|---|---|---|', *rows]
 
 
 def _replace(text: str, begin: str, end: str, generated: str, title: str) -> str:

@@ -169,3 +169,39 @@ def test_the_nodes_baseline_file_is_read_once_and_again_when_it_changes(baseline
     assert files.get(path) is not first
     with pytest.raises(DiagnosisError, match='integration_baseline'):
         files.get(str(tmp_path / 'gone.npz'))
+
+
+def test_alignment_follows_the_tooth_pattern_not_the_mesh_harmonics():
+    # Between two records the mesh harmonics' phase moves a little with the load; the
+    # detectors test the tooth-to-tooth pattern, so that is what must line up.
+    from gear_diag_node.dsp.tsa import _regular_orders
+
+    z, p = 16, 16 * 64
+    k = np.arange(p)
+    rng = np.random.default_rng(3)
+    pattern = sum(0.02 * np.cos(2 * np.pi * m * k / p + rng.uniform(0, 2 * np.pi))
+                  for m in range(3, 200) if m % z not in (0, 1, z - 1))
+
+    def mesh(phase):
+        return sum(np.cos(2 * np.pi * h * z * k / p + h * phase) / h for h in (1, 2, 3))
+
+    reference = mesh(0.0) + pattern
+    current = rotate(mesh(0.15) + pattern, 100.4)  # the mesh moved 0.15 rad, then a turn
+    tested = ~_regular_orders(p, z, 2)
+    assert abs(align_shift(current, reference, orders=tested) - 100.4) < 0.01
+    assert abs(align_shift(current, reference) - 100.4) > 0.05  # pulled by the mesh
+
+
+def test_a_mesh_phase_angle_leaves_the_record_ends_out_and_matches_its_own_halves():
+    # The mesh-phase angle is bent over the first and last revolutions of a record (the
+    # band-pass rings into the zero padding, 0.1 pitch at the first sample of a measured
+    # record): they are left out of the averages. On this synthetic record the halves match
+    # with or without them; the revolution count shows they are gone.
+    cfg = IntegrationConfig(angle_source='mesh_phase')
+    x = wheel_record(30.0, 21, 40.0, variation=0.05)
+    half = x.size // 2
+    base = record_baseline(x[:half], FS, SHAFT_HZ, config=cfg)
+    r = integrate_record(x[half:], FS, SHAFT_HZ, config=cfg, baseline=base)
+    assert not r.fault_detected, r.best.detection.score
+    whole = integrate_record(x, FS, SHAFT_HZ, config=cfg)
+    assert whole.revolutions <= int(40.0 * SHAFT_HZ) - 6  # 3 revolutions off each end

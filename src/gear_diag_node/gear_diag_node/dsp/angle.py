@@ -29,8 +29,8 @@ from scipy import fft as sp_fft
 
 from gear_diag_node.dsp.errors import DiagnosisError
 
-__all__ = ['angle_from_mesh_phase', 'angle_from_pulses', 'angle_from_speed',
-           'constant_speed_angle', 'strongest_mesh_harmonic']
+__all__ = ['MESH_PHASE_EDGE_REVOLUTIONS', 'angle_from_mesh_phase', 'angle_from_pulses',
+           'angle_from_speed', 'constant_speed_angle', 'strongest_mesh_harmonic']
 
 
 def _positive(name: str, value: float) -> float:
@@ -180,6 +180,14 @@ def strongest_mesh_harmonic(spectrum_mag: np.ndarray, fs_hz: float, n_fft: int,
         if line / floor > best:
             best_k, best = k, line / floor
     return best_k
+
+
+#: Revolutions at each end of a record whose mesh-phase angle the band-pass bends (it rings
+#: for a few revolutions, and the record's ends are zero-padded): on a measured record the
+#: angle of a half is 0.1 pitch off that of the whole at its first sample, 0.03 after one
+#: revolution and < 1e-3 after three. Averages leave them out (:mod:`.tsa`); extrapolating
+#: them instead does not work on a real rig, whose speed wanders within a few revolutions.
+MESH_PHASE_EDGE_REVOLUTIONS = 3.0
 
 
 def angle_from_mesh_phase(

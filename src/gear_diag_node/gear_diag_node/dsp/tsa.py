@@ -87,7 +87,11 @@ import numpy as np
 from scipy import fft as sp_fft
 from scipy import special
 
-from gear_diag_node.dsp.angle import angle_from_mesh_phase, constant_speed_angle
+from gear_diag_node.dsp.angle import (
+    MESH_PHASE_EDGE_REVOLUTIONS,
+    angle_from_mesh_phase,
+    constant_speed_angle,
+)
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.gear_metrics import (
     AverageParts,
@@ -711,6 +715,16 @@ def detect_coherent_pair(
                  'coherent')
 
 
+def _regular_orders(p: int, z: int, shaft_orders: int) -> np.ndarray:
+    """``(p // 2 + 1,)`` bool: the orders of the regular part, which no detector tests.
+
+    Shaft orders, mesh orders and their first sidebands: what a healthy pair does.
+    """
+    orders = np.arange(p // 2 + 1)
+    rem = orders % z
+    return (orders <= shaft_orders) | (rem == 0) | (rem == 1) | (rem == z - 1)
+
+
 def _coherent_batch(average: AngleAverage, z: int, band_orders: list[tuple[float, float]],
                     alpha: float, shaft_orders: int) -> tuple[np.ndarray, np.ndarray]:
     """``|a|^2 / E|a|^2`` (B, P) and its threshold (B,) for ``B`` bands of one raw average."""
@@ -721,8 +735,7 @@ def _coherent_batch(average: AngleAverage, z: int, band_orders: list[tuple[float
     # average itself (see .gear_metrics.average_parts).
     spec = np.fft.rfft(mean)
     orders = np.arange(spec.shape[0])
-    rem = orders % z
-    regular = (orders <= shaft_orders) | (rem == 0) | (rem == 1) | (rem == z - 1)
+    regular = _regular_orders(p, z, shaft_orders)
     lo = np.array([max(o[0], 1.0) for o in band_orders])[:, np.newaxis]
     hi = np.array([min(o[1], p / 2 - 1) for o in band_orders])[:, np.newaxis]
     band = (orders >= lo) & (orders <= hi) & ~regular
@@ -1167,7 +1180,11 @@ class SynchronousIntegrator:
             self._setup(float(shaft_hz))
             self._run = run
             self._end = None
-        guard = min(int(round(cfg.guard_s * fs)), n // 4)
+        guard = int(round(cfg.guard_s * fs))
+        if angle_rev is None and cfg.angle_source == 'mesh_phase':
+            # The window's own mesh-phase angle is bent near its ends (angle.py).
+            guard = max(guard, int(math.ceil(MESH_PHASE_EDGE_REVOLUTIONS * fs / shaft_hz)))
+        guard = min(guard, n // 4)
         lo = guard if self._end is None else max(guard, self._end - start)
         hi = n - guard
         if angle_rev is not None:
@@ -1359,7 +1376,7 @@ class SynchronousIntegrator:
             raw, envelope_ref, shift_rev = own, None, None
             if self.reference is not None and own.revolutions >= 2:
                 raw, envelope_ref, shift_rev = _against_baseline(
-                    own, self.reference.shaft(shaft.name))
+                    own, self.reference.shaft(shaft.name), shaft.teeth, int(cfg.shaft_orders))
             env = self._best_envelope(shaft, orders, alpha, envelope_ref)
             coh = self._best_coherent(shaft, raw, orders, alpha)
             best_env, best_coh = env[0], coh[0]
@@ -1394,18 +1411,18 @@ class SynchronousIntegrator:
             pinion=pinion, gear=gear)
 
 
-def _against_baseline(raw: AngleAverage, ref: ShaftBaseline
+def _against_baseline(raw: AngleAverage, ref: ShaftBaseline, teeth: int, shaft_orders: int
                       ) -> tuple[AngleAverage, tuple[np.ndarray, np.ndarray, int], float]:
     """The raw TSA minus the aligned baseline's, and the aligned envelope reference.
 
-    The rotation is the raw TSAs' best circular match to a fraction of a bin
-    (:func:`.tsa_baseline.align_shift`), applied to both of the baseline's averages
-    (:func:`.tsa_baseline.rotate`); the baseline's TSA is scaled by the least-squares gain
-    between the two (load or sensor gain). The difference's per-order noise is the sum of both
-    averages' (independent records).
+    The rotation is the raw TSAs' best circular match to a fraction of a bin over the orders
+    the detectors test (:func:`.tsa_baseline.align_shift`; not the regular part), applied to
+    both of the baseline's averages (:func:`.tsa_baseline.rotate`); the baseline's TSA is
+    scaled by the least-squares gain between the two (load or sensor gain). The difference's
+    per-order noise is the sum of both averages' (independent records).
     """
     p = raw.mean.shape[0]
-    shift = align_shift(raw.mean, ref.raw_mean)
+    shift = align_shift(raw.mean, ref.raw_mean, orders=~_regular_orders(p, teeth, shaft_orders))
     ref_raw = rotate(ref.raw_mean, shift)
     gain = float(np.dot(raw.mean, ref_raw) / max(float(np.dot(ref_raw, ref_raw)), 1e-300))
     order_var = None
@@ -1542,6 +1559,10 @@ def feed_record(
         raise DiagnosisError(msg)
     if angle_rev is None and cfg.angle_source == 'mesh_phase':
         angle_rev = angle_from_mesh_phase(y, fs_hz, shaft_hz, int(cfg.teeth_pinion))
+        # The first and last revolutions of that angle are bent (angle.py): left out.
+        edge = min(int(math.ceil(MESH_PHASE_EDGE_REVOLUTIONS * fs_hz / shaft_hz)),
+                   y.shape[0] // 4)
+        y, angle_rev = y[edge:y.shape[0] - edge], angle_rev[edge:y.shape[0] - edge]
     elif angle_rev is None:
         angle_rev = constant_speed_angle(y.shape[0], fs_hz, shaft_hz)
     theta = np.asarray(angle_rev, dtype=np.float64)

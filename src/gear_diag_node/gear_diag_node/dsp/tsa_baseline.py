@@ -236,7 +236,8 @@ def load(path: str | Path) -> SynchronousBaseline:
                                pinion=shafts[0], gear=shafts[1])
 
 
-def align_shift(current: np.ndarray, reference: np.ndarray) -> float:
+def align_shift(current: np.ndarray, reference: np.ndarray, *,
+                orders: np.ndarray | None = None) -> float:
     """Circular shift ``s`` (fractional bins) that brings ``reference`` closest to ``current``.
 
     The maximum of the circular cross-correlation of the two raw TSAs (means removed): the
@@ -251,6 +252,11 @@ def align_shift(current: np.ndarray, reference: np.ndarray) -> float:
     ----------
     current, reference : numpy.ndarray
         ``(P,)`` averages over the same bins.
+    orders : numpy.ndarray, optional
+        ``(P // 2 + 1,)`` bool: the orders to match (default all). The detectors test the
+        tooth-to-tooth pattern, not the mesh harmonics: matching the whole TSA lets the mesh
+        harmonics, whose phase moves a little with load, pull the shift by 0.01-0.02 pitch
+        on a measured record, and the pattern then cancels only in part.
 
     Returns
     -------
@@ -264,6 +270,8 @@ def align_shift(current: np.ndarray, reference: np.ndarray) -> float:
         raise DiagnosisError(msg)
     p = a.shape[0]
     cross = np.fft.rfft(a - a.mean()) * np.conj(np.fft.rfft(b - b.mean()))
+    if orders is not None:
+        cross = np.where(np.asarray(orders, dtype=bool), cross, 0.0)
     whole = int(np.argmax(np.fft.irfft(cross, p)))
     k = np.arange(cross.shape[0])
     weight = np.where((k == 0) | (2 * k == p), 1.0, 2.0)
