@@ -73,25 +73,25 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: a0d1f2b46601a4ec85dd858a0af68d5899871c869d7e4a090727e8ca8216f799
+    samples_sha256: 5fc58f1bfae9cf68f8ddf0267872228c5830c2f3cbd447c248ba1b7a027fc69b
     source: simulated
-    condition: two adjacent spalled teeth (H = 0)
-    ground_truth_fault: spalls on pinion teeth 0 and 1, H = 0
-    spalled_teeth: 0,1
-    h: '0'
-    fs_basis: exact (simulation)
-    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    nominal_rpm: '3000.0'
     teeth_pinion: '16'
     teeth_gear: '24'
-    nominal_rpm: '3000.0'
+    spalled_teeth: 0,1
+    h: '0'
     input_torque_nm: '23.5'
     load_torque_nm: '35.3'
-    load: T_M = 23.5 N m, T_L = 35.3 N m
     spall_radius_m: '0.00075'
     spall_depth_m: '0.001'
     spall_count: '3'
     noise_std_ms2: '0.0'
     seed: '20240101'
+    condition: two adjacent spalled teeth (H = 0)
+    ground_truth_fault: spalls on pinion teeth 0 and 1, H = 0
+    fs_basis: exact (simulation)
+    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    load: T_M = 23.5 N m, T_L = 35.3 N m
     provenance: 'gear_sim_node.model.simulate (6-DOF model of Shi et al., Eq. 11,
       Table 1 parameters) via tools/make_bags.py; config: SimConfig(rpm=3000.0, spalled_teeth=(0,
       1), duration_s=2.0, fs_hz=65536.0, noise_std_ms2=0.0, seed=20240101, input_torque_nm=23.5,

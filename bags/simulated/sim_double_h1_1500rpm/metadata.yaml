@@ -73,25 +73,25 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 400b2f91fcc3c579b481726a78edbd2818dc309b3b710fbcb0d3a898a4b3bc20
+    samples_sha256: 7411e79d7fba0c8f85b7cecb6a3c2bec237ec5616d485b5a3f2b42c33606cce9
     source: simulated
-    condition: two spalled teeth, one healthy between
-    ground_truth_fault: spalls on pinion teeth 0 and 2, H = 1
-    spalled_teeth: 0,2
-    h: '1'
-    fs_basis: exact (simulation)
-    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    nominal_rpm: '1500.0'
     teeth_pinion: '16'
     teeth_gear: '24'
-    nominal_rpm: '1500.0'
+    spalled_teeth: 0,2
+    h: '1'
     input_torque_nm: '23.5'
     load_torque_nm: '35.3'
-    load: T_M = 23.5 N m, T_L = 35.3 N m
     spall_radius_m: '0.00075'
     spall_depth_m: '0.001'
     spall_count: '3'
     noise_std_ms2: '0.0'
     seed: '20240101'
+    condition: two spalled teeth, one healthy between
+    ground_truth_fault: spalls on pinion teeth 0 and 2, H = 1
+    fs_basis: exact (simulation)
+    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    load: T_M = 23.5 N m, T_L = 35.3 N m
     provenance: 'gear_sim_node.model.simulate (6-DOF model of Shi et al., Eq. 11,
       Table 1 parameters) via tools/make_bags.py; config: SimConfig(rpm=1500.0, spalled_teeth=(0,
       2), duration_s=2.0, fs_hz=65536.0, noise_std_ms2=0.0, seed=20240101, input_torque_nm=23.5,

@@ -73,25 +73,25 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 834f2acdb0997695ec7e89ada020ea246d0d7ec0741b0883bd77adeb3b532f84
+    samples_sha256: dd6a6368acdcf77d154c13d13a8a0dc53f4a6a6d83c52075698ec39d6d93035f
     source: simulated
-    condition: two spalled teeth, two healthy between
-    ground_truth_fault: spalls on pinion teeth 0 and 3, H = 2
-    spalled_teeth: 0,3
-    h: '2'
-    fs_basis: exact (simulation)
-    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    nominal_rpm: '1500.0'
     teeth_pinion: '16'
     teeth_gear: '24'
-    nominal_rpm: '1500.0'
+    spalled_teeth: 0,3
+    h: '2'
     input_torque_nm: '23.5'
     load_torque_nm: '35.3'
-    load: T_M = 23.5 N m, T_L = 35.3 N m
     spall_radius_m: '0.00075'
     spall_depth_m: '0.001'
     spall_count: '3'
     noise_std_ms2: '0.0'
     seed: '20240101'
+    condition: two spalled teeth, two healthy between
+    ground_truth_fault: spalls on pinion teeth 0 and 3, H = 2
+    fs_basis: exact (simulation)
+    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    load: T_M = 23.5 N m, T_L = 35.3 N m
     provenance: 'gear_sim_node.model.simulate (6-DOF model of Shi et al., Eq. 11,
       Table 1 parameters) via tools/make_bags.py; config: SimConfig(rpm=1500.0, spalled_teeth=(0,
       3), duration_s=2.0, fs_hz=65536.0, noise_std_ms2=0.0, seed=20240101, input_torque_nm=23.5,

@@ -75,23 +75,23 @@ rosbag2_bagfile_information:
     full_scale_ms2: inf
     samples_sha256: e32102b0aade9cc243c40315e6e51b18c4a364d7cfc6d45b905b8a3110d32c11
     source: simulated
-    condition: healthy pinion
-    ground_truth_fault: none
-    spalled_teeth: ''
-    h: ''
-    fs_basis: exact (simulation)
-    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    nominal_rpm: '1500.0'
     teeth_pinion: '16'
     teeth_gear: '24'
-    nominal_rpm: '1500.0'
+    spalled_teeth: ''
+    h: ''
     input_torque_nm: '23.5'
     load_torque_nm: '35.3'
-    load: T_M = 23.5 N m, T_L = 35.3 N m
     spall_radius_m: '0.00075'
     spall_depth_m: '0.001'
     spall_count: '3'
     noise_std_ms2: '0.0'
     seed: '20240101'
+    condition: healthy pinion
+    ground_truth_fault: none
+    fs_basis: exact (simulation)
+    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    load: T_M = 23.5 N m, T_L = 35.3 N m
     provenance: 'gear_sim_node.model.simulate (6-DOF model of Shi et al., Eq. 11,
       Table 1 parameters) via tools/make_bags.py; config: SimConfig(rpm=1500.0, spalled_teeth=(),
       duration_s=2.0, fs_hz=65536.0, noise_std_ms2=0.0, seed=20240101, input_torque_nm=23.5,

@@ -73,25 +73,25 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: ec846a552b86829d126d70b302889aedfdf5eda8bdf75203727831a584b93911
+    samples_sha256: fc86e2fce82bd20b740a89fe8f695a086b26e2704187c8c7fde9e1caf0f4c377
     source: simulated
-    condition: one spalled pinion tooth
-    ground_truth_fault: spall on pinion tooth 0
-    spalled_teeth: '0'
-    h: ''
-    fs_basis: exact (simulation)
-    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    nominal_rpm: '1500.0'
     teeth_pinion: '16'
     teeth_gear: '24'
-    nominal_rpm: '1500.0'
+    spalled_teeth: '0'
+    h: ''
     input_torque_nm: '23.5'
     load_torque_nm: '35.3'
-    load: T_M = 23.5 N m, T_L = 35.3 N m
     spall_radius_m: '0.00075'
     spall_depth_m: '0.001'
     spall_count: '3'
     noise_std_ms2: '0.0'
     seed: '20240101'
+    condition: one spalled pinion tooth
+    ground_truth_fault: spall on pinion tooth 0
+    fs_basis: exact (simulation)
+    sensor_location: pinion centre, along the line of action (a_py of Eq. 11)
+    load: T_M = 23.5 N m, T_L = 35.3 N m
     provenance: 'gear_sim_node.model.simulate (6-DOF model of Shi et al., Eq. 11,
       Table 1 parameters) via tools/make_bags.py; config: SimConfig(rpm=1500.0, spalled_teeth=(0,),
       duration_s=2.0, fs_hz=65536.0, noise_std_ms2=0.0, seed=20240101, input_torque_nm=23.5,
