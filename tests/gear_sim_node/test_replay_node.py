@@ -114,11 +114,14 @@ def test_a_bag_made_by_gear_sim_synth_replays_with_its_tachometer(
     args = build_parser().parse_args(['synth', '--out', str(out), '--rpm', '3000',
                                       '--duration', '0.25', '--quiet'])
     assert args.func(args) == 0
+    # Real time, not as fast as possible: wait_for_subscribers counts the frames topic, and
+    # the tachometer topic's match can come a few ms later (once, under load, the four
+    # frames of a fast replay were out before it: no tacho reading arrived).
     proc = start_process([venv_bin / 'replay_node', '--ros-args', '-p', f'bag_path:={out}',
-                          '-p', 'fast:=true', '-p', 'wait_for_subscribers:=1',
-                          '-p', 'linger_s:=3.0'])
+                          '-p', 'wait_for_subscribers:=1', '-p', 'linger_s:=3.0'])
     n_frames = len(read_frames_bag(out).frames)
-    assert listener.spin_until(lambda: len(listener.tacho) >= n_frames, 30.0), proc.output()
+    assert listener.spin_until(lambda: len(listener.frames) >= n_frames and listener.tacho,
+                               30.0), proc.output()
     assert set(listener.tacho) == {3000.0}
     assert proc.proc.wait(timeout=15) == 0
 
