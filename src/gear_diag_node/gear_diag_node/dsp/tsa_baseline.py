@@ -4,20 +4,20 @@ Over minutes of averaging the noise shrinks and what is left of a healthy wheel 
 tooth-to-tooth pattern (pitch and profile errors, a second stage, the transfer path): angle
 locked, deterministic, and no spall, yet the detectors of :mod:`.tsa` cannot tell it from one
 on a single record (docs/accuracy.md, "Measured records"). Condition monitoring compares with
-the same machine when it was healthy (a baseline; e.g. McFadden's "difference from the healthy
-average", Randall, *Vibration-based Condition Monitoring*, 2011, Sec. 5.4): the detectors then
-test what *changed*, and the pattern cancels.
+the same machine when it was healthy (a baseline, the reference condition that trending is
+done against): the detectors then test what *changed*, and the pattern cancels.
 
 :class:`SynchronousBaseline` holds, per shaft, the raw TSA with its per-order noise and the
 envelope averages of every band with their revolution variances, as a
 :class:`~.tsa.SynchronousIntegrator` had them at the end of a healthy record
 (:meth:`~.tsa.SynchronousIntegrator.baseline`). Saved as ``.npz`` (:meth:`save`, :func:`load`).
-A baseline belongs to one machine, sensor, speed and load: the bins, bands and tooth counts
-must match, and the speed must be within ``MAX_SPEED_MISMATCH``.
+A baseline belongs to one machine, sensor, speed and load: the bins, bands, tooth counts and
+angle source must match, and the speed must be within ``MAX_SPEED_MISMATCH``.
 
 Runs start at different shaft angles (without a tacho the angle reference is the run's first
 sample, or a mesh-phase zero on an unknown tooth), so the baseline is aligned to the current
-average first: the circular shift of the raw TSA that correlates best (:func:`align_shift`).
+average first: the circular shift, to a fraction of a bin, at which the raw TSAs correlate
+best over the orders the detectors test (:func:`align_shift`, :func:`rotate`).
 """
 
 from __future__ import annotations
