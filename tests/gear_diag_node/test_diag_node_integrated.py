@@ -15,6 +15,14 @@ def _values(status):
     return {kv.key: kv.value for kv in status.values}
 
 
+def _stream(monitor, pub, signal):
+    frame = 4096
+    for start in range(0, signal.size, frame):  # real time, as a DAQ would
+        pub.publish(signal[start:start + frame])
+        monitor.spin_once()
+        time.sleep(frame / 65536.0)
+
+
 def test_node_sees_h_in_30_s_at_minus_10_db_through_the_integrated_topics(
         start_process, venv_bin, ros_monitor):
     from diagnostic_msgs.msg import DiagnosticStatus
@@ -47,11 +55,7 @@ def test_node_sees_h_in_30_s_at_minus_10_db_through_the_integrated_topics(
     try:
         assert wait_for_subscribers(pub.publisher, 1, timeout_s=30), node_proc.output()
         time.sleep(0.5)
-        frame = 4096
-        for start in range(0, signal.size, frame):  # real time, as a DAQ would
-            pub.publish(signal[start:start + frame])
-            monitor.spin_once()
-            time.sleep(frame / 65536.0)
+        _stream(monitor, pub, signal)
         last_window = str(10**18 + 29 * 10**9)
         assert spin_until(lambda: statuses and _values(statuses[-1]).get('window_stamp_ns')
                           == last_window, 90), node_proc.output()
@@ -74,14 +78,6 @@ def test_node_sees_h_in_30_s_at_minus_10_db_through_the_integrated_topics(
     finally:
         monitor.close()
     assert node_proc.interrupt() == 0, node_proc.output()
-
-
-def _stream(monitor, pub, signal):
-    frame = 4096
-    for start in range(0, signal.size, frame):  # real time, as a DAQ would
-        pub.publish(signal[start:start + frame])
-        monitor.spin_once()
-        time.sleep(frame / 65536.0)
 
 
 def test_node_tests_against_its_baseline_file_and_reports_an_unusable_one(

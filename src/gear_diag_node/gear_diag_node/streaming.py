@@ -468,7 +468,7 @@ class WindowIntegration:
         if shaft_hz is None or not (math.isfinite(shaft_hz) and shaft_hz > 0):
             self.reset()
             return None
-        key = (window.fs_hz, config, id(baseline))
+        key = (window.fs_hz, config, baseline)  # a baseline hashes by identity
         if key != self._key or self._integrator is None:
             self._integrator = SynchronousIntegrator(window.fs_hz, config, baseline=baseline)
             self._key = key

@@ -30,7 +30,8 @@ from scipy import fft as sp_fft
 from gear_diag_node.dsp.errors import DiagnosisError
 
 __all__ = ['MESH_PHASE_EDGE_REVOLUTIONS', 'angle_from_mesh_phase', 'angle_from_pulses',
-           'angle_from_speed', 'constant_speed_angle', 'strongest_mesh_harmonic']
+           'angle_from_speed', 'constant_speed_angle', 'mesh_phase_edge_samples',
+           'strongest_mesh_harmonic']
 
 
 def _positive(name: str, value: float) -> float:
@@ -188,6 +189,11 @@ def strongest_mesh_harmonic(spectrum_mag: np.ndarray, fs_hz: float, n_fft: int,
 #: revolution and < 1e-3 after three. Averages leave them out (:mod:`.tsa`); extrapolating
 #: them instead does not work on a real rig, whose speed wanders within a few revolutions.
 MESH_PHASE_EDGE_REVOLUTIONS = 3.0
+
+
+def mesh_phase_edge_samples(fs_hz: float, shaft_hz: float) -> int:
+    """Samples of :data:`MESH_PHASE_EDGE_REVOLUTIONS` at ``shaft_hz`` (left out at each end)."""
+    return int(math.ceil(MESH_PHASE_EDGE_REVOLUTIONS * fs_hz / shaft_hz))
 
 
 def angle_from_mesh_phase(

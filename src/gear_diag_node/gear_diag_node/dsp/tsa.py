@@ -52,8 +52,8 @@ Over a long average the noise shrinks and what every real wheel has is left: a
 tooth-to-tooth variation (pitch and profile errors of a few per cent), deterministic, not
 noise, and no spall. Two guards keep it from being detected: the envelope detector's
 threshold grows with the spread of its excess between neighbouring teeth where that exceeds
-the noise's, and the first peak of a pair counts only where its tooth stands out from the
-other teeth of its wheel (Rosner's generalized ESD test, :func:`tooth_outlier_scores`). The
+the noise's, and the peaks of a pair count only where their teeth stand out from the other
+teeth of their wheel (Rosner's generalized ESD test, :func:`tooth_outlier_scores`). The
 coherent detector has no floor of its own beyond the noise, and that is a known limit: in
 its squared envelope a tooth-to-tooth variation of 1-5 % makes two to four teeth stand 3-11
 times above the median tooth, as the simulator's spalls do (their ring-down raises four or
@@ -88,9 +88,9 @@ from scipy import fft as sp_fft
 from scipy import special
 
 from gear_diag_node.dsp.angle import (
-    MESH_PHASE_EDGE_REVOLUTIONS,
     angle_from_mesh_phase,
     constant_speed_angle,
+    mesh_phase_edge_samples,
 )
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.gear_metrics import (
@@ -429,7 +429,7 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
     if reference is None:
         base = np.tile(np.median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
     else:
-        ref_mean = reference[0]
+        ref_mean, ref_var, ref_n = reference
         gain = np.median(mean / ref_mean, axis=1, keepdims=True)
         base = gain * ref_mean
     ratio = mean / base
@@ -447,7 +447,6 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
         # The median over z teeth of gamma means: about 2 z / pi times the shape of one.
         base_shape = shape * (2.0 * z / math.pi)
     else:
-        ref_mean, ref_var, ref_n = reference
         ref_cv2 = np.median((ref_var / (ref_mean * ref_mean)).reshape(b, z, per_tooth), axis=1)
         base_shape = ref_n / np.maximum(ref_cv2, 1.0)
     thr = _envelope_threshold(shape, base_shape, p, band_orders, alpha)
@@ -675,7 +674,7 @@ def detect_coherent_pair(
 
     Over a long average the noise shrinks and what every real wheel has, a tooth-to-tooth
     variation (pitch and profile errors), is left: deterministic, not noise, and no spall.
-    The first peak of a pair counts only where its tooth stands out from the other teeth
+    The peaks of a pair count only where their teeth stand out from the other teeth
     (:func:`tooth_outlier_scores`), which does not keep a variation of a few per cent from
     being detected at high SNR (see the module notes). The squared modulus is divided by the
     noise mean alone: a spall's ring-down in the raw average spreads over much of the
@@ -1183,7 +1182,7 @@ class SynchronousIntegrator:
         guard = int(round(cfg.guard_s * fs))
         if angle_rev is None and cfg.angle_source == 'mesh_phase':
             # The window's own mesh-phase angle is bent near its ends (angle.py).
-            guard = max(guard, int(math.ceil(MESH_PHASE_EDGE_REVOLUTIONS * fs / shaft_hz)))
+            guard = max(guard, mesh_phase_edge_samples(fs, shaft_hz))
         guard = min(guard, n // 4)
         lo = guard if self._end is None else max(guard, self._end - start)
         hi = n - guard
@@ -1560,8 +1559,7 @@ def feed_record(
     if angle_rev is None and cfg.angle_source == 'mesh_phase':
         angle_rev = angle_from_mesh_phase(y, fs_hz, shaft_hz, int(cfg.teeth_pinion))
         # The first and last revolutions of that angle are bent (angle.py): left out.
-        edge = min(int(math.ceil(MESH_PHASE_EDGE_REVOLUTIONS * fs_hz / shaft_hz)),
-                   y.shape[0] // 4)
+        edge = min(mesh_phase_edge_samples(fs_hz, shaft_hz), y.shape[0] // 4)
         y, angle_rev = y[edge:y.shape[0] - edge], angle_rev[edge:y.shape[0] - edge]
     elif angle_rev is None:
         angle_rev = constant_speed_angle(y.shape[0], fs_hz, shaft_hz)

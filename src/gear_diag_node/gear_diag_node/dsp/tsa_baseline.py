@@ -128,9 +128,9 @@ class SynchronousBaseline:
         if self.bands_hz.shape != (len(bands_hz), 2) or not np.allclose(
                 self.bands_hz, np.asarray(bands_hz, dtype=np.float64), rtol=1e-9):
             raise bad('bands', f'{len(self.bands_hz)} bands', f'{len(bands_hz)} other bands')
-        for name, p, q in (('pinion', *_bins(raw_bins, envelope_bins, 0)),
-                           ('gear', *_bins(raw_bins, envelope_bins, 1))):
+        for i, name in enumerate(('pinion', 'gear')):
             b = self.shaft(name)  # type: ignore[arg-type]
+            p, q = int(raw_bins[i]), int(envelope_bins[i])
             if b.raw_mean.shape[0] != p or b.envelope_mean.shape[1] != q:
                 raise bad(f'{name} bins (raw, envelope)',
                           (b.raw_mean.shape[0], b.envelope_mean.shape[1]), (p, q))
@@ -159,11 +159,6 @@ class SynchronousBaseline:
         with out.open('wb') as f:
             np.savez_compressed(f, **arrays)
         return out
-
-
-def _bins(raw_bins: tuple[int, int], envelope_bins: tuple[int, int], i: int
-          ) -> tuple[int, int]:
-    return int(raw_bins[i]), int(envelope_bins[i])
 
 
 def load(path: str | Path) -> SynchronousBaseline:

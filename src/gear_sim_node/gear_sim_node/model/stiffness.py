@@ -137,9 +137,9 @@ def _edge_moments(x: np.ndarray, edges: np.ndarray, weights: np.ndarray) -> np.n
     """``F_k(x) = sum_{e_i < x} w_i (x - e_i)^k`` for k = 0 .. 3 at every ``x``: (4, N).
 
     Binomial expansion over the edges below ``x`` (prefix sums of ``w e^m`` over the sorted
-    edges, in coordinates from the lowest edge so that the expansion cancels little: the
-    result agrees with the direct sum to ~1e-14 relative, tests/gear_sim_node/
-    test_model_stiffness.py).
+    edges, in coordinates from the lowest edge so that the expansion cancels little; the
+    tooth compliance from it agrees with the direct slice-by-slice sum to ~1e-11 relative,
+    tests/gear_sim_node/test_model_stiffness.py).
     """
     order = np.argsort(edges, kind='stable')
     e = edges[order] - edges[order[0]]
@@ -203,13 +203,13 @@ def tooth_compliance(pair: GearPairParams, wheel: WheelGeometry, r_contact: np.n
     # instead of a contacts x slices table.
     inv_ei = 1.0 / (e_e * inertia)
     inv_ea = 1.0 / (e_e * area)
-    i0, i1 = _edge_moments(xj, sl.x0, inv_ei), _edge_moments(xj, sl.x1, inv_ei)
-    a0, a1_edge = _edge_moments(xj, sl.x0, inv_ea), _edge_moments(xj, sl.x1, inv_ea)
+    # Row k: the sum over the slices of w (d0^k - d1^k), w = 1 / (E I) or 1 / (E A).
+    by_ei = _edge_moments(xj, sl.x0, inv_ei) - _edge_moments(xj, sl.x1, inv_ei)
+    length_by_ea = (_edge_moments(xj, sl.x0, inv_ea) - _edge_moments(xj, sl.x1, inv_ea))[1]
     c2 = cos_a**2
-    bend = (c2 * (i0[3] - i1[3]) / 3.0 - cos_a * sin_a * yj * (i0[2] - i1[2])
-            + sin_a**2 * yj**2 * (i0[1] - i1[1]))
-    shear = (12.0 * (1.0 + nu) / 5.0) * c2 * (a0[1] - a1_edge[1])
-    axial = sin_a**2 * (a0[1] - a1_edge[1])
+    bend = (c2 * by_ei[3] / 3.0 - cos_a * sin_a * yj * by_ei[2] + sin_a**2 * yj**2 * by_ei[1])
+    shear = (12.0 * (1.0 + nu) / 5.0) * c2 * length_by_ea
+    axial = sin_a**2 * length_by_ea
 
     # Eq. 5, Sainsot et al. (2004).
     x_root, y_root = wheel.root_point
