@@ -75,6 +75,7 @@ class EffectContext:
     base: SimConfig
     pm_peak_hz: float
     pm_peak_rad: float = 0.0
+    """A speed-like phase-modulation line of the record (frequency Hz, 1x index rad), or 0."""
     seed: int = 12345
 
     def white(self, n: int) -> np.ndarray:
@@ -239,19 +240,22 @@ def _speed_apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.
 
 
 def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
-    out = []
-    if ctx.pm_peak_hz > 0:
-        # The measured phase-modulation line of index beta at f_v: eps = beta f_v / f_m.
-        eps = ctx.pm_peak_rad * ctx.pm_peak_hz / ctx.mesh_hz
-        out.append((ctx.pm_peak_hz, min(max(eps, 1.2e-5), 0.09)))
-    freqs = [ctx.pm_peak_hz] if ctx.pm_peak_hz > 0 else []
-    freqs += [2.0, ctx.gear_hz, ctx.pinion_hz]
-    # Phase modulation at harmonic 1 of std s needs eps = sqrt(2) s f_v / f_m.
-    for fv in freqs:
-        for s in (0.05, 0.5):
-            eps = math.sqrt(2.0) * s * fv / ctx.mesh_hz
-            out.append((fv, min(max(eps, 1.2e-5), 0.09)))
-    return out
+    """Start at the measured speed-like phase-modulation line, and only there.
+
+    ``pm_peak_hz`` is 0 unless the record holds a phase-modulation line whose index grows
+    with the mesh harmonic (:func:`~gear_model_gap.features.phase_modulation_line`): without
+    one, a speed fluctuation is not a candidate, so it cannot absorb broadband or
+    non-synchronous content that only its smearing imitates.
+    """
+    if ctx.pm_peak_hz <= 0:
+        return []
+    fv = ctx.pm_peak_hz
+    # The line of index beta at f_v: eps = beta f_v / f_m, and 3 times that (the tracker
+    # reads a modulation deeper than its pass band low); and phase modulation at harmonic 1
+    # of std s: eps = sqrt(2) s f_v / f_m.
+    eps = [k * ctx.pm_peak_rad * fv / ctx.mesh_hz for k in (1.0, 3.0)]
+    eps += [math.sqrt(2.0) * s * fv / ctx.mesh_hz for s in (0.05, 0.5)]
+    return [(fv, min(max(e, 1.2e-5), 0.09)) for e in eps]
 
 
 # --- dynamic effects ---------------------------------------------------------------------

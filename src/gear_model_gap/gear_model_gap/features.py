@@ -36,6 +36,7 @@ Statistics and envelopes come from the diagnosis library (:mod:`gear_diag_node.d
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -43,12 +44,18 @@ import numpy as np
 import scipy.fft
 import scipy.signal
 
+from gear_diag_node.dsp.angle import (
+    angle_from_mesh_phase,
+    mesh_harmonic_prominence,
+    mesh_phase_edge_samples,
+)
 from gear_diag_node.dsp.envelope import bandpass_analytic, envelope_spectrum
+from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.stats import crest_factor, kurtosis, sa
 from gear_model_gap.errors import ModelGapError
 
-__all__ = ['DYNAMIC_RANGE_DB', 'FeatureSet', 'FeatureSpec', 'compute_features',
-           'feature_spec']
+__all__ = ['DYNAMIC_RANGE_DB', 'FeatureSet', 'FeatureSpec', 'PhaseModulationLine',
+           'compute_features', 'feature_spec', 'phase_modulation_line']
 
 #: Floor of every PSD bin below the mean PSD, dB (24-bit acquisition dynamic range).
 DYNAMIC_RANGE_DB = 120.0
@@ -379,29 +386,168 @@ def _envelope_orders(x: np.ndarray, spec: FeatureSpec, n_seg: int, seg_len: int
     return out, prof / max(float(prof.mean()), 1e-300)
 
 
-def phase_modulation_peak(signal: np.ndarray, spec: FeatureSpec) -> tuple[float, float]:
-    """Frequency (Hz) and amplitude (rad) of the strongest phase modulation of the 1x line.
+#: False-alarm probability of the phase-modulation line search over its bins.
+PM_LINE_ALPHA = 1e-3
+#: Widest accepted ratio between the angle modulation read from two mesh harmonics.
+PM_HARMONIC_RATIO = 4.0
+#: Mesh harmonics whose angle modulation is compared with the tracked one's.
+PM_HARMONICS = 4
+#: Smallest speed depth eps a line must imply (the fitted effect's lower bound).
+PM_MIN_DEPTH = 1e-5
 
-    The phase of the band f_m +- f_m / 2 (mesh rotation and its mean slope removed) over the
-    whole record, Hann-windowed amplitude spectrum from 0.2 Hz to 0.45 f_m, bins within 2 of
-    a pinion or gear order left out. Returns (0, 0) when no bin exceeds 5 times the median
-    (nothing periodic besides the shaft orders).
+
+@dataclass(frozen=True)
+class PhaseModulationLine:
+    """The strongest periodic modulation of the mesh phase, and whether it is a speed's.
+
+    A speed fluctuation omega_0 (1 + eps cos 2 pi f_v t) modulates the shaft angle itself:
+    every mesh harmonic k carries a phase-modulation line at f_v of index
+    k beta_1, beta_1 = eps f_m / f_v (phase demodulation: McFadden 1986), so the angle
+    read from any harmonic wobbles alike. An additive component (an interference line, a
+    sideband of another source, an impulse train) instead disturbs the phase of one harmonic
+    by its own ratio to that line, and the angles read from two harmonics disagree.
+
+    Attributes
+    ----------
+    freq_hz : float
+        Frequency of the line (0 when none is above its false-alarm threshold), Hz.
+    beta_rad : float
+        Its index in 1x mesh phase, beta_1, rad: the median of the readings (a deep
+        modulation is read low at the higher harmonics; the fit starts at 1 and 3 times it).
+    harmonic : int
+        The harmonic the line was found on (0 when the mesh phase could not be tracked).
+    checked : dict
+        beta_1 read from that harmonic and from every other harmonic k <=
+        :data:`PM_HARMONICS` whose phase noise lets the line be seen, rad.
+    speed_like : bool
+        A line above the threshold, and every reading within a factor
+        :data:`PM_HARMONIC_RATIO` of their median.
+    reason : str
+        Why not, when ``speed_like`` is false.
+    """
+
+    freq_hz: float
+    beta_rad: float
+    harmonic: int
+    checked: dict[int, float]
+    speed_like: bool
+    reason: str
+
+
+#: Order-tracking passes of the mesh-phase angle (each resamples by the last angle).
+PM_TRACKING_PASSES = 4
+#: Line-to-floor magnitude ratio of a mesh harmonic clear enough to track (20 dB).
+PM_TRACK_PROMINENCE = 10.0
+
+
+def _mesh_phase_spectrum(x: np.ndarray, spec: FeatureSpec, teeth_gear: int,
+                         harmonic: int | None) -> tuple[int, np.ndarray, np.ndarray]:
+    """Amplitude spectrum (rad of 1x mesh phase) of the gear angle's wobble.
+
+    The gear angle is tracked from one mesh harmonic (:func:`gear_diag_node.dsp.angle.
+    angle_from_mesh_phase`: a pass band of +-3/4 of the gear rate, so no shaft sideband
+    enters it) by iterated order tracking (Bonnardot et al. 2005): the record is resampled
+    at uniform steps of the angle found, which narrows the line, and tracked again; the
+    angles compose. A fluctuation deeper than the pass band is thus followed in a few
+    passes. The ends are left out, the linear trend removed, Hann-windowed.
+    """
+    fs = spec.fs_hz
+    k = harmonic
+    if k is None:
+        n_fft = scipy.fft.next_fast_len(x.size)
+        mag = np.abs(scipy.fft.rfft(x - x.mean(), n_fft))
+        ratio = mesh_harmonic_prominence(mag, fs, n_fft, spec.mesh_hz, spec.gear_hz,
+                                         max_frequency_hz=0.45 * fs)
+        # The lowest clear harmonic: a speed fluctuation deviates harmonic k by k eps f_m,
+        # so the lowest one stays longest inside the pass band.
+        clear = np.flatnonzero(ratio >= PM_TRACK_PROMINENCE)
+        k = int(clear[0]) + 1 if clear.size else int(np.argmax(ratio)) + 1
+    n = x.size
+    grid = np.arange(n, dtype=np.float64)  # samples of the current (resampled) record
+    revs = grid * (spec.gear_hz / fs)  # gear angle at the original samples, rev
+    y = x
+    for _ in range(PM_TRACKING_PASSES):
+        step = angle_from_mesh_phase(y, fs, spec.gear_hz, teeth_gear, harmonic=k,
+                                     max_frequency_hz=0.45 * fs)
+        # The current record y was resampled at uniform steps of the angle so far: its
+        # sample u sits at u(t) = revs(t) / (nominal rev per sample) of the original time t,
+        # and the new pass measures the angle over u, so the angles compose through u(t).
+        u_of_t = revs / (spec.gear_hz / fs)
+        revs = np.interp(u_of_t, grid, step)
+        uniform = np.linspace(revs[0], revs[-1], n)
+        y = np.interp(uniform, revs, x)
+    edge = mesh_phase_edge_samples(fs, spec.gear_hz)
+    phase = scipy.signal.detrend(2.0 * math.pi * teeth_gear * revs[edge:n - edge],
+                                 type='linear')
+    w = np.hanning(phase.size)
+    return k, np.fft.rfftfreq(phase.size, 1.0 / fs), np.abs(np.fft.rfft(phase * w)) * (
+        2.0 / np.sum(w))
+
+
+def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulationLine:
+    """Find the strongest modulation line of the mesh phase and test it for a speed fluctuation.
+
+    The line is searched from 0.2 Hz to half the gear rate (the tracker's pass band is flat
+    to a quarter of it and closed at three quarters), bins within 2 of a pinion or gear
+    order left out (an eccentric wheel modulates there). It is accepted when its power
+    exceeds the level that noise alone exceeds with probability :data:`PM_LINE_ALPHA` in any
+    of the M searched bins: for a Gaussian floor, a bin's power re the median times ln 2 is
+    exponential, so the threshold is ln(M / alpha) / ln 2 in power re the median, and when
+    it implies a depth of at least :data:`PM_MIN_DEPTH`. Then every other harmonic k <=
+    :data:`PM_HARMONICS` where the line would be detectable must read the same beta_1
+    (:class:`PhaseModulationLine`). A speed fluctuation faster than half the gear rate is
+    not seen; one deeper than the pass band (eps z_g > ~0.5) is read low, by up to 4x in
+    the tests, which is why the readings may differ by :data:`PM_HARMONIC_RATIO`.
     """
     x = np.asarray(signal, dtype=np.float64).ravel()
-    fs, fm = spec.fs_hz, spec.mesh_hz
-    z, rate = _baseband(np.fft.rfft(x - x.mean()), x.size, fs, fm, 0.5 * fm)
-    ph = scipy.signal.detrend(np.unwrap(np.angle(z)), type='linear')
-    w = np.hanning(ph.size)
-    amp = np.abs(np.fft.rfft(ph * w))
-    f = np.fft.rfftfreq(ph.size, 1.0 / rate)
+    fm = spec.mesh_hz
+    teeth_gear = int(round(spec.teeth_pinion * spec.pinion_hz / spec.gear_hz))
+    none = PhaseModulationLine(0.0, 0.0, 0, {}, False,
+                               'no mesh-phase modulation line above the noise')
+    try:
+        k1, f, amp = _mesh_phase_spectrum(x, spec, teeth_gear, None)
+    except DiagnosisError as exc:
+        return dataclasses.replace(none, reason=f'the mesh phase cannot be tracked: {exc}')
     df = f[1] - f[0]
-    ok = (f >= 0.2) & (f <= 0.45 * fm)
+    ok = (f >= 0.2) & (f <= 0.5 * spec.gear_hz)
     for shaft in (spec.pinion_hz, spec.gear_hz):
         order = f / shaft
         ok &= np.abs(order - np.round(order)) * shaft > 2.0 * df
-    if np.count_nonzero(ok) < 8:
-        return 0.0, 0.0
+    m = int(np.count_nonzero(ok))
+    if m < 8:
+        return dataclasses.replace(none, harmonic=k1)
+    factor = math.sqrt(math.log(m / PM_LINE_ALPHA) / math.log(2.0))
     i = np.flatnonzero(ok)[int(np.argmax(amp[ok]))]
-    if amp[i] <= 5.0 * float(np.median(amp[ok])):
-        return 0.0, 0.0
-    return float(f[i]), float(2.0 * amp[i] / np.sum(w))
+    if amp[i] <= factor * float(np.median(amp[ok])):
+        return dataclasses.replace(none, harmonic=k1)
+    if amp[i] * f[i] / fm < PM_MIN_DEPTH:
+        return dataclasses.replace(none, harmonic=k1, reason=(
+            f'the mesh-phase line at {f[i]:.2f} Hz implies a speed depth '
+            f'{amp[i] * f[i] / fm:.2g} below {PM_MIN_DEPTH:g}: numerical, not a speed'))
+
+    def at_line(a: np.ndarray) -> float:
+        return float(np.max(a[max(i - 1, 0):i + 2]))  # the line may straddle two bins
+
+    beta = at_line(amp)
+    readings = {k1: beta}
+    for k in range(1, PM_HARMONICS + 1):
+        if k == k1 or (k * fm + spec.gear_hz) >= 0.45 * spec.fs_hz:
+            continue
+        try:
+            _, _, amp_k = _mesh_phase_spectrum(x, spec, teeth_gear, k)
+        except DiagnosisError:
+            continue
+        if beta > factor * float(np.median(amp_k[ok])):  # else too noisy to see the line
+            readings[k] = at_line(amp_k)
+    # The median reading is the index; a speed fluctuation gives every harmonic the same
+    # one, within what the tracker's pass band loses of a deep modulation.
+    beta = float(np.median(list(readings.values())))
+    reason = ''
+    off = {k: b for k, b in readings.items()
+           if not beta / PM_HARMONIC_RATIO <= b <= beta * PM_HARMONIC_RATIO}
+    if off:
+        reason = (f'the mesh-phase line at {f[i]:.2f} Hz reads beta_1 = '
+                  + ', '.join(f'{b:.3g} rad from harmonic {k}' for k, b in readings.items())
+                  + ': not a speed fluctuation, which moves the angle of every harmonic alike')
+    checked = readings
+    return PhaseModulationLine(float(f[i]), beta, k1, checked, not reason, reason)

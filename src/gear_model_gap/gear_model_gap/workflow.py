@@ -38,7 +38,7 @@ from gear_model_gap.features import (
     FeatureSet,
     compute_features,
     feature_spec,
-    phase_modulation_peak,
+    phase_modulation_line,
 )
 from gear_model_gap.rig import RigModel
 from gear_sim_node.model import ModelConfigError, ModelError, SimConfig, simulate
@@ -362,9 +362,11 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
     cfg = rig.config.replace(fs_hz=float(fs_hz), duration_s=float(model_duration_s))
     spec = feature_spec(fs_hz, cfg.shaft_hz, cfg.pair.pinion.teeth, cfg.pair.gear.teeth)
     measured = compute_features(x, spec)
-    pm_hz, pm_rad = phase_modulation_peak(x, spec)
+    pm_line = phase_modulation_line(x, spec)
     ctx = EffectContext(fs_hz=float(fs_hz), pinion_hz=spec.pinion_hz, gear_hz=spec.gear_hz,
-                        mesh_hz=spec.mesh_hz, base=cfg, pm_peak_hz=pm_hz, pm_peak_rad=pm_rad)
+                        mesh_hz=spec.mesh_hz, base=cfg,
+                        pm_peak_hz=pm_line.freq_hz if pm_line.speed_like else 0.0,
+                        pm_peak_rad=pm_line.beta_rad if pm_line.speed_like else 0.0)
     say = progress or (lambda _msg: None)
     ev = _Evaluator(measured, ctx, spec, cfg, sim_cache)
     current: list[_Applied] = []

@@ -30,8 +30,8 @@ from scipy import fft as sp_fft
 from gear_diag_node.dsp.errors import DiagnosisError
 
 __all__ = ['MESH_PHASE_EDGE_REVOLUTIONS', 'angle_from_mesh_phase', 'angle_from_pulses',
-           'angle_from_speed', 'constant_speed_angle', 'mesh_phase_edge_samples',
-           'strongest_mesh_harmonic']
+           'angle_from_speed', 'constant_speed_angle', 'mesh_harmonic_prominence',
+           'mesh_phase_edge_samples', 'strongest_mesh_harmonic']
 
 
 def _positive(name: str, value: float) -> float:
@@ -154,18 +154,24 @@ def angle_from_pulses(pulse_samples: np.ndarray, n: int, *,
     return out
 
 
-def strongest_mesh_harmonic(spectrum_mag: np.ndarray, fs_hz: float, n_fft: int,
-                            mesh_hz: float, shaft_hz: float, *, max_frequency_hz: float
-                            ) -> int:
-    """Mesh harmonic ``k`` whose line stands highest above the spectrum beside it.
+def mesh_harmonic_prominence(spectrum_mag: np.ndarray, fs_hz: float, n_fft: int,
+                             mesh_hz: float, shaft_hz: float, *, max_frequency_hz: float
+                             ) -> np.ndarray:
+    """How high each mesh harmonic's line stands above the spectrum beside it.
 
-    The line's magnitude (largest bin within ``f_shaft / 4`` of ``k f_m``) is compared with
-    the median magnitude between ``f_shaft / 2`` and ``3 f_shaft / 2`` away on both sides
-    (past the first shaft-rate sidebands there is only noise and the next sidebands).
+    The line's magnitude (largest bin within ``f_shaft / 4`` of ``k f_m``) re the median
+    magnitude between ``f_shaft / 2`` and ``3 f_shaft / 2`` away on both sides (past the
+    first shaft-rate sidebands there is only noise and the next sidebands).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(K,)`` magnitude ratio of harmonics k = 1 .. K (K the highest harmonic whose line
+        and first sideband lie below ``max_frequency_hz``; 0 where no floor is available).
     """
     df = fs_hz / n_fft
-    best_k, best = 1, -1.0
     k_max = max(1, int((max_frequency_hz - shaft_hz) // mesh_hz))
+    out = np.zeros(k_max)
     for k in range(1, k_max + 1):
         c = k * mesh_hz / df
         half = max(1, int(round(0.25 * shaft_hz / df)))
@@ -175,12 +181,21 @@ def strongest_mesh_harmonic(spectrum_mag: np.ndarray, fs_hz: float, n_fft: int,
         idx = np.concatenate([np.arange(int(c - hi), int(c - lo)),
                               np.arange(int(c + lo) + 1, int(c + hi) + 1)])
         idx = idx[(idx >= 0) & (idx < spectrum_mag.shape[0])]
-        if idx.size == 0:
-            continue
-        floor = float(np.median(spectrum_mag[idx])) + 1e-300
-        if line / floor > best:
-            best_k, best = k, line / floor
-    return best_k
+        if idx.size:
+            out[k - 1] = line / (float(np.median(spectrum_mag[idx])) + 1e-300)
+    return out
+
+
+def strongest_mesh_harmonic(spectrum_mag: np.ndarray, fs_hz: float, n_fft: int,
+                            mesh_hz: float, shaft_hz: float, *, max_frequency_hz: float
+                            ) -> int:
+    """Mesh harmonic ``k`` whose line stands highest above the spectrum beside it.
+
+    See :func:`mesh_harmonic_prominence`.
+    """
+    ratio = mesh_harmonic_prominence(spectrum_mag, fs_hz, n_fft, mesh_hz, shaft_hz,
+                                     max_frequency_hz=max_frequency_hz)
+    return int(np.argmax(ratio)) + 1
 
 
 #: Revolutions at each end of a record whose mesh-phase angle the band-pass bends (it rings

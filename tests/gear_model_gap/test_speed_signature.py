@@ -1,0 +1,81 @@
+"""phase_modulation_line: a speed fluctuation moves the angle of every mesh harmonic alike.
+
+Properties, on records from the simulator with effects from the independent generator
+(tools/model_gap_hidden.py): a speed fluctuation is found at its frequency whatever its
+phase and the gain; the model's own output (other seeds, with noise) shows no line; an
+additive component (an interference line, a bearing defect) is never taken for a speed.
+"""
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gear_model_gap.features import feature_spec, phase_modulation_line
+from gear_model_gap.rig import RigModel
+from gear_model_gap.workflow import run_model_gap
+from gear_sim_node.model import SimConfig, simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'tools'))
+import model_gap_hidden as hidden  # noqa: E402
+
+FS = 65536.0
+
+
+def _record(rpm: float, seed: int, noise_rel: float = 0.01) -> np.ndarray:
+    clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=seed)).a_py
+    noise = noise_rel * float(np.std(clean))
+    return simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=seed,
+                              noise_std_ms2=noise)).a_py
+
+
+def _spec(rpm: float):
+    return feature_spec(FS, rpm / 60.0, 16, 24)
+
+
+@pytest.mark.parametrize(('rpm', 'freq_hz', 'depth', 'phase'), [
+    (1500.0, 1.8, 0.005, 0.3), (3000.0, 2.0, 0.01, -2.0), (4500.0, 6.3, 0.004, 1.2),
+    (4500.0, 3.1, 0.02, 0.8)])
+def test_a_speed_fluctuation_is_found_at_its_frequency_and_called_a_speed(rpm, freq_hz, depth,
+                                                                        phase):
+    x = hidden.speed_variation(_record(rpm, 5), FS, freq_hz, depth, phase)
+    for gain in (1.0, 1e3):
+        line = phase_modulation_line(gain * x, _spec(rpm))
+        assert line.speed_like, line.reason
+        assert line.freq_hz == pytest.approx(freq_hz, abs=0.5)  # Hann bins of 0.47 Hz
+        beta = depth * 16 * rpm / 60.0 / freq_hz
+        # Read low when the modulation is deeper than the tracker's pass band; never high.
+        assert beta / 4.0 < line.beta_rad < beta * 1.5
+
+
+@pytest.mark.parametrize('rpm', [1500.0, 3000.0, 4500.0])
+def test_the_models_own_output_holds_no_speed_line(rpm):
+    for seed in (3, 11):
+        assert not phase_modulation_line(_record(rpm, seed), _spec(rpm)).speed_like
+
+
+@pytest.mark.parametrize(('rpm', 'kind'), [(1500.0, 'line'), (3000.0, 'line'),
+                                           (4500.0, 'bearing'), (3000.0, 'bearing')])
+def test_an_additive_component_is_never_taken_for_a_speed(rpm, kind):
+    rng = np.random.default_rng(9)
+    fm = 16 * rpm / 60.0
+    for level in (0.1, 0.5):
+        x = _record(rpm, 4)
+        if kind == 'line':
+            # Close to the mesh line, where it disturbs the tracked phase most.
+            y = hidden.interference_lines(x, FS, 0.985 * fm, level)
+        else:
+            y = hidden.bearing_defect(x, FS, rng, rpm / 60.0, 4.4, 2 * level)
+        assert not phase_modulation_line(y, _spec(rpm)).speed_like
+
+
+def test_without_a_speed_line_no_speed_fluctuation_is_fitted():
+    rpm = 4500.0
+    x = hidden.interference_lines(_record(rpm, 4), FS, 0.6 * 16 * rpm / 60.0, 0.4)
+    noise = 0.01 * float(np.std(simulate(SimConfig(rpm=rpm, duration_s=0.5)).a_py))
+    rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, noise_std_ms2=noise, seed=1),
+                   sources=('test',))
+    res = run_model_gap(x, FS, rig, effects=['speed_fluctuation'])
+    assert res.steps == ()
+    assert res.unexplained  # the line is reported, not absorbed
