@@ -82,7 +82,12 @@ def eccentric_wheel(x: np.ndarray, fs_hz: float, shaft_hz: float, mesh_hz: float
     arg = 2.0 * math.pi * shaft_hz * t + phase_rad
     if pm_index:
         shift = pm_index * np.sin(arg) / (2.0 * math.pi * mesh_hz)
-        x = np.interp(t + shift, t, x)
+        # Read through an FFT-upsampled (x8) record: linear interpolation at the original
+        # rate would add a broadband error (-15 dB at 12 kHz) that no eccentric wheel makes.
+        up = 8
+        xu = scipy.signal.resample(x, x.size * up)
+        idx = np.clip((t + shift) * fs_hz * up, 0, xu.size - 1)
+        x = np.interp(idx, np.arange(xu.size), xu)
     return x * (1.0 + depth * np.cos(arg))
 
 

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.fft
+import scipy.interpolate
 import scipy.signal
 
 from gear_diag_node.dsp.angle import (
@@ -54,8 +55,9 @@ from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.stats import crest_factor, kurtosis, sa
 from gear_model_gap.errors import ModelGapError
 
-__all__ = ['DYNAMIC_RANGE_DB', 'FeatureSet', 'FeatureSpec', 'PhaseModulationLine',
-           'compute_features', 'feature_spec', 'phase_modulation_line']
+__all__ = ['DYNAMIC_RANGE_DB', 'FeatureSet', 'FeatureSpec', 'NonSynchronousExcess',
+           'PhaseModulationLine', 'compute_features', 'feature_spec', 'nonsynchronous_excess',
+           'phase_modulation_line', 'remove_nonsynchronous_lines']
 
 #: Floor of every PSD bin below the mean PSD, dB (24-bit acquisition dynamic range).
 DYNAMIC_RANGE_DB = 120.0
@@ -440,26 +442,35 @@ PM_TRACKING_PASSES = 4
 PM_TRACK_PROMINENCE = 10.0
 
 
-def _mesh_phase_spectrum(x: np.ndarray, spec: FeatureSpec, teeth_gear: int,
-                         harmonic: int | None) -> tuple[int, np.ndarray, np.ndarray]:
-    """Amplitude spectrum (rad of 1x mesh phase) of the gear angle's wobble.
+def _teeth_gear(spec: FeatureSpec) -> int:
+    return int(round(spec.teeth_pinion * spec.pinion_hz / spec.gear_hz))
 
-    The gear angle is tracked from one mesh harmonic (:func:`gear_diag_node.dsp.angle.
-    angle_from_mesh_phase`: a pass band of +-3/4 of the gear rate, so no shaft sideband
-    enters it) by iterated order tracking (Bonnardot et al. 2005): the record is resampled
-    at uniform steps of the angle found, which narrows the line, and tracked again; the
-    angles compose. A fluctuation deeper than the pass band is thus followed in a few
-    passes. The ends are left out, the linear trend removed, Hann-windowed.
+
+def _tracked_gear_angle(x: np.ndarray, spec: FeatureSpec, harmonic: int | None
+                        ) -> tuple[int, np.ndarray]:
+    """Gear angle (rev, per sample) tracked from one mesh harmonic, and that harmonic.
+
+    :func:`gear_diag_node.dsp.angle.angle_from_mesh_phase` (a pass band of +-3/4 of the gear
+    rate, so no shaft sideband enters it), iterated as order tracking (Bonnardot et al.
+    2005): the record is resampled at uniform steps of the angle found, which narrows the
+    line, and tracked again; the angles compose, so a fluctuation deeper than the pass band
+    is followed in a few passes. Default harmonic: the lowest clear one (line at least
+    :data:`PM_TRACK_PROMINENCE` above the spectrum beside it), since a speed fluctuation
+    deviates harmonic k by k eps f_m; else the most prominent.
+
+    Raises
+    ------
+    DiagnosisError
+        If the mesh phase cannot be tracked (no usable line).
     """
     fs = spec.fs_hz
+    teeth_gear = _teeth_gear(spec)
     k = harmonic
     if k is None:
         n_fft = scipy.fft.next_fast_len(x.size)
         mag = np.abs(scipy.fft.rfft(x - x.mean(), n_fft))
         ratio = mesh_harmonic_prominence(mag, fs, n_fft, spec.mesh_hz, spec.gear_hz,
                                          max_frequency_hz=0.45 * fs)
-        # The lowest clear harmonic: a speed fluctuation deviates harmonic k by k eps f_m,
-        # so the lowest one stays longest inside the pass band.
         clear = np.flatnonzero(ratio >= PM_TRACK_PROMINENCE)
         k = int(clear[0]) + 1 if clear.size else int(np.argmax(ratio)) + 1
     n = x.size
@@ -472,15 +483,24 @@ def _mesh_phase_spectrum(x: np.ndarray, spec: FeatureSpec, teeth_gear: int,
         # The current record y was resampled at uniform steps of the angle so far: its
         # sample u sits at u(t) = revs(t) / (nominal rev per sample) of the original time t,
         # and the new pass measures the angle over u, so the angles compose through u(t).
-        u_of_t = revs / (spec.gear_hz / fs)
-        revs = np.interp(u_of_t, grid, step)
-        uniform = np.linspace(revs[0], revs[-1], n)
-        y = np.interp(uniform, revs, x)
-    edge = mesh_phase_edge_samples(fs, spec.gear_hz)
-    phase = scipy.signal.detrend(2.0 * math.pi * teeth_gear * revs[edge:n - edge],
+        revs = np.interp(revs / (spec.gear_hz / fs), grid, step)
+        y = np.interp(np.linspace(revs[0], revs[-1], n), revs, x)
+    return k, revs
+
+
+def _mesh_phase_spectrum(x: np.ndarray, spec: FeatureSpec, harmonic: int | None
+                         ) -> tuple[int, np.ndarray, np.ndarray]:
+    """Amplitude spectrum (rad of 1x mesh phase) of the tracked gear angle's wobble.
+
+    The angle of :func:`_tracked_gear_angle`, its ends left out, linear trend removed,
+    Hann-windowed.
+    """
+    k, revs = _tracked_gear_angle(x, spec, harmonic)
+    edge = mesh_phase_edge_samples(spec.fs_hz, spec.gear_hz)
+    phase = scipy.signal.detrend(2.0 * math.pi * _teeth_gear(spec) * revs[edge:x.size - edge],
                                  type='linear')
     w = np.hanning(phase.size)
-    return k, np.fft.rfftfreq(phase.size, 1.0 / fs), np.abs(np.fft.rfft(phase * w)) * (
+    return k, np.fft.rfftfreq(phase.size, 1.0 / spec.fs_hz), np.abs(np.fft.rfft(phase * w)) * (
         2.0 / np.sum(w))
 
 
@@ -501,11 +521,10 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
     """
     x = np.asarray(signal, dtype=np.float64).ravel()
     fm = spec.mesh_hz
-    teeth_gear = int(round(spec.teeth_pinion * spec.pinion_hz / spec.gear_hz))
     none = PhaseModulationLine(0.0, 0.0, 0, {}, False,
                                'no mesh-phase modulation line above the noise')
     try:
-        k1, f, amp = _mesh_phase_spectrum(x, spec, teeth_gear, None)
+        k1, f, amp = _mesh_phase_spectrum(x, spec, None)
     except DiagnosisError as exc:
         return dataclasses.replace(none, reason=f'the mesh phase cannot be tracked: {exc}')
     df = f[1] - f[0]
@@ -534,7 +553,7 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
         if k == k1 or (k * fm + spec.gear_hz) >= 0.45 * spec.fs_hz:
             continue
         try:
-            _, _, amp_k = _mesh_phase_spectrum(x, spec, teeth_gear, k)
+            _, _, amp_k = _mesh_phase_spectrum(x, spec, k)
         except DiagnosisError:
             continue
         if beta > factor * float(np.median(amp_k[ok])):  # else too noisy to see the line
@@ -551,3 +570,244 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
                   + ': not a speed fluctuation, which moves the angle of every harmonic alike')
     checked = readings
     return PhaseModulationLine(float(f[i]), beta, k1, checked, not reason, reason)
+
+
+#: Smallest excess of the record's non-synchronous power fraction over the model's, as a
+#: fraction of the model's, that counts as more non-synchronous content (20 %).
+NONSYNC_EXCESS_MIN = 0.2
+#: Smallest non-synchronous excess, re the record's power, whose shape is judged (-30 dB):
+#: below it the kurtosis is that of the model's own residual and of numerical error.
+NONSYNC_MIN_POWER = 1e-3
+#: Largest |kurtosis - 3| of the excess non-synchronous content that is still Gaussian.
+NONSYNC_KURTOSIS_TOL = 0.5
+#: Fewest hunting periods the record must hold for its synchronous average.
+NONSYNC_MIN_PERIODS = 4
+
+
+@dataclass(frozen=True)
+class NonSynchronousExcess:
+    """What the record holds beyond the model that is not locked to the shafts.
+
+    Every effect of the library but the noise floor and the speed fluctuation is periodic
+    with the tooth-meshing (hunting) period, so the synchronous average over that period
+    (Braun 1975; McFadden 1987) keeps it, and the non-synchronous residual x - TSA(x) is
+    the measurement noise alone: Gaussian, whatever its colour (a linear transfer path keeps
+    it Gaussian). Its fourth cumulant c4 = m4 - 3 m2^2 adds over independent parts, so the
+    kurtosis of the record's residual beyond the model's is
+    3 + (c4_rec - c4_mod) / (m2_rec - m2_mod)^2, powers taken re each record's own power
+    (scale-free). A kurtosis above 3 is impulsive content not locked to the shafts (a
+    bearing defect, impacts), below 3 tonal content (an interference line): neither is an
+    additive Gaussian noise floor.
+
+    Attributes
+    ----------
+    kind : {'none', 'weak', 'gaussian', 'impulsive', 'tonal', 'unknown'}
+        ``none``: the record has no more non-synchronous power than the model
+        (:data:`NONSYNC_EXCESS_MIN`); ``weak``: more, but less than
+        :data:`NONSYNC_MIN_POWER` of the record's power; ``unknown``: fewer than
+        :data:`NONSYNC_MIN_PERIODS` hunting periods.
+    power_fraction, model_fraction : float
+        Non-synchronous power re the record's power, of the record and of the model.
+    kurtosis : float
+        Kurtosis of the excess (NaN unless there is an excess).
+    line_hz : float
+        Strongest line of the record's residual spectrum, Hz (tonal content), else 0.
+    kurtosis_se : float
+        Standard error of the record residual's kurtosis, from its spread over the periods
+        (NaN unless there is an excess).
+    multiple : int
+        Hunting periods per averaged period.
+    """
+
+    kind: str
+    power_fraction: float
+    model_fraction: float
+    kurtosis: float
+    line_hz: float
+    kurtosis_se: float = math.nan
+    multiple: int = 1
+
+    @property
+    def z(self) -> float:
+        """(kurtosis - 3) in standard errors: how far from Gaussian."""
+        return (self.kurtosis - 3.0) / self.kurtosis_se if self.kurtosis_se > 0 else math.nan
+
+    @property
+    def where(self) -> str:
+        """One phrase for the report."""
+        if self.kind == 'impulsive':
+            return (f'impulsive content not locked to the shafts (kurtosis {self.kurtosis:.1f} '
+                    f'of the non-synchronous excess, {100 * self.power_fraction:.0f} % of the '
+                    'power; a bearing defect or impacts)')
+        if self.kind == 'tonal':
+            return (f'a line not locked to the shafts at {self.line_hz:.1f} Hz (kurtosis '
+                    f'{self.kurtosis:.1f} of the non-synchronous excess, '
+                    f'{100 * self.power_fraction:.0f} % of the power)')
+        return self.kind
+
+
+def _padded_spectrum(x: np.ndarray) -> tuple[np.ndarray, int]:
+    """Hann-windowed magnitude spectrum zero-padded 4x, and its FFT length."""
+    n_fft = scipy.fft.next_fast_len(4 * x.size)
+    return np.abs(scipy.fft.rfft((x - x.mean()) * np.hanning(x.size), n_fft)), n_fft
+
+
+def _peak_hz(mag: np.ndarray, df: float, lo_hz: float, hi_hz: float) -> float:
+    """Frequency of the largest bin in [lo, hi] Hz, refined by a parabola.
+
+    The parabola goes through the log magnitudes of the bin and its neighbours.
+    """
+    lo = max(int(lo_hz / df), 1)
+    i = lo + int(np.argmax(mag[lo:int(hi_hz / df) + 1]))
+    a, b, c = np.log(np.maximum(mag[i - 1:i + 2], 1e-300))
+    return (i + (0.5 * (a - c) / (a - 2.0 * b + c) if a - 2.0 * b + c < 0 else 0.0)) * df
+
+
+def _mean_gear_hz(x: np.ndarray, spec: FeatureSpec) -> float:
+    """The record's mean gear rate, Hz, from the peak of its most prominent mesh line.
+
+    Zero-padded (4x) spectrum, the largest bin within a quarter of the gear rate of k f_m,
+    refined by a parabola through the log magnitudes of it and its neighbours.
+    """
+    mag, n_fft = _padded_spectrum(x)
+    df = spec.fs_hz / n_fft
+    ratio = mesh_harmonic_prominence(mag, spec.fs_hz, n_fft, spec.mesh_hz, spec.gear_hz,
+                                     max_frequency_hz=0.45 * spec.fs_hz)
+    k = int(np.argmax(ratio)) + 1
+    quarter = 0.25 * spec.gear_hz
+    f = _peak_hz(mag, df, k * spec.mesh_hz - quarter, k * spec.mesh_hz + quarter)
+    return f / (k * _teeth_gear(spec))  # k f_m = k z_g f_g
+
+
+#: Upsampling of the band-limited resampling to and from the period grid.
+_RESAMPLE_UP = 4
+#: Multiples of the hunting period averaged over: a nonlinear response (contact loss) can
+#: repeat only every 2 or 3 hunting periods and is still locked to the shafts.
+NONSYNC_PERIOD_MULTIPLES = (1, 2, 3)
+
+
+class _PeriodGrid:
+    """A record read on grids of whole samples per (multiple of the) hunting period.
+
+    The period (samples) is the record's own (:func:`_mean_gear_hz`; a constant speed error
+    would smear an average). Band-limited resampling at exactly ``per`` samples per period:
+    polyphase upsampling once, then a cubic spline (a whole-record FFT resample would put the
+    cut's rounding, a fraction of a sample, into every period and smear the average by up to
+    0.3 sample).
+    """
+
+    def __init__(self, x: np.ndarray, spec: FeatureSpec) -> None:
+        zp, zg = spec.teeth_pinion, _teeth_gear(spec)
+        self.n = x.size
+        self.hunting = spec.fs_hz * (zp // math.gcd(zp, zg)) / _mean_gear_hz(x, spec)
+        xu = scipy.signal.resample_poly(x, _RESAMPLE_UP, 1)
+        self._spline = scipy.interpolate.make_interp_spline(
+            np.arange(xu.size) / _RESAMPLE_UP, xu, k=3)
+
+    def periods(self, multiple: int) -> int:
+        return int(self.n // (multiple * self.hunting))
+
+    def grid(self, multiple: int) -> np.ndarray:
+        """``(periods, per)`` samples of whole periods of ``multiple`` hunting periods."""
+        period = multiple * self.hunting
+        per = int(round(period))
+        k = self.periods(multiple)
+        return self._spline(np.arange(k * per) * (period / per)).reshape(k, per)
+
+    def residual(self, multiple: int) -> np.ndarray:
+        """The grid minus its synchronous average, re the grid's RMS (unbiased)."""
+        y = self.grid(multiple)
+        k = y.shape[0]
+        return (y - y.mean(axis=0)) * math.sqrt(k / (k - 1)) / max(float(np.std(y)), 1e-300)
+
+
+def nonsynchronous_excess(record: np.ndarray, model: np.ndarray, spec: FeatureSpec
+                          ) -> NonSynchronousExcess:
+    """Test the record's non-synchronous content beyond the model's for Gaussianity.
+
+    The average is taken over each multiple of the hunting period in
+    :data:`NONSYNC_PERIOD_MULTIPLES` that leaves :data:`NONSYNC_MIN_PERIODS` periods in both
+    records; the one that leaves the record least non-synchronous power is used. See
+    :class:`NonSynchronousExcess`.
+    """
+    gr = _PeriodGrid(np.asarray(record, dtype=np.float64).ravel(), spec)
+    gm = _PeriodGrid(np.asarray(model, dtype=np.float64).ravel(), spec)
+    usable = [k for k in NONSYNC_PERIOD_MULTIPLES
+              if min(gr.periods(k), gm.periods(k)) >= NONSYNC_MIN_PERIODS]
+    if not usable:
+        return NonSynchronousExcess('unknown', math.nan, math.nan, math.nan, 0.0)
+
+    def moments(r: np.ndarray) -> tuple[float, float]:
+        c = r.ravel() - r.mean()
+        m2 = float(np.mean(c * c))
+        return m2, float(np.mean(c ** 4)) - 3.0 * m2 * m2
+
+    residuals = {k: gr.residual(k) for k in usable}
+    multiple = min(usable, key=lambda k: moments(residuals[k])[0])
+    rr = residuals[multiple]
+    (v_r, c4_r), (v_m, c4_m) = moments(rr), moments(gm.residual(multiple))
+    if v_r <= v_m * (1.0 + NONSYNC_EXCESS_MIN):
+        return NonSynchronousExcess('none', v_r, v_m, math.nan, 0.0, multiple=multiple)
+    if v_r - v_m < NONSYNC_MIN_POWER:
+        return NonSynchronousExcess('weak', v_r, v_m, math.nan, 0.0, multiple=multiple)
+    kurt = 3.0 + (c4_r - c4_m) / (v_r - v_m) ** 2
+    if abs(kurt - 3.0) <= NONSYNC_KURTOSIS_TOL:
+        kind = 'gaussian'
+    else:
+        kind = 'impulsive' if kurt > 3.0 else 'tonal'
+    line = 0.0
+    if kind == 'tonal':
+        flat = rr.ravel()
+        mag = np.abs(np.fft.rfft(flat * np.hanning(flat.size)))
+        # The residual is resampled to whole samples per period: its rate is fs to 1/period.
+        line = float(np.argmax(mag[1:]) + 1) * spec.fs_hz / flat.size
+    # Standard error of the kurtosis from its spread over the periods (the residual is
+    # coloured, so 24 / N of independent samples would understate it).
+    per_period = [kurtosis(b) for b in rr]
+    se = float(np.std(per_period, ddof=1)) / math.sqrt(rr.shape[0])
+    return NonSynchronousExcess(kind, v_r, v_m, float(kurt), line, float(se), multiple)
+
+
+#: Most non-synchronous lines removed from a record before it is compared.
+MAX_REMOVED_LINES = 4
+
+
+def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec
+                                ) -> tuple[np.ndarray, list[dict[str, float]]]:
+    """Subtract the lines that make the record's non-synchronous excess tonal.
+
+    While :func:`nonsynchronous_excess` calls the excess tonal (at most
+    :data:`MAX_REMOVED_LINES` times): the frequency of its strongest line is refined on the
+    record (4x zero-padded Hann spectrum, parabola through the log magnitudes), and the
+    sinusoid at that frequency is fitted by least squares and subtracted (discrete-frequency
+    removal). A line on the synchronous grid (a multiple of the hunting rate) is the
+    machine's: it is not in the residual, so it is not removed (unless it lies within two
+    bins of a non-synchronous one).
+
+    Returns
+    -------
+    cleaned : numpy.ndarray
+        The record without the lines.
+    lines : list of dict
+        ``freq_hz``, ``rms_re_record`` and ``z`` (how far from Gaussian the excess was
+        before, :attr:`NonSynchronousExcess.z`) of each removed line.
+    """
+    x = np.asarray(record, dtype=np.float64).ravel().copy()
+    rms = max(float(np.std(x)), 1e-300)
+    t = np.arange(x.size) / spec.fs_hz
+    lines: list[dict[str, float]] = []
+    for _ in range(MAX_REMOVED_LINES):
+        e = nonsynchronous_excess(x, model, spec)
+        if e.kind != 'tonal':
+            break
+        mag, n_fft = _padded_spectrum(x)
+        df = spec.fs_hz / n_fft
+        bins = 2.0 * spec.fs_hz / x.size  # two bins of the record's own spectrum
+        f = _peak_hz(mag, df, e.line_hz - bins, e.line_hz + bins)
+        basis = np.stack([np.cos(2 * math.pi * f * t), np.sin(2 * math.pi * f * t)], axis=1)
+        coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
+        line = basis @ coef
+        x -= line
+        lines.append({'freq_hz': float(f), 'rms_re_record': float(np.std(line)) / rms,
+                      'z': float(e.z)})
+    return x, lines

@@ -18,9 +18,17 @@
    is at the noise of the features (<= :data:`GAP_AT_NOISE`), the search stops.
    Parameter uncertainties are the square roots of the diagonal of (J^T J)^-1 at the
    optimum, scaled by the reduced chi^2 when that exceeds 1.
+   Two effects are candidates only where the record shows their signature: a speed
+   fluctuation where a mesh-phase modulation line is read alike from every mesh harmonic
+   (:func:`~gear_model_gap.features.phase_modulation_line`), a noise floor where the
+   record holds more non-synchronous content than the current model and that excess is
+   Gaussian (:func:`~gear_model_gap.features.nonsynchronous_excess`): otherwise their
+   smearing or broadband fill would stand in for causes outside the library.
 4. Features still off by more than :data:`UNEXPLAINED_Z` are reported as the unexplained
    residual with where they look (band, order, harmonic) and, for impulsive residuals, the
-   part of the pinion revolution (the envelope profiles aligned by circular correlation).
+   part of the pinion revolution (the envelope profiles aligned by circular correlation);
+   a non-Gaussian non-synchronous excess left by the final model comes first (impulsive:
+   not locked to the shafts, as a bearing defect; tonal: a line, with its frequency).
 """
 
 from __future__ import annotations
@@ -36,9 +44,12 @@ from gear_model_gap.effects import EFFECTS, Effect, EffectContext
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.features import (
     FeatureSet,
+    NonSynchronousExcess,
     compute_features,
     feature_spec,
+    nonsynchronous_excess,
     phase_modulation_line,
+    remove_nonsynchronous_lines,
 )
 from gear_model_gap.rig import RigModel
 from gear_sim_node.model import ModelConfigError, ModelError, SimConfig, simulate
@@ -60,6 +71,9 @@ MAX_MODEL_S = 4.0
 SIM_CACHE_SIZE = 160
 #: Gap at or below which the model is at the noise of the features.
 GAP_AT_NOISE = 2.0
+#: Views compared when the record holds non-Gaussian content not locked to the shafts: the
+#: mesh lines and their shaft sidebands, which such content barely moves.
+SYNCHRONOUS_VIEWS = ('line', 'sb')
 
 
 @dataclass(frozen=True)
@@ -188,7 +202,7 @@ class _Applied:
 class _Evaluator:
     """Simulate (cached per configuration), apply output effects, compute z."""
 
-    def __init__(self, measured: FeatureSet, ctx: EffectContext, spec, base: SimConfig,
+    def __init__(self, measured: FeatureSet, ctx: EffectContext | None, spec, base: SimConfig,
                  sim_cache: dict[SimConfig, np.ndarray] | None) -> None:
         self.measured = measured
         self.ctx = ctx
@@ -198,7 +212,13 @@ class _Evaluator:
         self._sims: dict[SimConfig, np.ndarray] = {} if sim_cache is None else sim_cache
         res = np.array([RESOLUTION[n.split('_')[0]] for n in measured.names])
         self._res2 = res * res
+        self.mask = np.ones(len(measured.names), dtype=bool)
         self.n = len(measured.names)
+
+    def compare_only(self, views: Sequence[str]) -> None:
+        """Fit and score only the features of these views (all are still reported)."""
+        self.mask = np.array([n.split('_')[0] in views for n in self.measured.names])
+        self.n = int(np.count_nonzero(self.mask))
 
     def record(self, config: SimConfig) -> np.ndarray:
         if config not in self._sims:
@@ -231,12 +251,17 @@ class _Evaluator:
         except ModelGapError:
             return None
 
-    def z(self, feats: FeatureSet | None) -> np.ndarray:
+    def z_all(self, feats: FeatureSet | None) -> np.ndarray:
+        """The z of every feature (reported)."""
         if feats is None:
-            return np.full(self.n, 1e3)
+            return np.full(self.mask.size, 1e3)
         m = self.measured
         d = feats.values - m.values
         return d / np.sqrt(m.errors ** 2 + feats.errors ** 2 + self._res2)
+
+    def z(self, feats: FeatureSet | None) -> np.ndarray:
+        """The z of the compared features (fitted and scored)."""
+        return self.z_all(feats)[self.mask]
 
 
 def _gap(z: np.ndarray) -> float:
@@ -294,13 +319,15 @@ def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[floa
     return _Fit(eff, params, z, f, chi2, unc)
 
 
-def _candidates(current: list[_Applied], allowed: set[str] | None, spalled: bool
-                ) -> list[Effect]:
+def _candidates(current: list[_Applied], allowed: set[str] | None, spalled: bool,
+                excess: NonSynchronousExcess) -> list[Effect]:
     used = {a.effect.id for a in current}
     out = []
     for e in EFFECTS:
         if allowed is not None and e.id not in allowed:
             continue
+        if e.id == 'noise_floor' and excess.kind not in ('gaussian', 'weak', 'unknown'):
+            continue  # no Gaussian non-synchronous excess for an additive noise to explain
         if e.id in used and not e.repeatable:
             continue
         if e.id == 'extra_spall' and not spalled and e.variant != 'next':
@@ -362,18 +389,39 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
     cfg = rig.config.replace(fs_hz=float(fs_hz), duration_s=float(model_duration_s))
     spec = feature_spec(fs_hz, cfg.shaft_hz, cfg.pair.pinion.teeth, cfg.pair.gear.teeth)
     measured = compute_features(x, spec)
+    say = progress or (lambda _msg: None)
+    ev = _Evaluator(measured, None, spec, cfg, sim_cache)
+    current: list[_Applied] = []
+    if ev.features(current) is None:
+        msg = 'the model of this rig gives no analysable record (check rpm, teeth, fs)'
+        raise ModelGapError(msg)
+    # Lines not locked to the shafts (an interference line) are no effect of the library:
+    # they are taken out of the record and reported, not fitted by a wrong effect.
+    plain = ev.signal(current)
+    x, removed_lines = remove_nonsynchronous_lines(x, plain, spec)
+    if removed_lines:
+        say('removed non-synchronous lines at ' + ', '.join(
+            f'{ln["freq_hz"]:.1f} Hz' for ln in removed_lines))
     pm_line = phase_modulation_line(x, spec)
+    # Other non-Gaussian content not locked to the shafts (the impulses of a bearing
+    # defect) moves every broadband view; only the views at the shaft-locked lines are then
+    # compared. Not with a speed fluctuation, whose smearing is itself non-synchronous.
+    outside = None
+    if not pm_line.speed_like:
+        excess0 = nonsynchronous_excess(x, plain, spec)
+        if excess0.kind in ('impulsive', 'tonal'):
+            outside = excess0
+            ev.compare_only(SYNCHRONOUS_VIEWS)
+            say(f'compared the line views only: {excess0.where}')
+    if removed_lines:
+        measured = compute_features(x, spec)
+        ev.measured = measured
     ctx = EffectContext(fs_hz=float(fs_hz), pinion_hz=spec.pinion_hz, gear_hz=spec.gear_hz,
                         mesh_hz=spec.mesh_hz, base=cfg,
                         pm_peak_hz=pm_line.freq_hz if pm_line.speed_like else 0.0,
                         pm_peak_rad=pm_line.beta_rad if pm_line.speed_like else 0.0)
-    say = progress or (lambda _msg: None)
-    ev = _Evaluator(measured, ctx, spec, cfg, sim_cache)
-    current: list[_Applied] = []
+    ev.ctx = ctx
     feats0 = ev.features(current)
-    if feats0 is None:
-        msg = 'the model of this rig gives no analysable record (check rpm, teeth, fs)'
-        raise ModelGapError(msg)
     z0 = ev.z(feats0)
     z_cur, feats_cur = z0, feats0
     chi2_cur = float(z0 @ z0)
@@ -386,8 +434,9 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         if _gap(z_cur) <= GAP_AT_NOISE:
             break  # at the noise of the features: nothing left to name
         gap_meas = dict(zip(measured.names, measured.values - feats_cur.values, strict=True))
+        excess = nonsynchronous_excess(x, ev.signal(current), spec)
         scored = []
-        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth)):
+        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess):
             best = None
             for start in eff.starts(ctx, gap_meas):
                 specs = list(eff.params(ctx))
@@ -429,14 +478,30 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         current.append(_Applied(fit.effect, fit.params))
         z_cur, feats_cur, chi2_cur = fit.z, fit.feats, fit.chi2
         stages.append(feats_cur)
-    unexplained = _unexplained(measured, z_cur)
+    z_all0, z_all = ev.z_all(feats0), ev.z_all(feats_cur)
+    unexplained = _unexplained(measured, z_all)
+    excess = (outside if outside is not None
+              else nonsynchronous_excess(x, ev.signal(current), spec))
+    if excess.kind in ('impulsive', 'tonal'):
+        where = excess.where + ('; only the line views were compared'
+                                if outside is not None else '')
+        unexplained.insert(0, {'feature': 'nonsynchronous_residual', 'z': excess.z,
+                               'where': where, 'view': 'residual',
+                               'sense': 'model below measurement'})
+    for ln in reversed(removed_lines):  # the strongest first
+        unexplained.insert(0, {
+            'feature': 'nonsynchronous_line', 'z': ln['z'],
+            'where': (f'a line not locked to the shafts at {ln["freq_hz"]:.1f} Hz, '
+                      f'{100 * ln["rms_re_record"]:.1f} % of the record RMS (removed before '
+                      'the comparison: electrical interference or another machine)'),
+            'view': 'residual', 'sense': 'model below measurement'})
     revolution = {}
     if any(str(u['view']) in ('env', 'stat') for u in unexplained):
         revolution = _revolution_residual(measured, feats_cur)
     verdict = _verdict(steps, unexplained, _gap(z_cur), revolution)
     return GapResult(gap_initial=_gap(z0), gap_final=_gap(z_cur), steps=tuple(steps),
                      unexplained=tuple(unexplained), verdict=verdict, measured=measured,
-                     initial=feats0, final=feats_cur, z_initial=z0, z_final=z_cur,
+                     initial=feats0, final=feats_cur, z_initial=z_all0, z_final=z_all,
                      sources=rig.sources, simulations=ev.runs, revolution=revolution,
                      stage_features=tuple(stages))
 
