@@ -773,7 +773,8 @@ MAX_REMOVED_LINES = 4
 
 
 def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec
-                                ) -> tuple[np.ndarray, list[dict[str, float]]]:
+                                ) -> tuple[np.ndarray, list[dict[str, float]],
+                                           NonSynchronousExcess]:
     """Subtract the lines that make the record's non-synchronous excess tonal.
 
     While :func:`nonsynchronous_excess` calls the excess tonal (at most
@@ -791,15 +792,15 @@ def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: Fea
     lines : list of dict
         ``freq_hz``, ``rms_re_record`` and ``z`` (how far from Gaussian the excess was
         before, :attr:`NonSynchronousExcess.z`) of each removed line.
+    excess : NonSynchronousExcess
+        The excess of the cleaned record over ``model``.
     """
     x = np.asarray(record, dtype=np.float64).ravel().copy()
     rms = max(float(np.std(x)), 1e-300)
     t = np.arange(x.size) / spec.fs_hz
     lines: list[dict[str, float]] = []
-    for _ in range(MAX_REMOVED_LINES):
-        e = nonsynchronous_excess(x, model, spec)
-        if e.kind != 'tonal':
-            break
+    e = nonsynchronous_excess(x, model, spec)
+    while e.kind == 'tonal' and len(lines) < MAX_REMOVED_LINES:
         mag, n_fft = _padded_spectrum(x)
         df = spec.fs_hz / n_fft
         bins = 2.0 * spec.fs_hz / x.size  # two bins of the record's own spectrum
@@ -810,4 +811,5 @@ def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: Fea
         x -= line
         lines.append({'freq_hz': float(f), 'rms_re_record': float(np.std(line)) / rms,
                       'z': float(e.z)})
-    return x, lines
+        e = nonsynchronous_excess(x, model, spec)
+    return x, lines, e

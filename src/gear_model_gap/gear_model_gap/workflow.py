@@ -392,27 +392,35 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
     say = progress or (lambda _msg: None)
     ev = _Evaluator(measured, None, spec, cfg, sim_cache)
     current: list[_Applied] = []
-    if ev.features(current) is None:
+    feats0 = ev.features(current)  # the plain model: no effect, so no context needed
+    if feats0 is None:
         msg = 'the model of this rig gives no analysable record (check rpm, teeth, fs)'
         raise ModelGapError(msg)
     # Lines not locked to the shafts (an interference line) are no effect of the library:
     # they are taken out of the record and reported, not fitted by a wrong effect.
-    plain = ev.signal(current)
-    x, removed_lines = remove_nonsynchronous_lines(x, plain, spec)
+    x, removed_lines, excess0 = remove_nonsynchronous_lines(x, ev.signal(current), spec)
     if removed_lines:
         say('removed non-synchronous lines at ' + ', '.join(
             f'{ln["freq_hz"]:.1f} Hz' for ln in removed_lines))
+    # The record's excess over the model with the first k steps (the model changes only
+    # when a step is added).
+    excess_by_steps = {0: excess0}
+
+    def excess_now() -> NonSynchronousExcess:
+        k = len(current)
+        if k not in excess_by_steps:
+            excess_by_steps[k] = nonsynchronous_excess(x, ev.signal(current), spec)
+        return excess_by_steps[k]
+
     pm_line = phase_modulation_line(x, spec)
     # Other non-Gaussian content not locked to the shafts (the impulses of a bearing
     # defect) moves every broadband view; only the views at the shaft-locked lines are then
     # compared. Not with a speed fluctuation, whose smearing is itself non-synchronous.
     outside = None
-    if not pm_line.speed_like:
-        excess0 = nonsynchronous_excess(x, plain, spec)
-        if excess0.kind in ('impulsive', 'tonal'):
-            outside = excess0
-            ev.compare_only(SYNCHRONOUS_VIEWS)
-            say(f'compared the line views only: {excess0.where}')
+    if not pm_line.speed_like and excess0.kind in ('impulsive', 'tonal'):
+        outside = excess0
+        ev.compare_only(SYNCHRONOUS_VIEWS)
+        say(f'compared the line views only: {excess0.where}')
     if removed_lines:
         measured = compute_features(x, spec)
         ev.measured = measured
@@ -421,7 +429,6 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
                         pm_peak_hz=pm_line.freq_hz if pm_line.speed_like else 0.0,
                         pm_peak_rad=pm_line.beta_rad if pm_line.speed_like else 0.0)
     ev.ctx = ctx
-    feats0 = ev.features(current)
     z0 = ev.z(feats0)
     z_cur, feats_cur = z0, feats0
     chi2_cur = float(z0 @ z0)
@@ -434,9 +441,8 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         if _gap(z_cur) <= GAP_AT_NOISE:
             break  # at the noise of the features: nothing left to name
         gap_meas = dict(zip(measured.names, measured.values - feats_cur.values, strict=True))
-        excess = nonsynchronous_excess(x, ev.signal(current), spec)
         scored = []
-        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess):
+        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess_now()):
             best = None
             for start in eff.starts(ctx, gap_meas):
                 specs = list(eff.params(ctx))
@@ -480,8 +486,7 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         stages.append(feats_cur)
     z_all0, z_all = ev.z_all(feats0), ev.z_all(feats_cur)
     unexplained = _unexplained(measured, z_all)
-    excess = (outside if outside is not None
-              else nonsynchronous_excess(x, ev.signal(current), spec))
+    excess = outside if outside is not None else excess_now()
     if excess.kind in ('impulsive', 'tonal'):
         where = excess.where + ('; only the line views were compared'
                                 if outside is not None else '')
