@@ -34,22 +34,40 @@ from gear_msgs_py.metadata import CHANNEL, FS_HZ, UNIT_KEY, metadata_to_status
 from gear_msgs_py.qos import frames_qos, metadata_qos
 from gear_msgs_py.recording import to_ms2
 
-__all__ = ['FramePublisher', 'wait_for_subscribers']
+__all__ = ['MATCH_SETTLE_S', 'FramePublisher', 'wait_for_subscribers']
+
+
+MATCH_SETTLE_S = 0.3
+"""Time to keep waiting once a publisher has matched its subscribers, s.
+
+A writer matches a reader when the reader's endpoint announcement arrives; the reader
+matches the writer when the writer's announcement arrives the other way. The two are sent
+at about the same time but not together: under load the reader's side came up to ~0.15 s
+after the writer's, and best-effort frames sent in between are dropped by the reader. The
+writer cannot see the reader's side, so it waits this long after its own match (and checks
+that the match held)."""
 
 
 def wait_for_subscribers(publisher: object, count: int = 1, *,
-                         timeout_s: float = 10.0) -> bool:
+                         timeout_s: float = 10.0, settle_s: float = MATCH_SETTLE_S) -> bool:
     """Wait until ``publisher`` has ``count`` matched subscriptions or time runs out.
 
     Discovery runs in the middleware's own threads, so this needs no spinning and works
-    whatever executor (or context) ``node`` belongs to.
+    whatever executor (or context) ``node`` belongs to. Once matched, it waits ``settle_s``
+    more (:data:`MATCH_SETTLE_S`) for the subscribers' side of the match, and returns True
+    only if ``count`` are still matched then.
     """
     deadline = time.monotonic() + timeout_s
-    while publisher.get_subscription_count() < count:  # type: ignore[attr-defined]
+
+    def matched() -> bool:
+        return publisher.get_subscription_count() >= count  # type: ignore[attr-defined]
+
+    while not matched():
         if time.monotonic() > deadline:
             return False
         time.sleep(0.02)
-    return True
+    time.sleep(settle_s)
+    return matched()
 
 
 class FramePublisher:

@@ -11,5 +11,6 @@
     restamp: true             # stamps from the ROS time at start; false: the bag's stamps
     publish_clock: false      # publish /clock for nodes with use_sim_time
     wait_for_subscribers: 0   # hold the first frame until this many frames subscribers match
+                              # (and 0.3 s more for their side of the match)
     wait_timeout_s: 30.0      # ...but no longer than this
     linger_s: 1.0             # stay alive after the last frame, s

@@ -43,6 +43,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import Float64
 
 from gear_msgs_py.bag import RecordedSignal, read_frames_bag
+from gear_msgs_py.bridge import MATCH_SETTLE_S
 from gear_msgs_py.codec import Frame, encode_frame
 from gear_msgs_py.contract import FRAMES_TOPIC, METADATA_TOPIC, TACHO_TOPIC
 from gear_msgs_py.errors import GearError
@@ -82,7 +83,8 @@ class ReplayNode(Node):
         self.declare_parameter('publish_clock', False, ParameterDescriptor(
             description='publish /clock (rosgraph_msgs/Clock) for use_sim_time nodes'))
         self.declare_parameter('wait_for_subscribers', 0, ParameterDescriptor(
-            description='wait until this many subscribers match the frames topic',
+            description='wait until this many subscribers match the frames topic (then 0.3 s '
+                        'more, gear_msgs_py.bridge.MATCH_SETTLE_S, for their side of the match)',
             integer_range=[IntegerRange(from_value=0, to_value=100, step=1)]))
         self.declare_parameter('wait_timeout_s', 30.0, _float_param(
             0.0, 3600.0, 'give up waiting for subscribers after this long and start anyway'))
@@ -141,6 +143,7 @@ class ReplayNode(Node):
         self._origin_ns: int | None = None
         self._t0: float | None = None
         self._wait_started = time.monotonic()
+        self._matched_at: float | None = None  # when wait_for subscribers first matched
         self.finished = False
         self._finish_time: float | None = None
         period = 0.0 if self.fast else min(0.01, sig.frames[0].n_samples / sig.fs_hz
@@ -171,8 +174,17 @@ class ReplayNode(Node):
             return
         if self._t0 is None:
             matched = self.frames_pub.get_subscription_count()
-            if matched < self.wait_for and now - self._wait_started < self.wait_timeout_s:
-                return
+            waiting = now - self._wait_started < self.wait_timeout_s
+            if matched < self.wait_for:
+                self._matched_at = None
+                if waiting:
+                    return
+            elif self.wait_for > 0 and waiting:
+                # The subscribers' side of the match can lag ours (MATCH_SETTLE_S).
+                if self._matched_at is None:
+                    self._matched_at = now
+                if now - self._matched_at < MATCH_SETTLE_S:
+                    return
             if matched < self.wait_for:
                 self.get_logger().warning(
                     f'only {matched} of {self.wait_for} subscribers after '
