@@ -49,6 +49,19 @@ def test_a_speed_fluctuation_is_found_at_its_frequency_and_called_a_speed(rpm, f
         assert beta / 4.0 < line.beta_rad < beta * 1.5
 
 
+@pytest.mark.parametrize(('rpm', 'freq_hz', 'depth', 'phase'), [(4500.0, 2.4, 0.018, 0.53),
+                                                               (3000.0, 1.2, 0.03, 1.0)])
+def test_a_speed_fluctuation_deeper_than_the_tracker_follows_is_still_a_speed(
+        rpm, freq_hz, depth, phase):
+    # beta_1 = 9-20 rad: a high harmonic (16, 9) deviates by k beta_1 f_v, far beyond the
+    # quarter gear rate the tracker follows, and reads the line 10-25x low; the others agree.
+    x = hidden.speed_variation(_record(rpm, 6), FS, freq_hz, depth, phase)
+    line = phase_modulation_line(x, _spec(rpm))
+    assert line.speed_like, line.reason
+    beta = depth * 16 * rpm / 60.0 / freq_hz
+    assert beta / 6.0 < line.beta_rad < beta * 1.5  # read low when this deep
+
+
 @pytest.mark.parametrize('rpm', [1500.0, 3000.0, 4500.0])
 def test_the_models_own_output_holds_no_speed_line(rpm):
     for seed in (3, 11):

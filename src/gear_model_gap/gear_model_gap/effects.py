@@ -22,9 +22,15 @@ noise_floor         additive Gaussian background / sensor noise, PSD proportiona
 transmission_error  Eq. 13 amplitude scaled by ``te_scale`` plus 2x and 3x harmonics of the
                     static transmission error (m), :mod:`gear_sim_node.model.
                     effects_te_harmonics`
-eccentricity        once-per-revolution amplitude modulation of the mesh vibration by an
-                    eccentric wheel, y = x (1 + m cos(2 pi f_shaft t + phi)), on the pinion
-                    or the gear shaft (named in ``shaft``) (McFadden 1986)
+eccentricity        an eccentric wheel on the pinion or the gear shaft (named in ``shaft``):
+                    its centre moves radially by e cos(psi) and tangentially by e sin(psi),
+                    psi = 2 pi f_shaft t + phi. The radial part modulates the mesh load
+                    (amplitude, depth m), the tangential part the mesh timing (phase, index
+                    beta = 2 pi e / p_b rad at the mesh frequency, p_b the base pitch):
+                    y(t) = x(t + beta sin(psi) / (2 pi f_m)) (1 + m cos(psi)), beta >= 0
+                    (the features add the two sidebands of a line, so they do not see the
+                    sense of rotation, the sign of beta) (McFadden 1986: AM and PM of the
+                    mesh)
 speed_fluctuation   periodic speed variation omega = omega_0 (1 + eps cos(2 pi f_v t)): the
                     record is resampled at the warped time t + eps sin(2 pi f_v t) /
                     (2 pi f_v) (f_v Hz, eps)
@@ -47,8 +53,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.interpolate
 
+from gear_model_gap.features import band_limited_reader
 from gear_sim_node.model import SimConfig
 
 __all__ = ['EFFECTS', 'EFFECT_IDS', 'Effect', 'EffectContext', 'ParamSpec', 'effect_by_id']
@@ -113,6 +119,11 @@ class Effect:
         Discrete choice fixed for this entry (the shaft of an eccentricity).
     repeatable : bool
         May be added more than once (another structural mode).
+    affine_basis : callable or None
+        For a dynamic effect the model is linear in: ``ctx -> reference value of each
+        parameter``. The record at ``p`` is then ``x(0) + sum_i (p_i / r_i) (x(r_i e_i) -
+        x(0))``, from ``1 + len(p)`` simulations shared by every trial (the evaluator checks
+        the superposition once against a direct simulation and falls back to simulating).
     """
 
     id: str
@@ -125,6 +136,7 @@ class Effect:
     apply_config: Callable[[SimConfig, tuple[float, ...], EffectContext], SimConfig] | None
     variant: str = ''
     repeatable: bool = False
+    affine_basis: Callable[[EffectContext], tuple[float, ...]] | None = None
 
     @property
     def key(self) -> str:
@@ -193,20 +205,39 @@ def _noise_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float
     return [(1e-3, 0.0), (1e-2, 0.0), (1e-1, 0.0), (1.0, 0.0), (0.1, -6.0)]
 
 
+#: Largest mesh phase-modulation index of an eccentricity, rad (a tangential run-out of 8 %
+#: of the base pitch).
+ECC_MAX_PM_RAD = 0.5
+
+
 def _ecc_params(ctx: EffectContext) -> list[ParamSpec]:
-    depth = ParamSpec('depth', 1e-3, 1.0)
+    specs = [ParamSpec('depth', 1e-3, 1.0),
+             ParamSpec('pm_index_rad', 0.0, ECC_MAX_PM_RAD, log=False)]
     # The phase re the teeth matters only when a spall breaks the symmetry of the teeth.
-    if not ctx.base.spalled_teeth:
-        return [depth]
-    return [depth, ParamSpec('phase_rad', -math.pi, math.pi, log=False)]
+    if ctx.base.spalled_teeth:
+        specs.append(ParamSpec('phase_rad', -math.pi, math.pi, log=False))
+    return specs
+
+
+#: Upsampling before the cubic spline that reads a record at warped times
+#: (:func:`~gear_model_gap.features.band_limited_reader`: error 53 dB under the signal).
+READ_UPSAMPLING = 2
+
+
+def _read_at(x: np.ndarray, fs_hz: float, tau_s: np.ndarray) -> np.ndarray:
+    """The record read at the times ``tau_s`` (s from its first sample), band-limited."""
+    return band_limited_reader(x, READ_UPSAMPLING)(tau_s * fs_hz)
 
 
 def _ecc_apply(shaft: str):
     def apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.ndarray:
         f = ctx.pinion_hz if shaft == 'pinion' else ctx.gear_hz
         t = np.arange(x.size) / ctx.fs_hz
-        phase = p[1] if len(p) > 1 else 0.0
-        return x * (1.0 + p[0] * np.cos(2.0 * math.pi * f * t + phase))
+        depth, beta = p[0], p[1]
+        psi = 2.0 * math.pi * f * t + (p[2] if len(p) > 2 else 0.0)
+        if beta:
+            x = _read_at(x, ctx.fs_hz, t + beta * np.sin(psi) / (2.0 * math.pi * ctx.mesh_hz))
+        return x * (1.0 + depth * np.cos(psi))
     return apply
 
 
@@ -214,13 +245,12 @@ def _ecc_starts(shaft: str) -> Starts:
     def starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
         s = 'p' if shaft == 'pinion' else 'g'
         lift = max(gap.get(f'sb_{s}1_h1', 0.0), 0.0)
+        m_lift = min(0.03 * 10.0 ** (lift / 40.0), 0.9)
         phases = (0.0, 0.5 * math.pi, math.pi, -0.5 * math.pi) if ctx.base.spalled_teeth \
             else (None,)
-        out = []
-        for m in (0.03, 0.3, min(0.03 * 10.0 ** (lift / 40.0), 0.9)):
-            for ph in phases:
-                out.append((m,) if ph is None else (m, ph))
-        return out
+        pairs = [(m, 0.0) for m in (0.03, 0.3, m_lift)]
+        pairs += [(m_lift, b) for b in (0.03, 0.15)]
+        return [pair if ph is None else (*pair, ph) for pair in pairs for ph in phases]
     return starts
 
 
@@ -232,11 +262,9 @@ def _speed_apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.
     fv, eps = p
     t = np.arange(x.size) / ctx.fs_hz
     # Angle theta(t) = omega_0 (t + eps sin(2 pi f_v t) / (2 pi f_v)): the steady record read
-    # at the time where the steady machine had that angle. Cubic interpolation (the record is
-    # band-limited by the anti-alias filter).
+    # at the time where the steady machine had that angle, read band-limited (_read_at).
     tau = t + eps * np.sin(2.0 * math.pi * fv * t) / (2.0 * math.pi * fv)
-    spline = scipy.interpolate.make_interp_spline(t, x, k=3)
-    return spline(np.clip(tau, t[0], t[-1]))
+    return _read_at(x, ctx.fs_hz, tau)
 
 
 def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
@@ -271,10 +299,16 @@ def _te_apply(c: SimConfig, p: tuple[float, ...], ctx: EffectContext) -> SimConf
     return c.replace(pair=pair, extensions=ext)
 
 
+def _te_reference(ctx: EffectContext) -> tuple[float, ...]:
+    """The TE enters the mesh force linearly (Eq. 13: k_m (delta - e)): unit references."""
+    a1 = max(ctx.base.pair.te_amplitude_m, 1e-7)
+    return (1.0, a1, a1)
+
+
 def _te_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
     a1 = max(ctx.base.pair.te_amplitude_m, 1e-7)
-    # Fixed starting points (each is a new simulation, shared between calls on a rig).
-    return [(0.5, 0.2 * a1, 0.2 * a1), (2.0, 0.2 * a1, 0.2 * a1)]
+    # A log grid about the model's own TE (each trial is a superposition, no simulation).
+    return [(s, h * a1, h * a1) for s in (0.4, 0.7, 1.5, 2.5) for h in (0.1, 0.5)]
 
 
 def _spall_params(ctx: EffectContext) -> list[ParamSpec]:
@@ -351,7 +385,8 @@ EFFECTS: tuple[Effect, ...] = (
     Effect('noise_floor', 'additive background / sensor noise (level re the model RMS, '
            'spectral slope)', 'output', 3, _noise_params, _noise_starts, _noise_apply, None),
     Effect('transmission_error', 'amplitude of the short-period transmission error and its '
-           '2x, 3x harmonics', 'dynamic', 0, _te_params, _te_starts, None, _te_apply),
+           '2x, 3x harmonics', 'dynamic', 0, _te_params, _te_starts, None, _te_apply,
+           affine_basis=_te_reference),
     Effect('eccentricity', 'once-per-revolution modulation by an eccentric pinion',
            'output', 1, _ecc_params, _ecc_starts('pinion'), _ecc_apply('pinion'), None,
            variant='pinion'),

@@ -38,6 +38,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,8 +57,8 @@ from gear_diag_node.dsp.stats import crest_factor, kurtosis, sa
 from gear_model_gap.errors import ModelGapError
 
 __all__ = ['DYNAMIC_RANGE_DB', 'FeatureSet', 'FeatureSpec', 'NonSynchronousExcess',
-           'PhaseModulationLine', 'compute_features', 'feature_spec', 'nonsynchronous_excess',
-           'phase_modulation_line', 'remove_nonsynchronous_lines']
+           'PhaseModulationLine', 'band_limited_reader', 'compute_features', 'feature_spec',
+           'nonsynchronous_excess', 'phase_modulation_line', 'remove_nonsynchronous_lines']
 
 #: Floor of every PSD bin below the mean PSD, dB (24-bit acquisition dynamic range).
 DYNAMIC_RANGE_DB = 120.0
@@ -396,6 +397,10 @@ PM_HARMONIC_RATIO = 4.0
 PM_HARMONICS = 4
 #: Smallest speed depth eps a line must imply (the fitted effect's lower bound).
 PM_MIN_DEPTH = 1e-5
+#: Frequency deviation, re the gear rate, that the mesh-phase tracker follows in one pass
+#: (its pass band is flat to a quarter of the gear rate): a harmonic k whose deviation
+#: k beta_1 f_v exceeds it may lose a deep speed fluctuation and read it low.
+PM_TRACKED_DEVIATION = 0.25
 
 
 @dataclass(frozen=True)
@@ -517,7 +522,9 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
     :data:`PM_HARMONICS` where the line would be detectable must read the same beta_1
     (:class:`PhaseModulationLine`). A speed fluctuation faster than half the gear rate is
     not seen; one deeper than the pass band (eps z_g > ~0.5) is read low, by up to 4x in
-    the tests, which is why the readings may differ by :data:`PM_HARMONIC_RATIO`.
+    the tests, which is why the readings may differ by :data:`PM_HARMONIC_RATIO`; a
+    harmonic whose deviation is beyond :data:`PM_TRACKED_DEVIATION` of the gear rate may
+    read it lower still and is then set aside, if two other readings agree.
     """
     x = np.asarray(signal, dtype=np.float64).ravel()
     fm = spec.mesh_hz
@@ -559,10 +566,24 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
         if beta > factor * float(np.median(amp_k[ok])):  # else too noisy to see the line
             readings[k] = at_line(amp_k)
     # The median reading is the index; a speed fluctuation gives every harmonic the same
-    # one, within what the tracker's pass band loses of a deep modulation.
+    # one, within what the tracker's pass band loses of a deep modulation. A harmonic whose
+    # deviation k beta_1 f_v is beyond the band the tracker follows may read it far lower
+    # (it lost the line, it did not see another one): such a reading is set aside when at
+    # least two others agree. A reading too high, or too low where the tracker follows,
+    # is a disagreement: an additive component disturbs the phase of one harmonic only.
     beta = float(np.median(list(readings.values())))
+
+    def lost(k: int, b: float) -> bool:
+        return (b < beta / PM_HARMONIC_RATIO
+                and k * beta * f[i] > PM_TRACKED_DEVIATION * spec.gear_hz)
+
+    kept = {k: b for k, b in readings.items() if not lost(k, b)}
+    if len(kept) >= 2 and len(kept) < len(readings):
+        beta = float(np.median(list(kept.values())))
+    else:
+        kept = readings
     reason = ''
-    off = {k: b for k, b in readings.items()
+    off = {k: b for k, b in kept.items()
            if not beta / PM_HARMONIC_RATIO <= b <= beta * PM_HARMONIC_RATIO}
     if off:
         reason = (f'the mesh-phase line at {f[i]:.2f} Hz reads beta_1 = '
@@ -686,6 +707,23 @@ _RESAMPLE_UP = 4
 NONSYNC_PERIOD_MULTIPLES = (1, 2, 3)
 
 
+def band_limited_reader(x: np.ndarray, up: int) -> Callable[[np.ndarray], np.ndarray]:
+    """A function reading ``x`` at fractional sample positions, band-limited.
+
+    Polyphase upsampling by ``up`` (``scipy.signal.resample_poly``), then a cubic spline
+    through the upsampled samples. A cubic spline at the original rate is 22 dB under the
+    signal for content up to 0.4 fs; upsampling by 2 puts the error 53 dB under it, by 4
+    59 dB (the polyphase filter's edge). Positions outside the record are clipped.
+    """
+    xu = scipy.signal.resample_poly(np.asarray(x, dtype=np.float64), up, 1) if up > 1 else x
+    spline = scipy.interpolate.make_interp_spline(np.arange(xu.size) / up, xu, k=3)
+    last = (xu.size - 1) / up
+
+    def read(positions: np.ndarray) -> np.ndarray:
+        return spline(np.clip(positions, 0.0, last))
+    return read
+
+
 class _PeriodGrid:
     """A record read on grids of whole samples per (multiple of the) hunting period.
 
@@ -700,9 +738,7 @@ class _PeriodGrid:
         zp, zg = spec.teeth_pinion, _teeth_gear(spec)
         self.n = x.size
         self.hunting = spec.fs_hz * (zp // math.gcd(zp, zg)) / _mean_gear_hz(x, spec)
-        xu = scipy.signal.resample_poly(x, _RESAMPLE_UP, 1)
-        self._spline = scipy.interpolate.make_interp_spline(
-            np.arange(xu.size) / _RESAMPLE_UP, xu, k=3)
+        self._read = band_limited_reader(x, _RESAMPLE_UP)
 
     def periods(self, multiple: int) -> int:
         return int(self.n // (multiple * self.hunting))
@@ -712,7 +748,7 @@ class _PeriodGrid:
         period = multiple * self.hunting
         per = int(round(period))
         k = self.periods(multiple)
-        return self._spline(np.arange(k * per) * (period / per)).reshape(k, per)
+        return self._read(np.arange(k * per) * (period / per)).reshape(k, per)
 
     def residual(self, multiple: int) -> np.ndarray:
         """The grid minus its synchronous average, re the grid's RMS (unbiased)."""

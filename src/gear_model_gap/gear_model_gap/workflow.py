@@ -7,8 +7,11 @@
 2. **The gap** is sqrt(mean z^2): unit-free; about 1 when the model explains the record to
    the noise of the features, larger by the factor the disagreement exceeds that noise.
 3. Greedy forward selection: every effect of :mod:`.effects` not yet in the model is
-   evaluated at its starting points; the best :data:`FULL_FITS` are fitted by least squares
-   (``scipy.optimize.least_squares``, trust region, on z) and scored with the Bayesian
+   evaluated at its starting points; the best :data:`FULL_FITS`, and with each the other
+   variants of its effect (the other shaft of an eccentricity), are fitted by least squares
+   (``scipy.optimize.least_squares``, trust region, on z; an effect the model is linear in,
+   the TE, by superposition of basis simulations, :meth:`_Evaluator._affine`) and scored
+   with the Bayesian
    information criterion BIC = chi^2 + k ln n (chi^2 = sum z^2, n features, k parameters;
    Schwarz 1978), the chi^2 change divided by the overdispersion c-hat = chi^2 / (n - k)
    of the fitted model when that exceeds 1 (quasi-likelihood, Burnham & Anderson 2002):
@@ -22,8 +25,9 @@
    fluctuation where a mesh-phase modulation line is read alike from every mesh harmonic
    (:func:`~gear_model_gap.features.phase_modulation_line`), a noise floor where the
    record holds more non-synchronous content than the current model and that excess is
-   Gaussian (:func:`~gear_model_gap.features.nonsynchronous_excess`): otherwise their
-   smearing or broadband fill would stand in for causes outside the library.
+   Gaussian (:func:`~gear_model_gap.features.nonsynchronous_excess`), and only at a level
+   that adds no more than :data:`NOISE_FLOOR_EXCESS_RATIO` times that excess: otherwise
+   their smearing or broadband fill would stand in for causes outside the library.
 4. Features still off by more than :data:`UNEXPLAINED_Z` are reported as the unexplained
    residual with where they look (band, order, harmonic) and, for impulsive residuals, the
    part of the pinion revolution (the envelope profiles aligned by circular correlation);
@@ -69,11 +73,20 @@ UNEXPLAINED_Z = 3.0
 MAX_MODEL_S = 4.0
 #: Simulated records kept (a study passes one cache to every case of a rig).
 SIM_CACHE_SIZE = 160
+#: Largest RMS error, re the record's RMS, of an affine effect's superposition against a
+#: direct simulation (the model's own linearity holds to 1e-14).
+AFFINE_TOLERANCE = 1e-6
 #: Gap at or below which the model is at the noise of the features.
 GAP_AT_NOISE = 2.0
 #: Views compared when the record holds non-Gaussian content not locked to the shafts: the
 #: mesh lines and their shaft sidebands, which such content barely moves.
 SYNCHRONOUS_VIEWS = ('line', 'sb')
+#: A fitted noise floor may add at most this many times the non-synchronous power that the
+#: record holds beyond the model. Additive noise is all non-synchronous, and the excess of a
+#: Gaussian noise is measured to a few per cent (the average over L periods keeps 1/L of it,
+#: L >= NONSYNC_MIN_PERIODS): a floor that adds far more is the fit's way of filling a
+#: spectrum that something synchronous (a modulation the model lacks) has reshaped.
+NOISE_FLOOR_EXCESS_RATIO = 3.0
 
 
 @dataclass(frozen=True)
@@ -210,6 +223,7 @@ class _Evaluator:
         self.base = base
         self.runs = 0
         self._sims: dict[SimConfig, np.ndarray] = {} if sim_cache is None else sim_cache
+        self._bases: dict[tuple, tuple[np.ndarray, list[np.ndarray]] | None] = {}
         res = np.array([RESOLUTION[n.split('_')[0]] for n in measured.names])
         self._res2 = res * res
         self.mask = np.ones(len(measured.names), dtype=bool)
@@ -230,14 +244,43 @@ class _Evaluator:
 
     def signal(self, applied: Sequence[_Applied]) -> np.ndarray:
         config = self.base
+        affine = None
         for a in applied:
-            if a.effect.kind == 'dynamic':
+            if a.effect.kind != 'dynamic':
+                continue
+            if a.effect.affine_basis is not None and affine is None:
+                affine = a  # applied last, by superposition on the other changes
+            else:
                 config = a.effect.apply_config(config, a.params, self.ctx)
-        x = self.record(config)
+        x = self.record(config) if affine is None else self._affine(config, affine)
         for a in sorted((a for a in applied if a.effect.kind == 'output'),
                         key=lambda a: a.effect.order):
             x = a.effect.apply_signal(x, a.params, self.ctx)
         return x
+
+    def _affine(self, config: SimConfig, a: _Applied) -> np.ndarray:
+        """The record of ``config`` with effect ``a``, by superposition when it holds."""
+        eff = a.effect
+        ref = eff.affine_basis(self.ctx)
+        key = (config, eff.key, ref)
+        if key not in self._bases:
+            zero = self.record(eff.apply_config(config, tuple(0.0 for _ in ref), self.ctx))
+            deltas = []
+            for i, r in enumerate(ref):
+                unit = tuple(r if j == i else 0.0 for j in range(len(ref)))
+                deltas.append(self.record(eff.apply_config(config, unit, self.ctx)) - zero)
+            # Checked once against a direct simulation at the first parameters asked for.
+            direct = self.record(eff.apply_config(config, a.params, self.ctx))
+            combined = zero + sum(p / r * d for p, r, d in zip(a.params, ref, deltas,
+                                                                strict=True))
+            err = float(np.std(combined - direct)) / max(float(np.std(direct)), 1e-300)
+            self._bases[key] = (zero, deltas) if err <= AFFINE_TOLERANCE else None
+            return direct
+        basis = self._bases[key]
+        if basis is None:
+            return self.record(eff.apply_config(config, a.params, self.ctx))
+        zero, deltas = basis
+        return zero + sum(p / r * d for p, r, d in zip(a.params, ref, deltas, strict=True))
 
     def features(self, applied: Sequence[_Applied]) -> FeatureSet | None:
         try:
@@ -286,6 +329,11 @@ class _Fit:
     uncertainty: dict[str, float]
 
 
+def _cheap(eff: Effect) -> bool:
+    """An effect whose trials need no new simulation (output, or dynamic and affine)."""
+    return eff.kind == 'output' or eff.affine_basis is not None
+
+
 def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[float, ...],
          max_nfev: int) -> _Fit:
     specs = list(eff.params(ev.ctx))
@@ -301,7 +349,7 @@ def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[floa
         return ev.z(ev.features([*current, _Applied(eff, _to_physical(specs, u))]))
 
     sol = scipy.optimize.least_squares(resid, u0, bounds=(lo, hi), method='trf',
-                                       diff_step=1e-3 if eff.kind == 'output' else 2e-2,
+                                       diff_step=1e-3 if _cheap(eff) else 2e-2,
                                        max_nfev=max_nfev, x_scale='jac')
     params = _to_physical(specs, sol.x)
     f = ev.features([*current, _Applied(eff, params)])
@@ -317,6 +365,22 @@ def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[floa
     except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - degenerate Jacobian
         unc = {s.name: float('nan') for s in specs}
     return _Fit(eff, params, z, f, chi2, unc)
+
+
+def _noise_floor_admissible(eff: Effect, params: tuple[float, ...],
+                            excess: NonSynchronousExcess) -> bool:
+    """Whether a noise floor of these parameters fits the record's non-synchronous excess.
+
+    Its added power re the result, ``level^2 / (1 + level^2)``, must not exceed
+    :data:`NOISE_FLOOR_EXCESS_RATIO` times the measured excess (not checked when the
+    excess could not be measured, kind ``unknown``). Other effects always pass.
+    """
+    if eff.id != 'noise_floor' or excess.kind not in ('gaussian', 'weak'):
+        return True
+    level = float(params[0])
+    added = level * level / (1.0 + level * level)
+    measured = max(excess.power_fraction - excess.model_fraction, 0.0)
+    return added <= NOISE_FLOOR_EXCESS_RATIO * measured
 
 
 def _candidates(current: list[_Applied], allowed: set[str] | None, spalled: bool,
@@ -442,12 +506,15 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
             break  # at the noise of the features: nothing left to name
         gap_meas = dict(zip(measured.names, measured.values - feats_cur.values, strict=True))
         scored = []
-        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess_now()):
+        excess = excess_now()
+        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess):
             best = None
             for start in eff.starts(ctx, gap_meas):
                 specs = list(eff.params(ctx))
                 start = tuple(min(max(v, s.lower), s.upper) for v, s in
                               zip(start, specs, strict=True)) if specs else ()
+                if not _noise_floor_admissible(eff, start, excess):
+                    continue
                 z = ev.z(ev.features([*current, _Applied(eff, start)]))
                 c = float(z @ z)
                 if best is None or c < best[0]:
@@ -460,16 +527,33 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         scored.sort(key=lambda s: s[0])
         fits = []
         k_on = sum(len(a.params) for a in current)
-        for _, eff, start in scored[:FULL_FITS]:
-            nfev = max_nfev if eff.kind == 'output' else 2
+        # Fitted fully: the best FULL_FITS candidates, and with each the other variants of
+        # its effect (the other shaft of an eccentricity), so that the shaft is the fit's
+        # choice, not that of a starting point.
+        siblings: set[str] = set()
+        unfitted = []
+        for entry in scored:
+            _, eff, start = entry
+            if len(fits) >= FULL_FITS and eff.id not in siblings:
+                unfitted.append(entry)
+                continue
+            nfev = max_nfev if _cheap(eff) else 2
             fit = _fit(ev, current, eff, start, nfev)
+            if not _noise_floor_admissible(eff, fit.params, excess):
+                say(f'{eff.key}: level {fit.params[0]:.3g} adds more power than the '
+                    'non-synchronous excess; not admitted')
+                continue
             fits.append((_evidence(chi2_cur, fit.chi2, len(fit.params), k_on, n), fit))
+            if eff.variant and _cheap(eff) and fit.params:
+                siblings.add(eff.id)
+        if not fits:
+            break
         fits.sort(key=lambda f: -f[0])
         score, fit = fits[0]
         competitors = {f.effect.key: sc for sc, f in fits[1:]}
         competitors.update({e.key: _evidence(chi2_cur, b - len(e.params(ctx)) * math.log(n),
                                              len(e.params(ctx)), k_on, n)
-                            for b, e, _ in scored[FULL_FITS:]})
+                            for b, e, _ in unfitted})
         say(f'best candidate {fit.effect.key}: evidence {score:.1f}')
         if score <= BIC_EVIDENCE or fit.feats is None:
             break

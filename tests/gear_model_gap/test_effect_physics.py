@@ -1,0 +1,105 @@
+"""The effects' physics as the workflow fits it, against the independent generator.
+
+* an eccentric wheel modulates the mesh timing as well as its load (AM and PM, McFadden
+  1986): a hidden PM of 0.1-0.2 rad is fitted with its index, on either shaft, and a
+  noise floor is not named for what the modulation spreads;
+* the transmission error enters the mesh force linearly, so the workflow's superposition
+  of basis simulations equals a direct simulation, and a hidden TE (1x scale and 2x, 3x
+  harmonics) is named with its 1x scale;
+* a noise floor may not add more power than the record's non-synchronous excess.
+
+Hidden effects come from tools/model_gap_hidden.py (written from the physical definitions,
+not from gear_model_gap.effects).
+"""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from gear_model_gap.effects import EffectContext, effect_by_id
+from gear_model_gap.features import NonSynchronousExcess, compute_features, feature_spec
+from gear_model_gap.rig import RigModel
+from gear_model_gap.workflow import _noise_floor_admissible, run_model_gap
+from gear_sim_node.model import SimConfig, simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'tools'))
+import model_gap_hidden as hidden  # noqa: E402
+
+FS = 65536.0
+
+
+def _rig(rpm: float, spalled: tuple[int, ...] = (), noise: float = 0.0) -> RigModel:
+    return RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, noise_std_ms2=noise, seed=1,
+                                     spalled_teeth=spalled), sources=('test',))
+
+
+@pytest.mark.parametrize(('rpm', 'shaft', 'depth', 'pm', 'phase'), [
+    (1500.0, 'pinion', 0.3, 0.18, -0.27), (4500.0, 'pinion', 0.3, 0.10, 1.54),
+    (4500.0, 'gear', 0.25, 0.15, 2.2)])
+def test_an_eccentric_wheel_is_fitted_with_its_phase_modulation(rpm, shaft, depth, pm, phase):
+    clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=4)).a_py
+    f_shaft = rpm / 60.0 * (1.0 if shaft == 'pinion' else 16 / 24)
+    data = hidden.eccentric_wheel(clean, FS, f_shaft, rpm / 60.0 * 16, depth, phase, pm)
+    res = run_model_gap(data, FS, _rig(rpm))
+    assert res.found[:1] == ('eccentricity',), res.steps
+    step = res.steps[0]
+    assert step.variant == shaft
+    assert step.params['depth'] == pytest.approx(depth, rel=0.25)
+    assert step.params['pm_index_rad'] == pytest.approx(pm, rel=0.5)
+    assert 'noise_floor' not in res.found
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+@pytest.mark.parametrize(('rpm', 'spalled'), [(3000.0, (0,)), (1500.0, ())])
+def test_the_te_superposition_equals_a_direct_simulation(rpm, spalled):
+    from gear_model_gap.workflow import _Applied, _Evaluator
+
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=1.5, seed=2, spalled_teeth=spalled,
+                     noise_std_ms2=0.01)
+    (te,) = effect_by_id('transmission_error')
+    spec = feature_spec(FS, rpm / 60.0, 16, 24)
+    measured = compute_features(simulate(base).a_py, spec)
+    ctx = EffectContext(fs_hz=FS, pinion_hz=spec.pinion_hz, gear_hz=spec.gear_hz,
+                        mesh_hz=spec.mesh_hz, base=base, pm_peak_hz=0.0)
+    ev = _Evaluator(measured, ctx, spec, base, None)
+    a1 = base.pair.te_amplitude_m
+    first = _Applied(te, (0.7, 0.3 * a1, 0.2 * a1))
+    ev.signal([first])  # builds the basis, checked against a direct simulation
+    assert ev._bases, 'the superposition did not hold against a direct simulation'
+    params = (2.6, 0.9 * a1, 0.4 * a1)
+    runs = ev.runs
+    combined = ev.signal([_Applied(te, params)])
+    assert ev.runs == runs  # no new simulation
+    direct = simulate(te.apply_config(base, params, None)).a_py
+    assert np.std(combined - direct) <= 1e-9 * np.std(direct)
+
+
+def test_a_hidden_transmission_error_is_named_with_its_scale():
+    rpm, spalled = 3000.0, (0,)
+    noise = 0.01 * float(np.std(simulate(SimConfig(rpm=rpm, duration_s=0.5,
+                                                   spalled_teeth=spalled)).a_py))
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=8, spalled_teeth=spalled,
+                     noise_std_ms2=noise)
+    a1 = base.pair.te_amplitude_m
+    data = hidden.simulate_changed(base, **{'pair.te_amplitude_m': 0.5 * a1,
+                                            'extensions.te_harmonics_m': (0.9 * a1,
+                                                                          0.4 * a1)})
+    res = run_model_gap(data, FS, _rig(rpm, spalled, noise))
+    assert res.found[:1] == ('transmission_error',), res.steps
+    assert res.steps[0].params['te_scale'] == pytest.approx(0.5, rel=0.3)
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+def test_a_noise_floor_adding_more_than_the_excess_is_not_admitted():
+    (noise,) = effect_by_id('noise_floor')
+    (ecc, _) = effect_by_id('eccentricity')
+    weak = NonSynchronousExcess('weak', 1e-4, 1e-7, math.nan, 0.0)
+    level_ok = math.sqrt(2e-4)  # adds ~2e-4 of the power, within 3x the excess
+    assert _noise_floor_admissible(noise, (level_ok, 0.0), weak)
+    assert not _noise_floor_admissible(noise, (0.07, 0.0), weak)  # 5e-3: 50x the excess
+    assert _noise_floor_admissible(ecc, (0.3, 0.1), weak)  # other effects always pass
+    unknown = NonSynchronousExcess('unknown', math.nan, math.nan, math.nan, 0.0)
+    assert _noise_floor_admissible(noise, (0.5, 0.0), unknown)  # nothing to check against
