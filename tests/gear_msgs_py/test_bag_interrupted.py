@@ -38,7 +38,9 @@ def _wait_for_partial(out: Path, proc: subprocess.Popen, min_bytes: int) -> Path
 def test_an_interrupted_writer_leaves_neither_a_partial_nor_a_half_bag(sig, tmp_path):
     out = tmp_path / 'run'
     proc = _start_synth(out)
-    _wait_for_partial(out, proc, 3 << 20)
+    # Early in the write (the compressed bag is ~4.5 MB): at 3 MB the rest took ~0.3 s, and
+    # once under CI load the writer finished and exited 0 before the signal was sent.
+    _wait_for_partial(out, proc, 1 << 19)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
