@@ -103,3 +103,30 @@ def test_a_noise_floor_adding_more_than_the_excess_is_not_admitted():
     assert _noise_floor_admissible(ecc, (0.3, 0.1), weak)  # other effects always pass
     unknown = NonSynchronousExcess('unknown', math.nan, math.nan, math.nan, 0.0)
     assert _noise_floor_admissible(noise, (0.5, 0.0), unknown)  # nothing to check against
+
+
+@pytest.mark.parametrize(('tooth', 'variant'), [(10, '+6'), (3, '+3')])
+def test_an_extra_spall_is_found_at_its_offset_from_the_models_spall(tooth, variant):
+    rpm, spalled = 1500.0, (0,)
+    noise = 0.01 * float(np.std(simulate(SimConfig(rpm=rpm, duration_s=0.5,
+                                                   spalled_teeth=spalled)).a_py))
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=5, spalled_teeth=spalled,
+                     noise_std_ms2=noise)
+    # Tooth 10 of 16 is 6 teeth from tooth 0 the other way round: the same pattern shifted.
+    data = hidden.simulate_changed(base, spalled_teeth=(0, tooth))
+    res = run_model_gap(data, FS, _rig(rpm, spalled, noise))
+    assert res.found[:1] == ('extra_spall',), res.steps
+    assert res.steps[0].variant == variant
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+def test_extra_spall_offsets_beyond_half_the_teeth_are_not_tried():
+    from gear_model_gap.workflow import _candidates
+
+    excess = NonSynchronousExcess('none', 0.0, 0.0, math.nan, 0.0)
+    spalls = [e.variant for e in _candidates([], None, True, excess, 16)
+              if e.id == 'extra_spall']
+    assert spalls == ['next'] + [f'+{k}' for k in range(2, 9)]
+    healthy = [e.variant for e in _candidates([], None, False, excess, 16)
+               if e.id == 'extra_spall']
+    assert healthy == ['next']

@@ -34,8 +34,10 @@ eccentricity        an eccentric wheel on the pinion or the gear shaft (named in
 speed_fluctuation   periodic speed variation omega = omega_0 (1 + eps cos(2 pi f_v t)): the
                     record is resampled at the warped time t + eps sin(2 pi f_v t) /
                     (2 pi f_v) (f_v Hz, eps)
-extra_spall         a circular spall (Eqs. 8-10) on a pinion tooth the model does not have
-                    (tooth index, radius m; depth and count of the model's spall geometry)
+extra_spall         a circular spall (Eqs. 8-10) on a pinion tooth the model does not have:
+                    variant ``next`` or ``+k`` teeth from the model's first spall (k up to
+                    half the teeth; a healthy model: ``next``, any tooth is alike), radius m
+                    fitted on a healthy model, else the model's spall geometry
 bearing_stiffness   both bearing stiffnesses times ``scale`` (Table 1: 3.5e9 N/m)
 mesh_damping        mesh damping ratio zeta_m of c_m = 2 zeta_m sqrt(k_m m_e)
 ==================  ==========================================================================
@@ -329,13 +331,24 @@ def _spall_apply(tooth_choice: str):
     return apply
 
 
+#: Most teeth between the model's first spall and an extra one that are tried. Offsets k and
+#: z - k give the same pattern shifted in time (every feature is shift-invariant), so
+#: 1 .. z // 2 are distinct: all of them for a pinion of up to 33 teeth.
+MAX_SPALL_OFFSET = 16
+
+
+def spall_offset(variant: str) -> int:
+    """Teeth from the model's first spall of an ``extra_spall`` variant ('next', '+k')."""
+    return 1 if variant == 'next' else int(variant.lstrip('+'))
+
+
 def _extra_tooth(c: SimConfig, choice: str) -> int:
     z = c.pair.pinion.teeth
     have = set(c.spalled_teeth)
     if not have:
         return 0
     first = min(have)
-    offset = {'next': 1, 'quarter': z // 4, 'opposite': z // 2}[choice]
+    offset = spall_offset(choice)
     for k in range(z):
         t = (first + offset + k) % z
         if t not in have:
@@ -398,12 +411,10 @@ EFFECTS: tuple[Effect, ...] = (
     Effect('extra_spall', 'a spall on a pinion tooth the model does not have (next tooth)',
            'dynamic', 0, _spall_params, _spall_starts, None, _spall_apply('next'),
            variant='next'),
-    Effect('extra_spall', 'a spall on a pinion tooth the model does not have (quarter turn)',
-           'dynamic', 0, _spall_params, _spall_starts, None, _spall_apply('quarter'),
-           variant='quarter'),
-    Effect('extra_spall', 'a spall on a pinion tooth the model does not have (half turn)',
-           'dynamic', 0, _spall_params, _spall_starts, None, _spall_apply('opposite'),
-           variant='opposite'),
+    *(Effect('extra_spall', f'a spall on a pinion tooth the model does not have ({k} teeth '
+             'from its first spall)', 'dynamic', 0, _spall_params, _spall_starts, None,
+             _spall_apply(f'+{k}'), variant=f'+{k}')
+      for k in range(2, MAX_SPALL_OFFSET + 1)),
     Effect('bearing_stiffness', 'bearing stiffness of both shafts scaled', 'dynamic', 0,
            _bearing_params, _bearing_starts, None, _bearing_apply),
     Effect('mesh_damping', 'mesh damping ratio', 'dynamic', 0, _damping_params,

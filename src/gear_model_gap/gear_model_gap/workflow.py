@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
-from gear_model_gap.effects import EFFECTS, Effect, EffectContext
+from gear_model_gap.effects import EFFECTS, Effect, EffectContext, spall_offset
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.features import (
     FeatureSet,
@@ -384,7 +384,7 @@ def _noise_floor_admissible(eff: Effect, params: tuple[float, ...],
 
 
 def _candidates(current: list[_Applied], allowed: set[str] | None, spalled: bool,
-                excess: NonSynchronousExcess) -> list[Effect]:
+                excess: NonSynchronousExcess, teeth: int) -> list[Effect]:
     used = {a.effect.id for a in current}
     out = []
     for e in EFFECTS:
@@ -394,8 +394,11 @@ def _candidates(current: list[_Applied], allowed: set[str] | None, spalled: bool
             continue  # no Gaussian non-synchronous excess for an additive noise to explain
         if e.id in used and not e.repeatable:
             continue
-        if e.id == 'extra_spall' and not spalled and e.variant != 'next':
-            continue  # healthy teeth are all alike: one position is enough
+        if e.id == 'extra_spall' and e.variant != 'next' and (
+                not spalled or spall_offset(e.variant) > teeth // 2):
+            # Healthy teeth are all alike: one position is enough; with a spall, offsets
+            # beyond half the teeth repeat the nearer ones mirrored (shifted in time).
+            continue
         if e.id == 'transfer_path' and sum(a.effect.id == 'transfer_path' for a in current) >= 2:
             continue
         out.append(e)
@@ -507,7 +510,8 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         gap_meas = dict(zip(measured.names, measured.values - feats_cur.values, strict=True))
         scored = []
         excess = excess_now()
-        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess):
+        for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess,
+                               cfg.pair.pinion.teeth):
             best = None
             for start in eff.starts(ctx, gap_meas):
                 specs = list(eff.params(ctx))
