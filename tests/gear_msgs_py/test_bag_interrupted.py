@@ -16,11 +16,18 @@ GEAR_SIM = Path(sys.executable).parent / 'gear-sim'
 DURATION_S = 150
 
 
+def _default_sigint() -> None:
+    # A job started in the background (``cmd &``) inherits SIGINT ignored, and Python then
+    # installs no KeyboardInterrupt handler: the writer would not see the signal at all.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _start_synth(out: Path) -> subprocess.Popen:
     return subprocess.Popen([str(GEAR_SIM), 'synth', '--out', str(out), '--rpm', '1500',
                              '--spalled-teeth', '0,2', '--duration', str(DURATION_S),
                              '--format', 'bag', '--quiet'],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)
 
 
 def _wait_for_partial(out: Path, proc: subprocess.Popen, min_bytes: int) -> Path:
@@ -38,9 +45,7 @@ def _wait_for_partial(out: Path, proc: subprocess.Popen, min_bytes: int) -> Path
 def test_an_interrupted_writer_leaves_neither_a_partial_nor_a_half_bag(sig, tmp_path):
     out = tmp_path / 'run'
     proc = _start_synth(out)
-    # Early in the write (the compressed bag is ~4.5 MB): at 3 MB the rest took ~0.3 s, and
-    # once under CI load the writer finished and exited 0 before the signal was sent.
-    _wait_for_partial(out, proc, 1 << 19)
+    _wait_for_partial(out, proc, 3 << 20)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 130, err
