@@ -22,8 +22,10 @@ the bin of its angle, so nothing is interpolated away and the cost is one ``binc
 Detection, with a false-alarm rate set explicitly (not a tuned threshold): in the envelope
 average ``E(theta)`` of one band, the tooth-periodic part ``b(theta)`` (the median over the
 ``z`` tooth positions, unmoved by one or two spalled teeth) is divided out, and the orders
-``1 .. smooth_orders`` of the ratio are removed (once-per-revolution amplitude modulation by
-run-out or eccentricity is smooth in angle; a spall is an impulse). Under noise alone every
+``1 .. smooth_orders`` of the ratio, fitted around the impulses rather than through them
+(Tukey's biweight, :func:`smooth_modulation`), are removed (once-per-revolution amplitude
+modulation by run-out or eccentricity is smooth in angle; a spall is an impulse, and two
+spalls a few pitches apart hold much of their energy in those orders). Under noise alone every
 revolution contributes an independent squared-envelope value to each bin, so the bin mean of
 ``n`` revolutions over its expectation is the mean of ``n`` independent positive values with
 the squared coefficient of variation ``c^2`` measured from the revolution-to-revolution
@@ -53,7 +55,11 @@ tooth-to-tooth variation (pitch and profile errors of a few per cent), determini
 noise, and no spall. Two guards keep it from being detected: the envelope detector's
 threshold grows with the spread of its excess between neighbouring teeth where that exceeds
 the noise's, and the peaks of a pair count only where their teeth stand out from the other
-teeth of their wheel (Rosner's generalized ESD test, :func:`tooth_outlier_scores`). The
+teeth of their wheel (Rosner's generalized ESD test, :func:`tooth_outlier_scores`). They
+keep the envelope detector near its threshold on such a wheel, not always under it: in the
+band of the mesh harmonics a tooth whose gain lies far out among the others stands
+out as a spall does (1 % variation at 30 dB: 7 of 10 wheels flagged by either detector, 4
+of 10 while the smooth orders were removed by least squares, docs/accuracy.md). The
 coherent detector has no floor of its own beyond the noise, and that is a known limit: in
 its squared envelope a tooth-to-tooth variation of 1-5 % makes two to four teeth stand 3-11
 times above the median tooth, as the simulator's spalls do (their ring-down raises four or
@@ -113,7 +119,7 @@ __all__ = ['BIN_EDGE_OFFSET', 'TOOTH_OUTLIER_ALPHA', 'AngleAverage', 'AngleBinne
            'EnvelopeDetection', 'IntegratedResult', 'IntegrationConfig', 'ShaftIntegration',
            'SynchronousIntegrator', 'detect_coherent_pair', 'detect_impulse_pair',
            'feed_record', 'integrate_record', 'raw_points_per_rev', 'record_baseline',
-           'tooth_outlier_scores']
+           'smooth_modulation', 'tooth_outlier_scores']
 
 ShaftName = Literal['pinion', 'gear']
 AngleSource = Literal['speed', 'mesh_phase']
@@ -260,6 +266,12 @@ class AngleBinner:
             self._power += (spec.real**2 + spec.imag**2).sum(axis=1)
         return means[0]
 
+    def mean(self, channel: int = 0) -> np.ndarray:
+        """The bin means of one channel so far (NaN before the first whole revolution)."""
+        if self._revs == 0:
+            return np.full(self.n_bins, np.nan)
+        return self._sum[channel] / self._revs
+
     def average(self, channel: int = 0) -> AngleAverage:
         """The average of one channel so far (NaN before the first whole revolution)."""
         n = self._revs
@@ -373,7 +385,7 @@ def detect_impulse_pair(
         Probability, under noise alone, that the decision over all ``tests`` reports an
         impulse.
     smooth_orders : int
-        Orders of the ratio removed as smooth modulation (0: none).
+        Orders of the ratio removed as smooth modulation (0: none; :func:`smooth_modulation`).
     min_second_ratio : float
         Smallest second excess, as a fraction of the first, counted as a second spall.
 
@@ -414,6 +426,18 @@ def detect_impulse_pair(
                  'envelope')
 
 
+def _median(x: np.ndarray, axis: int = -1, *, keepdims: bool = False) -> np.ndarray:
+    """``numpy.median`` of finite values by one partition (a fraction of its overhead)."""
+    n = x.shape[axis]
+    k = n // 2
+    if n % 2:
+        mid = np.take(np.partition(x, k, axis=axis), [k], axis=axis)
+    else:
+        part = np.partition(x, (k - 1, k), axis=axis)
+        mid = 0.5 * (np.take(part, [k - 1], axis=axis) + np.take(part, [k], axis=axis))
+    return mid if keepdims else np.squeeze(mid, axis=axis)
+
+
 def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
                     band_orders: np.ndarray, alpha: float, smooth_orders: int,
                     reference: tuple[np.ndarray, np.ndarray, int] | None = None
@@ -427,18 +451,16 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
     b, p = mean.shape
     per_tooth = p // z
     if reference is None:
-        base = np.tile(np.median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
+        base = np.tile(_median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
     else:
         ref_mean, ref_var, ref_n = reference
-        gain = np.median(mean / ref_mean, axis=1, keepdims=True)
+        gain = _median(mean / ref_mean, axis=1, keepdims=True)
         base = gain * ref_mean
     ratio = mean / base
     if smooth_orders:
-        spec = np.fft.rfft(ratio, axis=1)
-        spec[:, 1:smooth_orders + 1] = 0.0
-        ratio = np.fft.irfft(spec, p, axis=1)
+        ratio = ratio - smooth_modulation(ratio, smooth_orders)
     cv2_bins = rev_variance / (mean * mean)
-    cv2 = np.median(cv2_bins.reshape(b, z, per_tooth), axis=1)
+    cv2 = _median(cv2_bins.reshape(b, z, per_tooth), axis=1)
     # The mean of squared-envelope samples of Gaussian noise over a bin has c^2 <= 1 (1: one
     # independent sample, the exponential distribution); 1 is therefore the conservative
     # value, and a larger measured one (impulsive, non-Gaussian noise) is kept.
@@ -447,7 +469,7 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
         # The median over z teeth of gamma means: about 2 z / pi times the shape of one.
         base_shape = shape * (2.0 * z / math.pi)
     else:
-        ref_cv2 = np.median((ref_var / (ref_mean * ref_mean)).reshape(b, z, per_tooth), axis=1)
+        ref_cv2 = _median((ref_var / (ref_mean * ref_mean)).reshape(b, z, per_tooth), axis=1)
         base_shape = ref_n / np.maximum(ref_cv2, 1.0)
     thr = _envelope_threshold(shape, base_shape, p, band_orders, alpha)
     excess = ratio - 1.0
@@ -455,9 +477,86 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
     # the excess over the teeth that stays when the noise's shrinks with the revolutions;
     # where it exceeds the noise's (Var X/Y ~ 1/a + 1/a_b for the F ratio) it scales the
     # threshold (_clutter_scale).
-    noise_sd = np.median(np.sqrt(1.0 / shape + 1.0 / base_shape), axis=1)
+    noise_sd = _median(np.sqrt(1.0 / shape + 1.0 / base_shape), axis=1)
     thr = thr * _clutter_scale(excess, z, noise_sd)[:, np.newaxis]
     return excess, np.tile(thr, (1, z))
+
+
+#: Tukey's biweight tuning constant, in robust standard deviations: 95 % efficiency at the
+#: Gaussian (Holland & Welsch 1977).
+BIWEIGHT_C = 4.685
+
+
+def smooth_modulation(ratio: np.ndarray, orders: int, *, max_iter: int = 30,
+                      tol: float = 1e-3) -> np.ndarray:
+    """The once-per-revolution modulation of envelope ratios: orders ``1 .. orders``, robustly.
+
+    Run-out or eccentricity modulates the envelope smoothly over the revolution; a spall adds
+    an impulse a few teeth wide. Setting the orders to zero (a least-squares fit) takes the
+    impulses' own low orders with them: two spalls a few pitches apart, or one whose
+    ring-down spans two teeth, have much of their energy there, and removing it sinks the
+    impulses and raises a wave over every other tooth, which hides them from the tooth test.
+    So the orders are fitted with Tukey's biweight by iteratively reweighted least squares
+    (Beaton & Tukey 1974; Holland & Welsch 1977), with a free mean, the scale 1.4826 times
+    the median absolute residual, started from no modulation (the median): bins more than
+    ``BIWEIGHT_C`` robust standard deviations off the fit (the impulses) get no weight. A
+    least-squares start would already hold the impulses' low orders, and the biweight, a
+    redescending estimator, stays near its start. Under noise alone the weights are close to
+    1 and the fit is the least-squares one.
+
+    Parameters
+    ----------
+    ratio : numpy.ndarray
+        ``(B, P)`` ratios over the angle (``P`` bins per revolution).
+    orders : int
+        Highest order of the modulation (>= 1, < P / 2).
+    max_iter : int
+        Reweighting steps at most.
+    tol : float
+        Stop when no coefficient moves by more than this times the residuals' scale (a
+        thousandth of the noise: far below what a fitted order can resolve).
+
+    Returns
+    -------
+    numpy.ndarray
+        ``(B, P)`` fitted orders ``1 .. orders`` (without the mean), to subtract.
+    """
+    y = np.asarray(ratio, dtype=np.float64)
+    b, p = y.shape
+    m = operator.index(orders)
+    if not 1 <= m < p // 2:
+        msg = f'orders={orders!r} must be in [1, {p // 2})'
+        raise DiagnosisError(msg)
+    design = _fourier_design(p, m)  # (q, P)
+    coef = np.zeros((b, design.shape[0]))
+    coef[:, 0] = _median(y, axis=1)
+    for step in range(max_iter + 1):
+        resid = y - coef @ design
+        # The residuals' median absolute value (about 0: the fit has a free mean).
+        scale = BIWEIGHT_C * 1.4826 * _median(np.abs(resid), axis=1, keepdims=True)
+        if not np.all(scale > 0) or step == max_iter:
+            break
+        u2 = np.square(resid / scale)
+        weights = np.square(np.maximum(1.0 - u2, 0.0))
+        weighted = weights[:, np.newaxis, :] * design  # (B, q, P)
+        gram = weighted @ design.T
+        rhs = weighted @ y[..., np.newaxis]
+        new = np.linalg.solve(gram, rhs)[..., 0]
+        moved = np.max(np.abs(new - coef) / scale)
+        coef = new
+        if moved <= tol:
+            break
+    return coef[:, 1:] @ design[1:]
+
+
+@functools.lru_cache(maxsize=16)
+def _fourier_design(p: int, orders: int) -> np.ndarray:
+    """Rows 1, cos k theta, sin k theta (k = 1 .. orders) at the ``p`` bin centres."""
+    phase = 2.0 * math.pi * (np.arange(p) + 0.5) / p
+    k = np.arange(1, orders + 1)[:, np.newaxis]
+    design = np.vstack([np.ones(p), np.cos(k * phase), np.sin(k * phase)])
+    design.setflags(write=False)
+    return design
 
 
 def _clutter_scale(values: np.ndarray, z: int, noise_sd: np.ndarray | float) -> np.ndarray:
@@ -471,7 +570,7 @@ def _clutter_scale(values: np.ndarray, z: int, noise_sd: np.ndarray | float) -> 
     b, p = values.shape
     by_tooth = values.reshape(b, z, p // z)
     steps = by_tooth - np.roll(by_tooth, 1, axis=1)
-    clutter = 1.4826 / math.sqrt(2.0) * np.median(np.abs(steps).reshape(b, -1), axis=1)
+    clutter = 1.4826 / math.sqrt(2.0) * _median(np.abs(steps).reshape(b, -1), axis=1)
     return np.maximum(1.0, clutter / noise_sd)
 
 
@@ -1003,6 +1102,7 @@ class _Shaft:
     record: list[np.ndarray] = field(default_factory=list)
     record_sums: list[float] = field(default_factory=list)
     last_record: AverageParts | None = None
+    regular_gain: np.ndarray | None = None  # see SynchronousIntegrator._regular_gain
 
 
 class SynchronousIntegrator:
@@ -1246,23 +1346,13 @@ class SynchronousIntegrator:
         # orders and sidebands are removed on the gear.
         resid = seg - seg.mean()
         for shaft in self._shafts:
-            avg = shaft.raw.average()
-            if avg.revolutions < 1:
+            if shaft.raw.revolutions < 1:
                 continue
-            p = avg.mean.shape[0]
-            spec = np.fft.rfft(avg.mean)
-            orders = np.arange(spec.shape[0])
-            rem = orders % shaft.teeth
-            keep = (orders <= self.config.shaft_orders) | (rem == 1) | (rem == shaft.teeth - 1)
-            if shaft is pinion:
-                keep |= rem == 0
-            spec[(orders == 0) | ~keep] = 0.0
-            # Undo the bin average (a boxcar of 1/P rev, response sinc(k/P)) and pre-empt the
-            # linear interpolation below (sinc^2(k/P)), so that the high mesh harmonics cancel.
-            spec /= np.sinc(orders / p) ** 3
-            regular = np.fft.irfft(spec, p)
+            p = shaft.raw.n_bins
+            regular = np.fft.irfft(np.fft.rfft(shaft.raw.mean()) * self._regular_gain(shaft), p)
             # Bin i holds the mean over [i, i + 1) / P rev: its value sits at the centre.
-            pos = np.mod(th_seg * (shaft.ratio * p) - 0.5, p)
+            pos = th_seg * (shaft.ratio * p) - 0.5
+            pos -= p * np.floor(pos / p)
             resid = resid - np.interp(pos, np.arange(p + 1), np.append(regular, regular[0]))
         n = seg.shape[0]
         n_fft = sp_fft.next_fast_len(n, real=True)
@@ -1304,6 +1394,27 @@ class SynchronousIntegrator:
         th = np.interp(np.arange(first, last) * step, grid, th_seg)
         for shaft in self._shafts:
             shaft.envelopes.add(power[:, first:last], th * shaft.ratio)
+
+    def _regular_gain(self, shaft: _Shaft) -> np.ndarray:
+        """Per order of the raw TSA: what of it is the regular part, as it is subtracted.
+
+        1 at the shaft orders up to ``shaft_orders``, at every order's first sidebands of the
+        shaft's mesh and (pinion only: the gear's mesh orders are the pinion's) at the mesh
+        orders, 0 elsewhere and at order 0; divided by ``sinc^3(k / P)``, which undoes the bin
+        average (a boxcar of 1/P rev, response sinc(k/P)) and pre-empts the linear
+        interpolation between bin centres (sinc^2(k/P)), so that the high mesh harmonics
+        cancel.
+        """
+        if shaft.regular_gain is None:
+            p = shaft.raw.n_bins
+            orders = np.arange(p // 2 + 1)
+            rem = orders % shaft.teeth
+            keep = (orders <= self.config.shaft_orders) | (rem == 1) | (rem == shaft.teeth - 1)
+            if shaft is self._shafts[0]:
+                keep |= rem == 0
+            keep &= orders > 0
+            shaft.regular_gain = np.where(keep, 1.0 / np.sinc(orders / p) ** 3, 0.0)
+        return shaft.regular_gain
 
     def _records(self, shaft: _Shaft, revs: np.ndarray) -> None:
         """Group completed raw revolutions into NA4 records of ``record_revolutions``."""
