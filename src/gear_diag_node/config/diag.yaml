@@ -43,7 +43,7 @@
     # hysteresis as the window's. Off by default, from measurements: the healthy model stays
     # quiet for minutes at 900-4500 rpm (tests/gear_diag_node/test_integration_level.py),
     # but wheels with a few per cent of tooth-to-tooth variation and the healthy SpectraQuest
-    # records (16 of 16) are flagged too (docs/accuracy.md); a window spall is an error
+    # records (15 of 16) are flagged too (docs/accuracy.md); a window spall is an error
     # whatever this says.
     integration_level: "off"
     # diag_node only: .npz of the averages of the same machine, sensor, speed and load when

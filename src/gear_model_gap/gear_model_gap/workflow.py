@@ -271,8 +271,7 @@ class _Evaluator:
                 deltas.append(self.record(eff.apply_config(config, unit, self.ctx)) - zero)
             # Checked once against a direct simulation at the first parameters asked for.
             direct = self.record(eff.apply_config(config, a.params, self.ctx))
-            combined = zero + sum(p / r * d for p, r, d in zip(a.params, ref, deltas,
-                                                                strict=True))
+            combined = _superpose(zero, deltas, a.params, ref)
             err = float(np.std(combined - direct)) / max(float(np.std(direct)), 1e-300)
             self._bases[key] = (zero, deltas) if err <= AFFINE_TOLERANCE else None
             return direct
@@ -280,7 +279,7 @@ class _Evaluator:
         if basis is None:
             return self.record(eff.apply_config(config, a.params, self.ctx))
         zero, deltas = basis
-        return zero + sum(p / r * d for p, r, d in zip(a.params, ref, deltas, strict=True))
+        return _superpose(zero, deltas, a.params, ref)
 
     def features(self, applied: Sequence[_Applied]) -> FeatureSet | None:
         try:
@@ -305,6 +304,12 @@ class _Evaluator:
     def z(self, feats: FeatureSet | None) -> np.ndarray:
         """The z of the compared features (fitted and scored)."""
         return self.z_all(feats)[self.mask]
+
+
+def _superpose(zero: np.ndarray, deltas: Sequence[np.ndarray], params: Sequence[float],
+               ref: Sequence[float]) -> np.ndarray:
+    """``zero + sum_i params_i / ref_i * deltas_i``: a record from its affine basis."""
+    return zero + sum(p / r * d for p, r, d in zip(params, ref, deltas, strict=True))
 
 
 def _gap(z: np.ndarray) -> float:

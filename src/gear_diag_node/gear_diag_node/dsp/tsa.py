@@ -488,7 +488,7 @@ BIWEIGHT_C = 4.685
 
 
 def smooth_modulation(ratio: np.ndarray, orders: int, *, max_iter: int = 30,
-                      tol: float = 1e-3) -> np.ndarray:
+                      tol: float = 1e-2) -> np.ndarray:
     """The once-per-revolution modulation of envelope ratios: orders ``1 .. orders``, robustly.
 
     Run-out or eccentricity modulates the envelope smoothly over the revolution; a spall adds
@@ -513,8 +513,10 @@ def smooth_modulation(ratio: np.ndarray, orders: int, *, max_iter: int = 30,
     max_iter : int
         Reweighting steps at most.
     tol : float
-        Stop when no coefficient moves by more than this times the residuals' scale (a
-        thousandth of the noise: far below what a fitted order can resolve).
+        Stop when no coefficient moves by more than this times the biweight's cutoff (1 %:
+        0.05 robust standard deviations of a bin, below the standard error of a coefficient
+        fitted from a few tens of independent values; measured on the simulator's envelope
+        averages, within 0.2 of a bin's standard deviation of the converged fit).
 
     Returns
     -------
