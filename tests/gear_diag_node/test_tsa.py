@@ -113,6 +113,14 @@ def _angle_bins(p: int) -> np.ndarray:
     return 2 * np.pi * (np.arange(p) + 0.5) / p
 
 
+def _least_squares_orders(ratios: np.ndarray, orders: int) -> np.ndarray:
+    """Orders 1 .. orders of each row by least squares (the others set to zero)."""
+    spec = np.fft.rfft(ratios, axis=1)
+    spec[:, orders + 1:] = 0.0
+    spec[:, 0] = 0.0
+    return np.fft.irfft(spec, ratios.shape[1], axis=1)
+
+
 def test_the_smooth_modulation_is_fitted_around_impulses_not_through_them():
     p = 16 * Z
     theta = _angle_bins(p)
@@ -126,10 +134,7 @@ def test_the_smooth_modulation_is_fitted_around_impulses_not_through_them():
     fitted = smooth_modulation(ratios, 3)
     assert np.abs(fitted - am).max() < 0.04
     # A least-squares removal (the orders set to zero) takes the impulses' orders with it.
-    spec = np.fft.rfft(ratios, axis=1)
-    spec[:, 4:] = 0.0
-    spec[:, 0] = 0.0
-    assert np.abs(np.fft.irfft(spec, p, axis=1) - am).max() > 0.15
+    assert np.abs(_least_squares_orders(ratios, 3) - am).max() > 0.15
     # What is left: the impulses at their height, the other teeth near 1.
     left = ratios - fitted
     assert left.reshape(4, Z, 16)[:, [3, 6]].max(axis=2).min() > 2.6
@@ -143,10 +148,7 @@ def test_under_noise_alone_the_smooth_modulation_is_the_least_squares_one():
     theta = _angle_bins(p)
     am = 0.1 * np.cos(2 * theta + 0.3)
     ratios = 1.0 + am + 0.05 * rng.standard_normal((200, p))
-    spec = np.fft.rfft(ratios, axis=1)
-    spec[:, 4:] = 0.0
-    spec[:, 0] = 0.0
-    least_squares = np.fft.irfft(spec, p, axis=1)
+    least_squares = _least_squares_orders(ratios, 3)
     robust = smooth_modulation(ratios, 3)
     # Each fitted order's noise is 0.05 sqrt(2 / p) = 4.4e-3; the biweight (95 % efficient)
     # differs from least squares by a fraction of that.

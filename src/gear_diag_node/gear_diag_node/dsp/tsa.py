@@ -278,7 +278,7 @@ class AngleBinner:
         if n == 0:
             nan = np.full(self.n_bins, np.nan)
             return AngleAverage(mean=nan, rev_variance=nan.copy(), revolutions=0)
-        mean = self._sum[channel] / n
+        mean = self.mean(channel)
         var = (np.maximum(self._sumsq[channel] - n * mean * mean, 0.0) / (n - 1) if n > 1
                else np.full(self.n_bins, np.nan))
         order_var = None
@@ -532,11 +532,11 @@ def smooth_modulation(ratio: np.ndarray, orders: int, *, max_iter: int = 30,
     design = _fourier_design(p, m)  # (q, P)
     coef = np.zeros((b, design.shape[0]))
     coef[:, 0] = _median(y, axis=1)
-    for step in range(max_iter + 1):
+    for _ in range(max_iter):
         resid = y - coef @ design
         # The residuals' median absolute value (about 0: the fit has a free mean).
         scale = BIWEIGHT_C * 1.4826 * _median(np.abs(resid), axis=1, keepdims=True)
-        if not np.all(scale > 0) or step == max_iter:
+        if not np.all(scale > 0):
             break
         u2 = np.square(resid / scale)
         weights = np.square(np.maximum(1.0 - u2, 0.0))
@@ -825,6 +825,22 @@ def _regular_orders(p: int, z: int, shaft_orders: int) -> np.ndarray:
     return (orders <= shaft_orders) | (rem == 0) | (rem == 1) | (rem == z - 1)
 
 
+def _regular_gain(p: int, z: int, shaft_orders: int, *, mesh_orders: bool) -> np.ndarray:
+    """Per order of a ``p``-bin TSA, the gain that turns it into its regular part to subtract.
+
+    1 on :func:`_regular_orders` except order 0 (and, with ``mesh_orders`` False, the mesh
+    orders: the gear's mesh orders are the pinion's, removed once on the pinion), 0 elsewhere;
+    divided by ``sinc^3(k / P)``, which undoes the bin average (a boxcar of 1/P rev, response
+    sinc(k/P)) and pre-empts the linear interpolation between bin centres (sinc^2(k/P)), so
+    that the high mesh harmonics cancel.
+    """
+    orders = np.arange(p // 2 + 1)
+    keep = _regular_orders(p, z, shaft_orders) & (orders > 0)
+    if not mesh_orders:
+        keep &= orders % z != 0
+    return np.where(keep, 1.0 / np.sinc(orders / p) ** 3, 0.0)
+
+
 def _coherent_batch(average: AngleAverage, z: int, band_orders: list[tuple[float, float]],
                     alpha: float, shaft_orders: int) -> tuple[np.ndarray, np.ndarray]:
     """``|a|^2 / E|a|^2`` (B, P) and its threshold (B,) for ``B`` bands of one raw average."""
@@ -1101,10 +1117,10 @@ class _Shaft:
     ratio: float  # shaft revolutions per pinion revolution
     raw: AngleBinner
     envelopes: AngleBinner
+    regular_gain: np.ndarray  # per raw-TSA order, see _regular_gain
     record: list[np.ndarray] = field(default_factory=list)
     record_sums: list[float] = field(default_factory=list)
     last_record: AverageParts | None = None
-    regular_gain: np.ndarray | None = None  # see SynchronousIntegrator._regular_gain
 
 
 class SynchronousIntegrator:
@@ -1213,10 +1229,13 @@ class SynchronousIntegrator:
             per_tooth = min(int(cfg.points_per_tooth),
                             raw_points_per_rev(self.fs_hz, mesh, z) // z)
             bins = z * per_tooth
+            raw_bins = raw_points_per_rev(self.fs_hz, mesh, z)
             shafts.append(_Shaft(
                 name=name, teeth=z, ratio=ratio,
-                raw=AngleBinner(raw_points_per_rev(self.fs_hz, mesh, z), orders=True),
-                envelopes=AngleBinner(bins, channels=len(self._bands))))
+                raw=AngleBinner(raw_bins, orders=True),
+                envelopes=AngleBinner(bins, channels=len(self._bands)),
+                regular_gain=_regular_gain(raw_bins, z, int(cfg.shaft_orders),
+                                           mesh_orders=name == 'pinion')))
         if self.reference is not None:
             self.reference.check_matches(
                 self.fs_hz, shaft_hz, (zp, zg), self._bands,
@@ -1351,7 +1370,7 @@ class SynchronousIntegrator:
             if shaft.raw.revolutions < 1:
                 continue
             p = shaft.raw.n_bins
-            regular = np.fft.irfft(np.fft.rfft(shaft.raw.mean()) * self._regular_gain(shaft), p)
+            regular = np.fft.irfft(np.fft.rfft(shaft.raw.mean()) * shaft.regular_gain, p)
             # Bin i holds the mean over [i, i + 1) / P rev: its value sits at the centre.
             pos = th_seg * (shaft.ratio * p) - 0.5
             pos -= p * np.floor(pos / p)
@@ -1396,27 +1415,6 @@ class SynchronousIntegrator:
         th = np.interp(np.arange(first, last) * step, grid, th_seg)
         for shaft in self._shafts:
             shaft.envelopes.add(power[:, first:last], th * shaft.ratio)
-
-    def _regular_gain(self, shaft: _Shaft) -> np.ndarray:
-        """Per order of the raw TSA: what of it is the regular part, as it is subtracted.
-
-        1 at the shaft orders up to ``shaft_orders``, at every order's first sidebands of the
-        shaft's mesh and (pinion only: the gear's mesh orders are the pinion's) at the mesh
-        orders, 0 elsewhere and at order 0; divided by ``sinc^3(k / P)``, which undoes the bin
-        average (a boxcar of 1/P rev, response sinc(k/P)) and pre-empts the linear
-        interpolation between bin centres (sinc^2(k/P)), so that the high mesh harmonics
-        cancel.
-        """
-        if shaft.regular_gain is None:
-            p = shaft.raw.n_bins
-            orders = np.arange(p // 2 + 1)
-            rem = orders % shaft.teeth
-            keep = (orders <= self.config.shaft_orders) | (rem == 1) | (rem == shaft.teeth - 1)
-            if shaft is self._shafts[0]:
-                keep |= rem == 0
-            keep &= orders > 0
-            shaft.regular_gain = np.where(keep, 1.0 / np.sinc(orders / p) ** 3, 0.0)
-        return shaft.regular_gain
 
     def _records(self, shaft: _Shaft, revs: np.ndarray) -> None:
         """Group completed raw revolutions into NA4 records of ``record_revolutions``."""
