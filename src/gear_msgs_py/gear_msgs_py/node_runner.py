@@ -7,6 +7,9 @@
 * SIGINT and SIGTERM (rclpy's signal handlers shut the context down) end it with exit code 0,
   whatever it is doing: the node's ``close()`` is called first (to stop worker threads and
   close files before the context goes away), then ``destroy_node`` and ``try_shutdown``.
+  That includes a signal that lands between ``rclpy.ok()`` and the next rcl call (the
+  executor's timeout timer in ``spin_once``, a publish): rcl then raises "the given context
+  is not valid", which is the signal's doing and not a failure.
 
 Exit codes: 0 normal end or signal, 1 ROS 2 could not start, 2 bad parameter or input,
 or what the node's spin function returns.
@@ -86,6 +89,13 @@ def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = N
         return 0
 
 
+def _shut_down_meanwhile() -> bool:
+    """True when the default context was shut down (by a signal) while the node ran."""
+    import rclpy
+
+    return not rclpy.ok()
+
+
 def _ignore_further_signals() -> None:
     import signal
     import threading
@@ -130,6 +140,8 @@ def _run(name: str, factory: Callable[[], _Node], args: list[str] | None = None,
         if type(exc).__name__ in _PARAMETER_ERRORS:
             print(f'{name}: error: {_one_line(exc)}', file=sys.stderr)
             code = input_error_code(exc) if input_error_code is not None else EXIT_BAD_INPUT
+        elif node is not None and _shut_down_meanwhile():
+            code = 0  # a signal shut the context down under a running rcl call
         elif node is None or type(exc).__name__ == 'RCLError':
             print(f'{name}: error: ROS 2 failed: {_one_line(exc)}', file=sys.stderr)
             code = EXIT_ROS_FAILED
