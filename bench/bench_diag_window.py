@@ -26,9 +26,11 @@ Printed as p50 / p95 per window, wall and thread CPU time.
 
 3. The cost of the synchronous averages across windows that diag_node adds to each window
    (:class:`gear_diag_node.streaming.WindowIntegration`, node settings), on the same
-   simulated windows, side by side with the streaming diagnosis of part 1: wall and thread
-   CPU time per window, target <= 5 ms (``--integration-windows``, default 40; with
-   ``--integration-only`` parts 1 and 2 are skipped and the ratio is not printed).
+   simulated windows, beside the streaming diagnosis of part 1: wall and thread CPU time per
+   window, target <= 5 ms (``--integration-windows``, default 40; with
+   ``--integration-only`` parts 1 and 2 are skipped and the ratio to them is not printed).
+   Then the node's schedule (the detection spread over four windows) interleaved with the
+   whole detection in the window where it is due, and their ratios.
 
 The first window of every run is left out of the distributions (it pays imports, JIT caches
 and, for streaming, the cold start that every run and every gap begins with; its time is
@@ -242,9 +244,17 @@ def show(r: Run, reference: Run | None = None, truth: tuple | None = None) -> No
     print(text, flush=True)
 
 
-def integration_cost(x: np.ndarray, n_windows: int, rpm: float) -> Run:
-    """Time WindowIntegration.update on consecutive windows as diag_node feeds it."""
-    from gear_diag_node.dsp.tsa import IntegrationConfig
+def integration_costs(x: np.ndarray, n_windows: int, rpm: float,
+                      schedules: tuple[str, ...] = ('node', 'one shot')) -> list[Run]:
+    """Time the synchronous averages on consecutive windows as diag_node feeds them.
+
+    Schedules: ``'node'`` (WindowIntegration, the detection spread over EVALUATION_STEPS
+    windows) and ``'one shot'`` (the whole detection in the window where it is due, the
+    schedule before the steps, through the same public ``update``). Several are run on the
+    same windows interleaved (each window goes to all, in alternating order), so drifts of
+    the machine hit them alike; their states then share the caches, which slows both.
+    """
+    from gear_diag_node.dsp.tsa import IntegrationConfig, SynchronousIntegrator
     from gear_diag_node.parameters import default_config_path, read_parameter_file
     from gear_diag_node.streaming import Window, WindowIntegration
 
@@ -254,34 +264,67 @@ def integration_cost(x: np.ndarray, n_windows: int, rpm: float) -> Run:
                             speed_tolerance=p['integration_speed_tolerance'],
                             evaluate_every_s=p['integration_evaluate_s'])
     win, hop = int(WINDOW_S * FS), int(HOP_S * FS)
-    integ = WindowIntegration()
-    times, cpu, verdicts = [], [], []
+    node = WindowIntegration()
+    one_shot = SynchronousIntegrator(FS, cfg)
+    due_every = max(1, int(round(cfg.evaluate_every_s / HOP_S)))
+    last = None
+
+    def node_update(w: int, window: Window) -> object:
+        return node.update(window, rpm / 60.0, cfg)
+
+    def one_shot_update(w: int, window: Window) -> object:
+        nonlocal last
+        fresh = one_shot.update(window.samples, rpm / 60.0, start_sample=window.start_sample,
+                                evaluate=w % due_every == 0)
+        last = fresh if fresh is not None else last
+        return last
+
+    timed: dict[str, tuple[list, list, list]] = {name: ([], [], []) for name in schedules}
+    updates = {'node': node_update, 'one shot': one_shot_update}
     for w in range(n_windows):
         window = Window(samples=x[w * hop:w * hop + win], stamp_ns=0, fs_hz=FS, index=w,
                         start_sample=w * hop)
-        c0 = time.thread_time()
-        t0 = time.perf_counter()
-        r = integ.update(window, rpm / 60.0, cfg)
-        times.append(time.perf_counter() - t0)
-        cpu.append(time.thread_time() - c0)
-        verdicts.append((r.fault_detected, r.kind, None, None, r.h_estimate))
-    return Run('integration (node)', np.array(times[1:]), np.array(cpu[1:]), times[0],
-               [0] * n_windows, verdicts)
+        for name in (schedules if w % 2 else schedules[::-1]):
+            times, cpu, verdicts = timed[name]
+            c0 = time.thread_time()
+            t0 = time.perf_counter()
+            r = updates[name](w, window)
+            times.append(time.perf_counter() - t0)
+            cpu.append(time.thread_time() - c0)
+            verdicts.append((r.fault_detected, r.kind, None, None, r.h_estimate))
+    return [Run(f'integration, {name}', np.array(t[1:]), np.array(c[1:]), t[0],
+                [0] * n_windows, v) for name, (t, c, v) in timed.items()]
+
+
+def show_integration_pair(x: np.ndarray, n_windows: int, rpm: float,
+                          stream: Run | None) -> None:
+    """The node's schedule alone (the target), then beside the one-shot one (the ratio)."""
+    show_integration(integration_costs(x, n_windows, rpm, ('node',))[0], stream)
+    node, whole = integration_costs(x, n_windows, rpm)
+    print('   interleaved with the one-shot schedule (shared caches: both slower):')
+    show_integration(node, None)
+    show_integration(whole, None)
+    print(f'   node / one shot: thread CPU mean {np.mean(node.cpu) / np.mean(whole.cpu):.2f}, '
+          f'p95 {np.percentile(node.cpu, 95) / np.percentile(whole.cpu, 95):.2f}, max '
+          f'{np.max(node.cpu) / np.max(whole.cpu):.2f}', flush=True)
 
 
 def show_integration(r: Run, stream: Run | None) -> None:
     p50, p95 = np.percentile(r.times, 50), np.percentile(r.times, 95)
     c50, c95 = np.percentile(r.cpu, 50), np.percentile(r.cpu, 95)
-    c_mean = float(np.mean(r.cpu))
+    c_mean, c_max = float(np.mean(r.cpu)), float(np.max(r.cpu))
     last = r.verdicts[-1]
-    # The detection is re-run once per integration_evaluate_s (every 4th window at the 0.25 s
-    # hop): p95 is such a window; the mean is what the averages add to each window.
+    # The detection is re-run once per integration_evaluate_s, spread over EVALUATION_STEPS
+    # windows (one detector of one shaft per window, tsa.SynchronousIntegrator.update): every
+    # window pays the averaging and at most one step, so p95 and max are such windows.
+    def met(value: float) -> str:
+        return 'met' if value <= 5e-3 else 'MISSED'
+
     text = (f'{r.label:22s} n={r.times.size:3d}  p50 {p50 * 1e3:6.1f}  p95 {p95 * 1e3:6.1f} ms'
-            f'  cpu p50 {c50 * 1e3:6.1f} p95 {c95 * 1e3:6.1f} mean {c_mean * 1e3:6.1f} ms  '
-            f'first {r.first_s * 1e3:6.0f} ms; target <= 5 ms per window: thread CPU mean '
-            f'{"met" if c_mean <= 5e-3 else "MISSED"}, p50 '
-            f'{"met" if c50 <= 5e-3 else "MISSED"}, p95 '
-            f'{"met" if c95 <= 5e-3 else "MISSED"}; after {len(r.verdicts)} windows: '
+            f'  cpu p50 {c50 * 1e3:6.1f} p95 {c95 * 1e3:6.1f} max {c_max * 1e3:6.1f} mean '
+            f'{c_mean * 1e3:6.1f} ms  first {r.first_s * 1e3:6.0f} ms; target <= 5 ms per '
+            f'window: thread CPU mean {met(c_mean)}, p50 {met(c50)}, p95 '
+            f'{met(c95)}, max {met(c_max)}; after {len(r.verdicts)} windows: '
             f'detected {last[0]}, {last[1]}, H {last[4]}')
     if stream is not None:
         text += (f'; integration / streaming diagnosis p50: wall '
@@ -334,7 +377,7 @@ def main() -> None:
     x_int = simulated((0, 2), WINDOW_S + HOP_S * (n_int - 1) + 0.01, args.rpm, args.noise)
     if args.integration_only:
         print(f'-- synchronous averages across windows, simulator H = 1, noise {args.noise:g}')
-        show_integration(integration_cost(x_int, n_int, args.rpm), None)
+        show_integration_pair(x_int, n_int, args.rpm, None)
         return
     print(f'-- simulator (gear_sim_node.model.simulate), noise {args.noise:g} m/s^2')
     cases = [(0, 2)] + ([(), (0,), (0, 1), (0, 3)] if args.agreement else [])
@@ -368,7 +411,7 @@ def main() -> None:
                   f'{os.getloadavg()[0]:.2f})')
     print(f'   streaming agrees with converged in {agree_total[0]}/{agree_total[1]} windows')
     print(f'-- synchronous averages across windows (diag_node), same simulation, {n_int} windows')
-    show_integration(integration_cost(x_int, n_int, args.rpm), stream_h1)
+    show_integration_pair(x_int, n_int, args.rpm, stream_h1)
 
     print('-- synthetic double spall (H = 1)')
     x = synthetic(duration, args.rpm)

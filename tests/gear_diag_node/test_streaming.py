@@ -266,7 +266,9 @@ def test_window_integration_accumulates_across_windows_and_refreshes_once_per_se
     cfg = IntegrationConfig(evaluate_every_s=1.0)
     results = [integ.update(w, 25.0, cfg) for w in _windows(x)]
     revs = [r.revolutions for r in results]
-    assert revs == sorted(revs) and revs[-1] > 80
+    # The last result is of the averages up to 1 s + EVALUATION_STEPS - 1 hops (44
+    # revolutions) before the last window (about 95 revolutions averaged by then).
+    assert revs == sorted(revs) and revs[-1] > 50
     # Re-evaluated at most once per second of new signal: results repeat in between.
     assert len({id(r) for r in results}) <= 1 + 4
     values = integrated_values(results[-1])

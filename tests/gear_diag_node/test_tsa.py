@@ -15,6 +15,7 @@ import pytest
 
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.tsa import (
+    EVALUATION_STEPS,
     AngleAverage,
     AngleBinner,
     IntegrationConfig,
@@ -243,6 +244,49 @@ def test_streaming_windows_reach_the_offline_result():
     assert result.integration_s == pytest.approx(offline.integration_s, abs=0.11)
     # Overlapping windows average every sample once: about one window's worth per hop.
     assert result.integration_s < 8.0
+
+
+def test_a_stream_evaluates_in_steps_and_each_result_is_the_one_of_the_averages_it_started_on():
+    # evaluate=None (a stream) spreads one detection over EVALUATION_STEPS windows, so that no
+    # window pays for all of it (bench/bench_diag_window.py); the result must still be exactly
+    # the one-shot result of the averages at the window the evaluation started on.
+    x = gear_record(duration_s=7.0, spalled=(3, 6), snr_db=-5.0, jitter_s=1e-4, seed=4)
+    win, hop = 65536, 16384
+    cfg = IntegrationConfig(evaluate_every_s=0.5)
+    stepped, one_shot = SynchronousIntegrator(FS, cfg), SynchronousIntegrator(FS, cfg)
+    streamed, expected = [], []
+    for start in range(0, x.size - win + 1, hop):
+        streamed.append(stepped.update(x[start:start + win], 25.0, start_sample=start,
+                                       evaluate=None))
+        expected.append(one_shot.update(x[start:start + win], 25.0, start_sample=start))
+    new = [i for i in range(1, len(streamed)) if streamed[i] is not streamed[i - 1]]
+    # The first result at once; then one every EVALUATION_STEPS windows (each starts when the
+    # previous is done, evaluate_every_s being shorter than that).
+    assert new == list(range(2 + EVALUATION_STEPS - 1, len(streamed), EVALUATION_STEPS))
+    for i in [0, *new]:
+        got, want = streamed[i], expected[max(0, i - (EVALUATION_STEPS - 1))]
+        assert (got.revolutions, got.integration_s, got.fault_detected, got.kind,
+                got.h_estimate, got.tooth_positions) == (
+                    want.revolutions, want.integration_s, want.fault_detected, want.kind,
+                    want.h_estimate, want.tooth_positions)
+        for a, b in ((got.pinion, want.pinion), (got.gear, want.gear)):
+            assert a.detection.score == b.detection.score
+            np.testing.assert_array_equal(a.tsa, b.tsa)
+            np.testing.assert_array_equal(a.envelope.ratio, b.envelope.ratio)
+            assert a.metrics == b.metrics
+    assert streamed[-1].h_estimate == 2
+
+
+def test_a_stream_asked_to_evaluate_every_window_gets_every_windows_result_at_once():
+    x = gear_record(duration_s=3.0, spalled=(3, 6), snr_db=0.0, seed=5)
+    win, hop = 65536, 16384
+    cfg = IntegrationConfig(evaluate_every_s=0.0)
+    stream, one_shot = SynchronousIntegrator(FS, cfg), SynchronousIntegrator(FS, cfg)
+    for start in range(0, x.size - win + 1, hop):
+        got = stream.update(x[start:start + win], 25.0, start_sample=start, evaluate=None)
+        want = one_shot.update(x[start:start + win], 25.0, start_sample=start)
+        assert got.revolutions == want.revolutions
+        assert got.pinion.detection.score == want.pinion.detection.score
 
 
 def test_the_integration_restarts_on_a_gap_a_new_run_or_a_speed_change():

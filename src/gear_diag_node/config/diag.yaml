@@ -37,6 +37,8 @@
     integration_speed_tolerance: 0.01
     # The integrated detection is re-run after this much new signal (s; between, the last
     # result is published): the averages of tens of revolutions change little in a second.
+    # Each run is spread over 4 windows (one detector of one shaft per window), so a result
+    # is published 3 windows after the averages it was computed on. 0: every window, at once.
     integration_evaluate_s: 1.0
     # diag_node only: level an integrated detection raises: off (published on
     # diagnosis/integrated/* and in /diagnostics only), warn or error, through the same

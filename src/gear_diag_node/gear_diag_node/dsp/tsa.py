@@ -85,7 +85,7 @@ import dataclasses
 import functools
 import math
 import operator
-from collections.abc import Callable
+from collections.abc import Callable, Generator
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -115,15 +115,19 @@ from gear_diag_node.dsp.tsa_baseline import (
     rotate,
 )
 
-__all__ = ['BIN_EDGE_OFFSET', 'TOOTH_OUTLIER_ALPHA', 'AngleAverage', 'AngleBinner',
-           'EnvelopeDetection', 'IntegratedResult', 'IntegrationConfig', 'ShaftIntegration',
-           'SynchronousIntegrator', 'detect_coherent_pair', 'detect_impulse_pair',
-           'feed_record', 'integrate_record', 'raw_points_per_rev', 'record_baseline',
-           'smooth_modulation', 'tooth_outlier_scores']
+__all__ = ['BIN_EDGE_OFFSET', 'EVALUATION_STEPS', 'TOOTH_OUTLIER_ALPHA', 'AngleAverage',
+           'AngleBinner', 'EnvelopeDetection', 'IntegratedResult', 'IntegrationConfig',
+           'ShaftIntegration', 'SynchronousIntegrator', 'detect_coherent_pair',
+           'detect_impulse_pair', 'feed_record', 'integrate_record', 'raw_points_per_rev',
+           'record_baseline', 'smooth_modulation', 'tooth_outlier_scores']
 
 ShaftName = Literal['pinion', 'gear']
 AngleSource = Literal['speed', 'mesh_phase']
 DetectionMethod = Literal['envelope', 'coherent']
+
+#: Steps of one evaluation in a stream (``SynchronousIntegrator.update(evaluate=None)``): the
+#: envelope and the raw-TSA detector of each shaft, one per window.
+EVALUATION_STEPS = 4
 
 
 @dataclass(frozen=True, eq=False)
@@ -1171,7 +1175,8 @@ class SynchronousIntegrator:
         self._shafts = []
         self._bands: list[tuple[float, float]] = []
         self._last: IntegratedResult | None = None
-        self._last_eval = 0  # samples averaged at the last evaluation
+        self._last_eval = 0  # samples averaged when the last evaluation started
+        self._pending: Generator[None, None, IntegratedResult] | None = None
         self._gains: dict[int, list[tuple[int, int, np.ndarray]]] = {}
         self.restarts += 1
 
@@ -1265,8 +1270,11 @@ class SynchronousIntegrator:
             ``angle_source``.
         evaluate : bool or None
             True: run the detection and return the result; False: only average (returns
-            None); None: run it when ``config.evaluate_every_s`` of new signal has been
-            averaged since the last time, else return the previous result.
+            None); None (a stream): start the detection when ``config.evaluate_every_s`` of
+            new signal has been averaged since the last one started, and carry it out one
+            step per call (:data:`EVALUATION_STEPS` calls, on the averages of its first
+            call); until it is done, return the previous result. The first result of a run
+            comes at once, and with ``evaluate_every_s`` 0 every call's does.
 
         Returns
         -------
@@ -1322,14 +1330,39 @@ class SynchronousIntegrator:
         elif self._end is None:
             self._end = start + guard
         if evaluate is None:
-            due = self._samples - self._last_eval >= cfg.evaluate_every_s * fs
-            evaluate = self._last is None or due
-            if not evaluate:
-                return self._last
+            return self._evaluate_in_steps()
         if not evaluate:
             return None
+        self._pending = None
         self._last = self.result()
         self._last_eval = self._samples
+        return self._last
+
+    def _evaluate_in_steps(self) -> IntegratedResult | None:
+        """Start an evaluation when one is due, advance the running one by one step.
+
+        A step is one detector on one shaft (:data:`EVALUATION_STEPS` per evaluation), so the
+        detection adds about a quarter of its cost to each window instead of all of it to
+        every fourth. The evaluation reads the averages as they were when it started; its
+        result replaces the previous one when its last step is done.
+        """
+        if self._last is None or self.config.evaluate_every_s == 0:
+            # The first result of a run at once; and every window when asked to.
+            self._pending = None
+            self._last = self.result()
+            self._last_eval = self._samples
+            return self._last
+        if self._pending is None:
+            due = self._samples - self._last_eval >= self.config.evaluate_every_s * self.fs_hz
+            if not due:
+                return self._last
+            self._pending = self._evaluation()
+            self._last_eval = self._samples
+        try:
+            next(self._pending)
+        except StopIteration as done:
+            self._pending = None
+            self._last = done.value
         return self._last
 
     def _angle(self, x: np.ndarray, shaft_hz: float, start: int) -> np.ndarray:
@@ -1428,12 +1461,12 @@ class SynchronousIntegrator:
                 shaft.last_record = parts
                 shaft.record = []
 
-    def _best_envelope(self, shaft: _Shaft, orders: list[tuple[float, float]], alpha: float,
+    def _best_envelope(self, z: int, envelopes: tuple[np.ndarray, np.ndarray, int],
+                       orders: list[tuple[float, float]], alpha: float,
                        reference: tuple[np.ndarray, np.ndarray, int] | None = None
                        ) -> tuple[EnvelopeDetection, tuple[float, float]]:
         cfg = self.config
-        z = shaft.teeth
-        mean, rev_var, n = shaft.envelopes.stacked()
+        mean, rev_var, n = envelopes
         p = mean.shape[1]
         if (n < 2 or not np.all(np.isfinite(mean)) or float(mean.min()) <= 0
                 or (reference is not None and float(reference[0].min()) <= 0)):
@@ -1451,11 +1484,10 @@ class SynchronousIntegrator:
                     excess[k] + 1.0, 'envelope', outlier[k])
         return det, self._bands[k]
 
-    def _best_coherent(self, shaft: _Shaft, raw: AngleAverage,
+    def _best_coherent(self, z: int, raw: AngleAverage,
                        orders: list[tuple[float, float]], alpha: float
                        ) -> tuple[EnvelopeDetection, tuple[float, float]]:
         cfg = self.config
-        z = shaft.teeth
         p = raw.mean.shape[0]
         if raw.order_variance is None or raw.revolutions < 2:
             none = EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
@@ -1474,21 +1506,37 @@ class SynchronousIntegrator:
 
     def result(self) -> IntegratedResult:
         """The integrated result so far."""
+        evaluation = self._evaluation()
+        while True:
+            try:
+                next(evaluation)
+            except StopIteration as done:
+                return done.value
+
+    def _evaluation(self) -> Generator[None, None, IntegratedResult]:
+        """The detection on the averages as they are now, in :data:`EVALUATION_STEPS` steps.
+
+        The averages are copied before the first step, so windows averaged between the steps
+        do not enter this result; it is the generator's return value.
+        """
         cfg = self.config
         shaft_hz = float(self._shaft_hz or 1.0)
         tests = 4 * len(self._bands)  # bands x shafts x (envelope, coherent)
-        out: list[ShaftIntegration] = []
         alpha = cfg.false_alarm / tests
-        for shaft in self._shafts:
-            own = shaft.raw.average()
+        integration_s = self.integration_s
+        snapshots = [(shaft, shaft.raw.average(), shaft.envelopes.stacked(), shaft.last_record,
+                      list(shaft.record_sums)) for shaft in self._shafts]
+        out: list[ShaftIntegration] = []
+        for shaft, own, envelopes, last_record, record_sums in snapshots:
             rate = shaft_hz * shaft.ratio
             orders = [(f_lo / rate, f_hi / rate) for f_lo, f_hi in self._bands]
             raw, envelope_ref, shift_rev = own, None, None
             if self.reference is not None and own.revolutions >= 2:
                 raw, envelope_ref, shift_rev = _against_baseline(
                     own, self.reference.shaft(shaft.name), shaft.teeth, int(cfg.shaft_orders))
-            env = self._best_envelope(shaft, orders, alpha, envelope_ref)
-            coh = self._best_coherent(shaft, raw, orders, alpha)
+            env = self._best_envelope(shaft.teeth, envelopes, orders, alpha, envelope_ref)
+            yield
+            coh = self._best_coherent(shaft.teeth, raw, orders, alpha)
             best_env, best_coh = env[0], coh[0]
             best, band = (coh if coh[0].score > env[0].score else env)
             metrics = None
@@ -1496,15 +1544,17 @@ class SynchronousIntegrator:
             if raw.revolutions >= 1:
                 parts = average_parts(tsa, shaft.teeth, shaft_orders=cfg.shaft_orders)
                 metrics = gear_metrics(parts)
-                if shaft.last_record is not None:
+                if last_record is not None:
                     # NA4 belongs to a record of the run ensemble: the latest complete one,
                     # over the records before it (Zakrajsek et al. 1993).
                     metrics = dataclasses.replace(
-                        metrics, na4=na4(shaft.last_record, shaft.record_sums[:-1]))
+                        metrics, na4=na4(last_record, record_sums[:-1]))
             out.append(ShaftIntegration(
                 shaft=shaft.name, teeth=shaft.teeth, tsa=tsa, metrics=metrics,
                 detection=best, band_hz=band, revolutions=best_env.revolutions,
                 envelope=best_env, coherent=best_coh, baseline_shift_rev=shift_rev))
+            if len(out) < len(snapshots):
+                yield
         pinion, gear = out
         chosen = max((pinion, gear), key=lambda s: s.detection.score)
         if pinion.detection.detected and gear.detection.detected:
@@ -1517,7 +1567,7 @@ class SynchronousIntegrator:
             h_estimate=chosen.detection.h_estimate,
             tooth_positions=chosen.detection.tooth_positions,
             revolutions=pinion.revolutions,
-            integration_s=self.integration_s,
+            integration_s=integration_s,
             pinion=pinion, gear=gear)
 
 
