@@ -6,7 +6,9 @@
 * the transmission error enters the mesh force linearly, so the workflow's superposition
   of basis simulations equals a direct simulation, and a hidden TE (1x scale and 2x, 3x
   harmonics) is named with its 1x scale;
-* a noise floor may not add more power than the record's non-synchronous excess.
+* a noise floor may not add more power than the record's non-synchronous excess;
+* a bearing stiffness or a mesh damping (one parameter, a simulation per trial) is fitted
+  to its value, not left near where the search started.
 
 Hidden effects come from tools/model_gap_hidden.py (written from the physical definitions,
 not from gear_model_gap.effects).
@@ -130,3 +132,27 @@ def test_extra_spall_offsets_beyond_half_the_teeth_are_not_tried():
     healthy = [e.variant for e in _candidates([], None, False, excess, 16)
                if e.id == 'extra_spall']
     assert healthy == ['next']
+
+
+@pytest.mark.parametrize(('rpm', 'spalled', 'scale'), [
+    (1500.0, (), 0.112), (3000.0, (0,), 0.23), (1500.0, (), 0.35)])
+def test_a_softer_bearing_is_fitted_to_its_stiffness(rpm, spalled, scale):
+    # Two least-squares evaluations from the start 0.2 left the first case at 0.19
+    # (gap 59.3 -> 22.8); the grid and Brent search land within 5 %.
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=6, spalled_teeth=spalled)
+    data = hidden.simulate_changed(base, bearing_scale=scale)
+    res = run_model_gap(data, FS, _rig(rpm, spalled))
+    assert res.found[:1] == ('bearing_stiffness',), res.steps
+    assert res.steps[0].params['scale'] == pytest.approx(scale, rel=0.05)
+    assert res.gap_final < res.gap_initial / 3.0
+    assert res.found == ('bearing_stiffness',)
+
+
+def test_a_hidden_mesh_damping_is_named_alone_with_its_ratio():
+    # The two-evaluation fit stopped at a damping ratio that left a gap a transfer path
+    # took next (study cases 63 and 95: mesh_damping 2.2, then transfer_path 1.9).
+    base = SimConfig(rpm=3000.0, fs_hz=FS, duration_s=2.2, seed=7, noise_std_ms2=0.0)
+    data = hidden.simulate_changed(base, **{'pair.mesh_damping_ratio': 0.23})
+    res = run_model_gap(data, FS, _rig(3000.0))
+    assert res.found == ('mesh_damping',), res.steps
+    assert res.steps[0].params['damping_ratio'] == pytest.approx(0.23, rel=0.05)

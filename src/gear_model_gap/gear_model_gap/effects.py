@@ -226,9 +226,25 @@ def _ecc_params(ctx: EffectContext) -> list[ParamSpec]:
 READ_UPSAMPLING = 2
 
 
+#: Band-limited readers of the last records read (a fit reads one record at many trial
+#: parameters: the upsampling and the spline are built once, not per trial). Each entry holds
+#: its record, so the identity test cannot match a new array at a reused address.
+_READERS: list[tuple[np.ndarray, Callable[[np.ndarray], np.ndarray]]] = []
+_READERS_KEPT = 4
+
+
 def _read_at(x: np.ndarray, fs_hz: float, tau_s: np.ndarray) -> np.ndarray:
-    """The record read at the times ``tau_s`` (s from its first sample), band-limited."""
-    return band_limited_reader(x, READ_UPSAMPLING)(tau_s * fs_hz)
+    """The record read at the times ``tau_s`` (s from its first sample), band-limited.
+
+    The records passed are never written to afterwards (every effect returns a new array), so
+    a reader built for the same array object reads the same samples.
+    """
+    reader = next((read for record, read in _READERS if record is x), None)
+    if reader is None:
+        reader = band_limited_reader(x, READ_UPSAMPLING)
+        _READERS.insert(0, (x, reader))
+        del _READERS[_READERS_KEPT:]
+    return reader(tau_s * fs_hz)
 
 
 def _ecc_apply(shaft: str):

@@ -67,6 +67,14 @@ RESOLUTION: dict[str, float] = {'line': 0.2, 'bandmean': 0.2, 'bandmed': 0.2, 's
 BIC_EVIDENCE = 6.0
 #: Candidates fitted fully per step (the others are scored at their best starting point).
 FULL_FITS = 2
+#: One-parameter fits that simulate every trial (bearing stiffness, mesh damping, an extra
+#: spall's radius on a healthy model; :func:`_fit_scalar`): grid points around the start
+#: and their spacing (internal units: decades for a log parameter), extensions of the grid
+#: when its best point is at an edge, and the tolerance of the refinement.
+SCALAR_GRID = 7
+SCALAR_STEP = 0.2
+SCALAR_EXTENSIONS = 2
+SCALAR_XATOL = 0.005
 #: |z| above which a feature is unexplained.
 UNEXPLAINED_Z = 3.0
 #: Longest simulated record, s.
@@ -372,6 +380,65 @@ def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[floa
     return _Fit(eff, params, z, f, chi2, unc)
 
 
+def _fit_scalar(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[float, ...]
+                ) -> _Fit:
+    """Fit a one-parameter effect that needs a new simulation per trial: a grid, then Brent.
+
+    A least-squares step needs a finite-difference Jacobian, a simulation each, and the two
+    evaluations affordable left a bearing stiffness where it started (a bearing 9x softer
+    fitted at 0.19 instead of 0.11: gap 59.3 -> 22.8). The chi-square of the one parameter
+    is evaluated on a grid of :data:`SCALAR_GRID` points spaced :data:`SCALAR_STEP` around
+    the start (internal coordinates: decades for a log parameter), extended while its best
+    point is at the grid's edge, and the best grid point refined by bounded Brent (Brent
+    1973, ch. 5; ``scipy.optimize.minimize_scalar``) between its neighbours. The grid
+    matters: with stiff bearings the simulated response bifurcates (it repeats only every
+    few hunting periods, step 0), and the chi-square has narrow valleys a local search from
+    one start misses. The uncertainty is that of the linearised model at the minimum (one
+    more simulation), scaled by the reduced chi-square when it exceeds one, as in
+    :func:`_fit`.
+    """
+    (spec,) = eff.params(ev.ctx)
+    lo = math.log10(spec.lower) if spec.log else spec.lower
+    hi = math.log10(spec.upper) if spec.log else spec.upper
+    centre = float(np.clip(_to_internal([spec], start)[0], lo, hi))
+    seen: dict[float, float] = {}
+
+    def chi2(u: float) -> float:
+        u = float(min(max(u, lo), hi))
+        if u not in seen:
+            z = ev.z(ev.features([*current, _Applied(eff, _to_physical([spec], [u]))]))
+            seen[u] = float(z @ z)
+        return seen[u]
+
+    half = SCALAR_GRID // 2
+    grid = [centre + k * SCALAR_STEP for k in range(-half, half + 1)]
+    for _ in range(SCALAR_EXTENSIONS + 1):
+        values = [chi2(u) for u in grid]
+        k = int(np.argmin(values))
+        if 0 < k < len(grid) - 1 or not lo < grid[k] < hi:
+            break
+        sign = 1 if k == len(grid) - 1 else -1  # the best is at an open edge: go on
+        grid = [grid[k] + sign * j * SCALAR_STEP for j in range(1, half + 1)] + [grid[k]]
+        grid.sort()
+    best_u = min(seen, key=seen.get)
+    a, b = max(lo, best_u - SCALAR_STEP), min(hi, best_u + SCALAR_STEP)
+    scipy.optimize.minimize_scalar(chi2, bounds=(a, b), method='bounded',
+                                   options={'xatol': SCALAR_XATOL, 'maxiter': 12})
+    best_u = min(seen, key=seen.get)  # the best point evaluated (Brent's or the grid's)
+    params = _to_physical([spec], [best_u])
+    f = ev.features([*current, _Applied(eff, params)])
+    z = ev.z(f)
+    chi2_best = float(z @ z)
+    h = 2e-2 if best_u + 2e-2 <= hi else -2e-2
+    z_h = ev.z(ev.features([*current, _Applied(eff, _to_physical([spec], [best_u + h]))]))
+    jac = (z_h - z) / h
+    jtj = float(jac @ jac)
+    scale = max(chi2_best / max(ev.n - 1, 1), 1.0)
+    sd = math.sqrt(scale / jtj) if jtj > 0 else float('nan')
+    unc = {spec.name: (10.0 ** best_u * math.log(10.0) * sd) if spec.log else sd}
+    return _Fit(eff, params, z, f, chi2_best, unc)
+
+
 def _noise_floor_admissible(eff: Effect, params: tuple[float, ...],
                             excess: NonSynchronousExcess) -> bool:
     """Whether a noise floor of these parameters fits the record's non-synchronous excess.
@@ -546,8 +613,12 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
             if len(fits) >= FULL_FITS and eff.id not in siblings:
                 unfitted.append(entry)
                 continue
-            nfev = max_nfev if _cheap(eff) else 2
-            fit = _fit(ev, current, eff, start, nfev)
+            if _cheap(eff):
+                fit = _fit(ev, current, eff, start, max_nfev)
+            elif len(eff.params(ctx)) == 1:
+                fit = _fit_scalar(ev, current, eff, start)
+            else:
+                fit = _fit(ev, current, eff, start, 2)
             if not _noise_floor_admissible(eff, fit.params, excess):
                 say(f'{eff.key}: level {fit.params[0]:.3g} adds more power than the '
                     'non-synchronous excess; not admitted')
