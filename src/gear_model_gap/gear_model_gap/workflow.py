@@ -44,7 +44,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.optimize
 
-from gear_model_gap.effects import EFFECTS, Effect, EffectContext, spall_offset
+from gear_model_gap.effects import EFFECTS, Effect, EffectContext, ParamSpec, spall_offset
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.features import (
     FeatureSet,
@@ -354,8 +354,7 @@ def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[floa
         f = ev.features([*current, _Applied(eff, ())])
         z = ev.z(f)
         return _Fit(eff, (), z, f, float(z @ z), {})
-    lo = np.array([math.log10(s.lower) if s.log else s.lower for s in specs])
-    hi = np.array([math.log10(s.upper) if s.log else s.upper for s in specs])
+    lo, hi = _internal_bounds(specs)
     u0 = np.clip(_to_internal(specs, start), lo + 1e-9, hi - 1e-9)
 
     def resid(u: np.ndarray) -> np.ndarray:
@@ -368,16 +367,32 @@ def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[floa
     f = ev.features([*current, _Applied(eff, params)])
     z = ev.z(f)
     chi2 = float(z @ z)
-    unc = {}
+    return _Fit(eff, params, z, f, chi2, _uncertainty(specs, sol.x, sol.jac, chi2, ev.n))
+
+
+def _internal_bounds(specs: Sequence[ParamSpec]) -> tuple[np.ndarray, np.ndarray]:
+    """The parameters' bounds in internal coordinates (decades for a log parameter)."""
+    lo = np.array([math.log10(s.lower) if s.log else s.lower for s in specs])
+    hi = np.array([math.log10(s.upper) if s.log else s.upper for s in specs])
+    return lo, hi
+
+
+def _uncertainty(specs: Sequence[ParamSpec], u: Sequence[float], jac: np.ndarray, chi2: float,
+                 n: int) -> dict[str, float]:
+    """1-sigma of each parameter at ``u``, physical units.
+
+    sqrt(diag (J^T J)^-1) of the Jacobian ``jac`` (n, k) of z in internal coordinates, scaled
+    by the reduced chi-square when it exceeds 1.
+    """
     try:
-        jtj = sol.jac.T @ sol.jac
-        cov = np.linalg.pinv(jtj) * max(chi2 / max(ev.n - len(specs), 1), 1.0)
-        for s, u, var in zip(specs, sol.x, np.diag(cov), strict=True):
-            sd = math.sqrt(max(float(var), 0.0))
-            unc[s.name] = (10.0 ** u * math.log(10.0) * sd) if s.log else sd
+        cov = np.linalg.pinv(jac.T @ jac) * max(chi2 / max(n - len(specs), 1), 1.0)
     except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - degenerate Jacobian
-        unc = {s.name: float('nan') for s in specs}
-    return _Fit(eff, params, z, f, chi2, unc)
+        return {s.name: float('nan') for s in specs}
+    unc = {}
+    for s, ui, var in zip(specs, u, np.diag(cov), strict=True):
+        sd = math.sqrt(max(float(var), 0.0))
+        unc[s.name] = (10.0 ** ui * math.log(10.0) * sd) if s.log else sd
+    return unc
 
 
 def _fit_scalar(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[float, ...]
@@ -398,17 +413,20 @@ def _fit_scalar(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tup
     :func:`_fit`.
     """
     (spec,) = eff.params(ev.ctx)
-    lo = math.log10(spec.lower) if spec.log else spec.lower
-    hi = math.log10(spec.upper) if spec.log else spec.upper
+    lo, hi = (float(b[0]) for b in _internal_bounds([spec]))
     centre = float(np.clip(_to_internal([spec], start)[0], lo, hi))
-    seen: dict[float, float] = {}
+    seen: dict[float, tuple[float, FeatureSet | None, np.ndarray]] = {}  # u: chi2, feats, z
 
     def chi2(u: float) -> float:
         u = float(min(max(u, lo), hi))
         if u not in seen:
-            z = ev.z(ev.features([*current, _Applied(eff, _to_physical([spec], [u]))]))
-            seen[u] = float(z @ z)
-        return seen[u]
+            f = ev.features([*current, _Applied(eff, _to_physical([spec], [u]))])
+            z = ev.z(f)
+            seen[u] = (float(z @ z), f, z)
+        return seen[u][0]
+
+    def best() -> float:
+        return min(seen, key=lambda u: seen[u][0])
 
     half = SCALAR_GRID // 2
     grid = [centre + k * SCALAR_STEP for k in range(-half, half + 1)]
@@ -420,23 +438,18 @@ def _fit_scalar(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tup
         sign = 1 if k == len(grid) - 1 else -1  # the best is at an open edge: go on
         grid = [grid[k] + sign * j * SCALAR_STEP for j in range(1, half + 1)] + [grid[k]]
         grid.sort()
-    best_u = min(seen, key=seen.get)
-    a, b = max(lo, best_u - SCALAR_STEP), min(hi, best_u + SCALAR_STEP)
+    u_grid = best()
+    a, b = max(lo, u_grid - SCALAR_STEP), min(hi, u_grid + SCALAR_STEP)
     scipy.optimize.minimize_scalar(chi2, bounds=(a, b), method='bounded',
                                    options={'xatol': SCALAR_XATOL, 'maxiter': 12})
-    best_u = min(seen, key=seen.get)  # the best point evaluated (Brent's or the grid's)
-    params = _to_physical([spec], [best_u])
-    f = ev.features([*current, _Applied(eff, params)])
-    z = ev.z(f)
-    chi2_best = float(z @ z)
+    best_u = best()  # the best point evaluated (Brent's or the grid's)
+    chi2_best, f, z = seen[best_u]
     h = 2e-2 if best_u + 2e-2 <= hi else -2e-2
     z_h = ev.z(ev.features([*current, _Applied(eff, _to_physical([spec], [best_u + h]))]))
-    jac = (z_h - z) / h
-    jtj = float(jac @ jac)
-    scale = max(chi2_best / max(ev.n - 1, 1), 1.0)
-    sd = math.sqrt(scale / jtj) if jtj > 0 else float('nan')
-    unc = {spec.name: (10.0 ** best_u * math.log(10.0) * sd) if spec.log else sd}
-    return _Fit(eff, params, z, f, chi2_best, unc)
+    jac = ((z_h - z) / h)[:, np.newaxis]
+    unc = (_uncertainty([spec], [best_u], jac, chi2_best, ev.n) if np.any(jac)
+           else {spec.name: float('nan')})
+    return _Fit(eff, _to_physical([spec], [best_u]), z, f, chi2_best, unc)
 
 
 def _noise_floor_admissible(eff: Effect, params: tuple[float, ...],

@@ -1231,10 +1231,8 @@ class SynchronousIntegrator:
             # No more bins than samples per revolution (rounded down to z 2^m, as the raw
             # TSA's), or a revolution never fills every bin and none is averaged (a 12.8 kHz
             # record of an 80-tooth wheel at 12 Hz has 13 samples per pitch).
-            per_tooth = min(int(cfg.points_per_tooth),
-                            raw_points_per_rev(self.fs_hz, mesh, z) // z)
-            bins = z * per_tooth
             raw_bins = raw_points_per_rev(self.fs_hz, mesh, z)
+            bins = z * min(int(cfg.points_per_tooth), raw_bins // z)
             shafts.append(_Shaft(
                 name=name, teeth=z, ratio=ratio,
                 raw=AngleBinner(raw_bins, orders=True),
@@ -1333,6 +1331,10 @@ class SynchronousIntegrator:
             return self._evaluate_in_steps()
         if not evaluate:
             return None
+        return self._evaluate_now()
+
+    def _evaluate_now(self) -> IntegratedResult:
+        """The whole detection now (a running stepped evaluation is dropped)."""
         self._pending = None
         self._last = self.result()
         self._last_eval = self._samples
@@ -1348,10 +1350,7 @@ class SynchronousIntegrator:
         """
         if self._last is None or self.config.evaluate_every_s == 0:
             # The first result of a run at once; and every window when asked to.
-            self._pending = None
-            self._last = self.result()
-            self._last_eval = self._samples
-            return self._last
+            return self._evaluate_now()
         if self._pending is None:
             due = self._samples - self._last_eval >= self.config.evaluate_every_s * self.fs_hz
             if not due:
