@@ -32,12 +32,19 @@ Printed as p50 / p95 per window, wall and thread CPU time.
    Then the node's schedule (the detection spread over four windows) interleaved with the
    whole detection in the window where it is due, and their ratios.
 
+4. The whole window as diag_node runs it: the streaming diagnosis and then the integration
+   on each window of the same simulation, each part and their sum per window, against issue
+   12's target of p95 <= 25 ms for the whole default chain on one core.
+
 The first window of every run is left out of the distributions (it pays imports, JIT caches
 and, for streaming, the cold start that every run and every gap begins with; its time is
 printed apart).
 
+Every part runs with the nodes' allocator setting (:mod:`gear_msgs_py.allocator`) unless
+``GEAR_MALLOC_TUNING=0``; ``bench/bench_allocator.py`` compares the two.
+
 Usage: python bench/bench_diag_window.py [--windows 12] [--rpm 1500] [--noise 0.5]
-       [--agreement] [--integration-windows 40] [--integration-only]
+       [--agreement] [--integration-windows 40] [--integration-only] [--node-windows-only]
 """
 
 from __future__ import annotations
@@ -91,7 +98,8 @@ def simulated(spalled: tuple[int, ...], duration_s: float, rpm: float, noise: fl
 STAGES: dict[str, tuple[tuple[str, str], ...]] = {
     'residual': (('gear_diag_node.dsp.residual', 'mesh_residual'),),
     'VMD': (('gear_diag_node.dsp.vmd', 'vmd'),),
-    'selection': (('gear_diag_node.dsp.selection', 'select_imfs'),),
+    'selection': (('gear_diag_node.dsp.selection', 'select_imfs'),
+                  ('gear_diag_node.dsp.selection', 'select_vmd_imfs')),
     'kurtogram': (('gear_diag_node.dsp.kurtogram', 'fast_kurtogram'),),
     'envelope': (('gear_diag_node.dsp.envelope', 'bandpass_analytic'),
                  ('gear_diag_node.dsp.envelope', 'envelope_spectrum')),
@@ -244,6 +252,18 @@ def show(r: Run, reference: Run | None = None, truth: tuple | None = None) -> No
     print(text, flush=True)
 
 
+def node_integration_config():
+    """The integration settings of ``config/diag.yaml`` (what diag_node runs with)."""
+    from gear_diag_node.dsp.tsa import IntegrationConfig
+    from gear_diag_node.parameters import default_config_path, read_parameter_file
+
+    p = read_parameter_file(default_config_path())
+    return IntegrationConfig(angle_source=p['integration_angle_source'],
+                             false_alarm=p['integration_false_alarm'],
+                             speed_tolerance=p['integration_speed_tolerance'],
+                             evaluate_every_s=p['integration_evaluate_s'])
+
+
 def integration_costs(x: np.ndarray, n_windows: int, rpm: float,
                       schedules: tuple[str, ...] = ('node', 'one shot')) -> list[Run]:
     """Time the synchronous averages on consecutive windows as diag_node feeds them.
@@ -254,15 +274,10 @@ def integration_costs(x: np.ndarray, n_windows: int, rpm: float,
     same windows interleaved (each window goes to all, in alternating order), so drifts of
     the machine hit them alike; their states then share the caches, which slows both.
     """
-    from gear_diag_node.dsp.tsa import IntegrationConfig, SynchronousIntegrator
-    from gear_diag_node.parameters import default_config_path, read_parameter_file
+    from gear_diag_node.dsp.tsa import SynchronousIntegrator
     from gear_diag_node.streaming import Window, WindowIntegration
 
-    p = read_parameter_file(default_config_path())
-    cfg = IntegrationConfig(angle_source=p['integration_angle_source'],
-                            false_alarm=p['integration_false_alarm'],
-                            speed_tolerance=p['integration_speed_tolerance'],
-                            evaluate_every_s=p['integration_evaluate_s'])
+    cfg = node_integration_config()
     win, hop = int(WINDOW_S * FS), int(HOP_S * FS)
     node = WindowIntegration()
     one_shot = SynchronousIntegrator(FS, cfg)
@@ -294,6 +309,78 @@ def integration_costs(x: np.ndarray, n_windows: int, rpm: float,
             verdicts.append((r.fault_detected, r.kind, None, None, r.h_estimate))
     return [Run(f'integration, {name}', np.array(t[1:]), np.array(c[1:]), t[0],
                 [0] * n_windows, v) for name, (t, c, v) in timed.items()]
+
+
+#: Issue 12, target 2: the whole window as diag_node runs it, p95 on one core.
+WINDOW_TARGET_S = 0.025
+
+
+def node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> tuple[Run, Run, Run]:
+    """Diagnose and integrate consecutive windows as diag_node does, timing each part.
+
+    Per window: the streaming diagnosis (VMD state carried as ``diag_node._warm_state``
+    carries it) and then the node's integration (:class:`~gear_diag_node.streaming.
+    WindowIntegration`, the detection spread over its steps), both with the node's
+    settings (``config/diag.yaml``), in a worker thread as in the node (whose allocations
+    go to a malloc arena of their own, see :mod:`gear_msgs_py.allocator`). Returns the runs
+    of the diagnosis, the integration and their sum per window (the first window left out,
+    as everywhere here).
+    """
+    import threading
+
+    out: list[tuple[Run, Run, Run]] = []
+    worker = threading.Thread(target=lambda: out.append(_node_windows(x, n_windows, cfg, rpm)))
+    worker.start()
+    worker.join()
+    return out[0]
+
+
+def _node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> tuple[Run, Run, Run]:
+    from gear_diag_node.dsp.pipeline import diagnose
+    from gear_diag_node.streaming import Window, WindowIntegration
+
+    icfg = node_integration_config()
+    win, hop = int(WINDOW_S * FS), int(HOP_S * FS)
+    integration = WindowIntegration()
+    state = None
+    parts: dict[str, tuple[list, list]] = {k: ([], []) for k in ('diagnosis', 'integration')}
+    verdicts = []
+    for w in range(n_windows):
+        seg = x[w * hop:w * hop + win]
+        c0, t0 = time.thread_time(), time.perf_counter()
+        d = diagnose(seg, cfg, warm_start=state.shifted(hop) if state is not None else None)
+        c1, t1 = time.thread_time(), time.perf_counter()
+        window = Window(samples=seg, stamp_ns=0, fs_hz=FS, index=w, start_sample=w * hop)
+        r = integration.update(window, rpm / 60.0, icfg)
+        c2, t2 = time.thread_time(), time.perf_counter()
+        state = d.vmd_warm_start
+        parts['diagnosis'][0].append(t1 - t0)
+        parts['diagnosis'][1].append(c1 - c0)
+        parts['integration'][0].append(t2 - t1)
+        parts['integration'][1].append(c2 - c1)
+        verdicts.append((d.fault_detected, d.fault_kind, r.fault_detected, r.h_estimate))
+    runs = [Run(f'window: {k}', np.array(t[1:]), np.array(c[1:]), t[0], [0] * n_windows,
+                verdicts) for k, (t, c) in parts.items()]
+    total = Run('window: total', runs[0].times + runs[1].times, runs[0].cpu + runs[1].cpu,
+                runs[0].first_s + runs[1].first_s, [0] * n_windows, verdicts)
+    return runs[0], runs[1], total
+
+
+def show_node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> None:
+    """Print p50 / p95 / max of each part and of the whole window against the 25-ms target."""
+    for r in node_windows(x, n_windows, cfg, rpm):
+        c95 = np.percentile(r.cpu, 95)
+        text = (f'{r.label:22s} n={r.times.size:3d}  p50 {np.percentile(r.times, 50) * 1e3:6.1f}'
+                f'  p95 {np.percentile(r.times, 95) * 1e3:6.1f}  max {r.times.max() * 1e3:6.1f} '
+                f'ms  cpu p50 {np.percentile(r.cpu, 50) * 1e3:6.1f} p95 {c95 * 1e3:6.1f} max '
+                f'{r.cpu.max() * 1e3:6.1f} ms')
+        if r.label.endswith('total'):
+            wall95 = np.percentile(r.times, 95)
+            text += (f'; target p95 <= {WINDOW_TARGET_S * 1e3:.0f} ms: wall '
+                     f'{"met" if wall95 <= WINDOW_TARGET_S else "MISSED"}, thread CPU '
+                     f'{"met" if c95 <= WINDOW_TARGET_S else "MISSED"}; last verdict '
+                     f'{r.verdicts[-1]}')
+        print(text, flush=True)
 
 
 def show_integration_pair(x: np.ndarray, n_windows: int, rpm: float,
@@ -350,7 +437,14 @@ def main() -> None:
                         help='windows for the integration cost (part 3)')
     parser.add_argument('--integration-only', action='store_true',
                         help='only part 3 (no VMD runs)')
+    parser.add_argument('--node-windows-only', action='store_true',
+                        help='only part 4 (the whole window as diag_node runs it)')
     args = parser.parse_args()
+    # The nodes' allocator setting (gear_msgs_py.allocator; GEAR_MALLOC_TUNING=0 keeps glibc's
+    # defaults, as bench/bench_allocator.py does for its other arm).
+    from gear_msgs_py.allocator import retain_freed_memory
+
+    tuned = retain_freed_memory()
     try:
         os.sched_setaffinity(0, {sorted(os.sched_getaffinity(0))[0]})
     except (AttributeError, OSError):
@@ -373,11 +467,17 @@ def main() -> None:
 
     print('load average (1, 5, 15 min) at start: {:.2f} {:.2f} {:.2f} (2 cores: above ~1 the '
           'wall times include other processes)'.format(*os.getloadavg()))
+    allocator = 'the nodes (retain_freed_memory)' if tuned else 'glibc defaults'
+    print(f'allocator: {allocator}')
     n_int = max(2, args.integration_windows)
     x_int = simulated((0, 2), WINDOW_S + HOP_S * (n_int - 1) + 0.01, args.rpm, args.noise)
     if args.integration_only:
         print(f'-- synchronous averages across windows, simulator H = 1, noise {args.noise:g}')
         show_integration_pair(x_int, n_int, args.rpm, None)
+        return
+    if args.node_windows_only:
+        print(f'-- the whole window as diag_node runs it, simulator H = 1, {n_int} windows')
+        show_node_windows(x_int, n_int, node_cfg, args.rpm)
         return
     print(f'-- simulator (gear_sim_node.model.simulate), noise {args.noise:g} m/s^2')
     cases = [(0, 2)] + ([(), (0,), (0, 1), (0, 3)] if args.agreement else [])
@@ -412,6 +512,9 @@ def main() -> None:
     print(f'   streaming agrees with converged in {agree_total[0]}/{agree_total[1]} windows')
     print(f'-- synchronous averages across windows (diag_node), same simulation, {n_int} windows')
     show_integration_pair(x_int, n_int, args.rpm, stream_h1)
+    print(f'-- the whole window as diag_node runs it (streaming diagnosis, then the '
+          f'integration), same simulation, {n_int} windows')
+    show_node_windows(x_int, n_int, node_cfg, args.rpm)
 
     print('-- synthetic double spall (H = 1)')
     x = synthetic(duration, args.rpm)

@@ -132,7 +132,14 @@ def test_gear_diag_analyze_finds_the_ground_truth_of_every_simulated_bag(bag, ca
 @pytest.mark.parametrize('bag', ['simulated/sim_healthy_1500rpm',
                                  'simulated/sim_double_h1_1500rpm'])
 def test_simulated_bags_hold_exactly_what_the_current_model_computes(bag):
-    """`make bags` is deterministic: a model change that alters the output must regenerate."""
+    """`make bags` is deterministic: a model change that alters the output must regenerate.
+
+    Exact to the bag's float32 samples up to their last bit: the compiled kernels
+    (numba, ``fastmath`` reassociation) vectorise for the CPU they run on, so the float64
+    output differs between CPUs by rounding (AVX2 here against the AVX-512 machine that wrote
+    the bags: 34 of 131,072 samples one float32 ulp apart, 9e-8 relative); any change of the
+    model moves samples by orders of magnitude more.
+    """
     from gear_sim_node.model import SimConfig, simulate
 
     rec = read_frames_bag(BAGS / bag)
@@ -141,4 +148,8 @@ def test_simulated_bags_hold_exactly_what_the_current_model_computes(bag):
     cfg = SimConfig(rpm=float(m['nominal_rpm']), spalled_teeth=teeth,
                     duration_s=float(m['duration_s']), seed=int(m['seed']),
                     noise_std_ms2=float(m['noise_std_ms2']))
-    np.testing.assert_array_equal(simulate(cfg).a_py.astype(np.float32), rec.samples)
+    model = simulate(cfg).a_py.astype(np.float32)
+    # One float32 ulp of each sample (2**-23 relative) is the rounding of a float64 that
+    # moved in its last bits; two are allowed, and 1e-12 of the scale near zero crossings.
+    np.testing.assert_allclose(model, rec.samples, rtol=2.0**-22,
+                               atol=1e-12 * float(np.abs(rec.samples).max()))

@@ -47,3 +47,20 @@ def test_invalid_bands_are_refused():
     with pytest.raises(DiagnosisError, match='at least 8'):
         envelope_spectrum(np.zeros(4), FS)
     assert band_edges(100.0, 400.0, FS) == (0.0, 300.0)
+
+
+@pytest.mark.parametrize(('lo', 'hi', 'transition'), [
+    (0.0, 3000.0, 0.1), (5120.0, 7168.0, 0.1), (100.0, 32768.0, 0.5), (2000.0, 2100.0, 1.0)])
+def test_band_gain_is_the_raised_cosine_on_every_bin(lo, hi, transition):
+    # The gain is computed on the band's support only; it must equal the closed form
+    # evaluated on every bin (0 outside [lo - w/2, hi + w/2]).
+    from gear_diag_node.dsp.envelope import _raised_cosine_band
+
+    f = np.arange(32769) * 1.0
+    w = transition * (hi - lo)
+
+    def edge(u):
+        return 0.5 - 0.5 * np.cos(np.pi * np.clip(u + 0.5, 0.0, 1.0))
+
+    full = edge((hi - f) / w) * (edge((f - lo) / w) if lo > 0 else 1.0)
+    np.testing.assert_array_equal(_raised_cosine_band(f, lo, hi, w), full)

@@ -5,7 +5,14 @@ import pytest
 
 from gear_diag_node.dsp.errors import KurtogramError
 from gear_diag_node.dsp.kurtogram import (
+    _BLOCK,
+    _accumulate_moments,
+    _filters,
     _firwin_lowpass,
+    _kurtosis_from_moments,
+    _Nodes,
+    _split2,
+    _split3,
     band_signal,
     complex_kurtosis,
     fast_kurtogram,
@@ -186,3 +193,110 @@ def test_the_analysis_low_pass_is_matlab_fir1_as_scipy_firwin_computes_it(numtap
     h = _firwin_lowpass(numtaps, cutoff)
     np.testing.assert_allclose(h, firwin(numtaps, cutoff), rtol=0, atol=1e-15)
     assert h.sum() == pytest.approx(1.0, abs=1e-15)  # unit gain at DC
+
+
+def test_the_banks_are_modulations_of_one_real_symmetric_prototype():
+    # The identities the modulated polyphase bank rests on.
+    h, g, h1, h2, h3 = _filters()
+    w, w3 = _firwin_lowpass(17, 0.4), _firwin_lowpass(25, 2.0 / 3.0 * 0.4)
+    k2, k3 = np.arange(17), np.arange(25)
+    np.testing.assert_array_equal(w, w[::-1])
+    np.testing.assert_allclose(h, w * np.exp(1j * np.pi * k2 / 4), rtol=0, atol=1e-14)
+    np.testing.assert_allclose(g, h[::-1] * (-1.0) ** k2, rtol=0, atol=0)
+    np.testing.assert_allclose(g, w * np.exp(3j * np.pi * k2 / 4), rtol=0, atol=1e-14)
+    for f, c in enumerate([h1, h2, h3]):
+        np.testing.assert_allclose(c, w3 * np.exp(2j * np.pi * (2 * f + 1) * k3 / 12), rtol=0,
+                                   atol=1e-14)
+
+
+def _lfilter_children(x, taps, step, flip_last):
+    from scipy.signal import lfilter
+
+    out = []
+    for row in x:
+        for f, c in enumerate(taps):
+            y = lfilter(c, 1, row)[step - 1::step]
+            if flip_last and f == len(taps) - 1:
+                y[1::2] *= -1.0
+            out.append(y)
+    return np.array(out)
+
+
+def _nodes(x):
+    return _Nodes(np.ascontiguousarray(x.real, dtype=np.float32),
+                  np.ascontiguousarray(x.imag, dtype=np.float32))
+
+
+# Odd and even lengths, not divisible by 2 or 3, shorter than the filters, several blocks.
+SPLIT_LENGTHS = [5, 17, 40, 999, 1000, 1001, 2 * 3 * _BLOCK + 7]
+
+
+@pytest.mark.parametrize('n', SPLIT_LENGTHS)
+@pytest.mark.parametrize('ternary', [False, True])
+def test_each_split_is_lfilter_of_its_complex_filters_decimated(n, ternary):
+    rng = np.random.default_rng(n)
+    x = rng.standard_normal((3, n)) + 1j * rng.standard_normal((3, n))
+    x[1] *= 100.0  # rows are independent of each other's scale
+    h, g, h1, h2, h3 = _filters()
+    if ternary:
+        children, kurt = _split3(_nodes(x))
+        ref = _lfilter_children(x.astype(np.complex64).astype(complex), [h1, h2, h3], 3, False)
+    else:
+        children, kurt = _split2(_nodes(x))
+        ref = _lfilter_children(x.astype(np.complex64).astype(complex), [h, g], 2, True)
+    got = children.complex()
+    assert got.shape == ref.shape == (3 * (3 if ternary else 2), n // (3 if ternary else 2))
+    # to single-precision rounding of each row's scale
+    scale = np.abs(x).max(axis=1).repeat(3 if ternary else 2)[:, np.newaxis]
+    assert np.all(np.abs(got - ref) <= 2e-6 * scale)
+    if ref.shape[1] > 1:
+        np.testing.assert_allclose(kurt, complex_kurtosis(ref), rtol=1e-5, atol=1e-5)
+
+
+@pytest.mark.parametrize('n', [1001, 4096])
+@pytest.mark.parametrize('ternary', [False, True])
+def test_splits_of_a_real_root_match_lfilter_and_skip_the_transient(n, ternary):
+    x = resonance_impulses(7000.0, n=n, noise=0.3, seed=n)
+    h, g, h1, h2, h3 = _filters()
+    taps, step = ([h1, h2, h3], 3) if ternary else ([h, g], 2)
+    start = len(taps[0]) - 1
+    split = _split3 if ternary else _split2
+    children, kurt = split(_Nodes.from_signal(x), start)
+    ref = _lfilter_children(x[np.newaxis].astype(np.float32).astype(float), taps, step,
+                            not ternary)
+    np.testing.assert_allclose(children.complex(), ref, rtol=0, atol=2e-6 * np.abs(x).max())
+    np.testing.assert_allclose(kurt, complex_kurtosis(ref[:, start:]), rtol=1e-5, atol=1e-5)
+
+
+def test_the_ternary_split_can_return_only_the_kurtosis():
+    x = resonance_impulses(7000.0, n=4096, noise=0.3)
+    children, kurt = _split3(_Nodes.from_signal(x), 24, store=False)
+    assert children is None
+    np.testing.assert_array_equal(kurt, _split3(_Nodes.from_signal(x), 24)[1])
+
+
+@pytest.mark.parametrize('offset', [0.0, 0.5, 3.0])
+def test_band_kurtosis_from_raw_moments_is_centred(offset):
+    # Raw moments about zero, centred at the end: right for a band with a large mean too.
+    rng = np.random.default_rng(7)
+    c = rng.standard_normal(5000) + 1j * rng.standard_normal(5000)
+    c[::97] *= 8.0
+    c += offset * (1 - 2j)
+    re, im = c.real.astype(np.float32), c.imag.astype(np.float32)
+    acc = np.zeros(8)
+    for i0 in range(0, c.size, 700):  # in pieces, as block by block
+        _accumulate_moments(re, im, i0, min(i0 + 700, c.size), acc)
+    expected = complex_kurtosis(re + 1j * im.astype(float))
+    assert _kurtosis_from_moments(acc, c.size) == pytest.approx(expected, rel=1e-5)
+    assert complex_kurtosis(c - offset * (1 - 2j)) == pytest.approx(expected, rel=1e-5)
+
+
+@pytest.mark.parametrize('scale', [1e30, 1e-30])
+def test_the_kurtogram_does_not_depend_on_the_signal_scale(scale):
+    # Single-precision band moments: fourth powers of 1e30 overflow, of 1e-30 underflow,
+    # unless each run of samples is normalised first.
+    x = resonance_impulses(12000.0, n=16384, noise=0.2, seed=5)
+    ref = fast_kurtogram(x, FS)
+    got = fast_kurtogram(x * scale, FS)
+    assert np.isfinite(got.kurtogram).all()
+    np.testing.assert_allclose(got.kurtogram, ref.kurtogram, rtol=1e-5, atol=1e-6)

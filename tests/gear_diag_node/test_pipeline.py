@@ -95,6 +95,24 @@ def test_vmd_fk_selects_imfs_and_hands_over_its_warm_start():
     assert 'vmd_warm_start' not in d2.to_dict() and 'modes' not in d2.to_dict()
 
 
+def test_arrays_for_plots_are_computed_when_read_and_equal_the_direct_computation():
+    # The chain itself needs neither the K time-domain IMFs nor the raw window's TSA: the
+    # diagnosis computes them on first access, and they must be what they were computed as.
+    from gear_diag_node.dsp.stats import time_synchronous_average
+
+    x = gear_signal(spalled=(3, 5), noise_std=0.3, seed=6, duration_s=1.0)
+    d = diagnose(x, cfg(method='vmd-fk'))
+    assert 'modes' not in vars(d.mode_source) and 'tsa' not in vars(d)
+    modes = d.modes
+    assert modes.shape == (7, x.size) and d.modes is modes
+    np.testing.assert_allclose(d.reconstructed, modes[list(d.selected_imfs)].sum(axis=0),
+                               rtol=0, atol=1e-12 * np.abs(modes).max())
+    np.testing.assert_array_equal(d.tsa, time_synchronous_average(x, FS, d.shaft_hz)[0])
+    short = diagnose(x[:2000], cfg(fs_hz=8192.0, rpm=60.0, mesh_residual=False))  # 1 rev: 8192
+    assert short.tsa is None
+    assert any('no time-synchronous average' in n for n in short.notes)
+
+
 def test_tracking_vmd_budget_applies_to_warm_started_windows_only():
     x = gear_signal(spalled=(3, 5), noise_std=0.3, seed=6, duration_s=1.25)
     hop = 16384

@@ -2,7 +2,8 @@ import numpy as np
 import pytest
 
 from gear_diag_node.dsp.errors import DiagnosisError
-from gear_diag_node.dsp.selection import imf_correlations, select_imfs
+from gear_diag_node.dsp.selection import imf_correlations, select_imfs, select_vmd_imfs
+from gear_diag_node.dsp.vmd import vmd
 
 
 def modes_and_signal():
@@ -41,3 +42,25 @@ def test_constant_mode_has_zero_correlation_and_shapes_must_match():
         imf_correlations(x, np.zeros((2, 10)))
     with pytest.raises(DiagnosisError, match='threshold=1.5'):
         select_imfs(x, modes, threshold=1.5)
+
+
+@pytest.mark.parametrize('threshold', [0.6, 0.3, 0.99])
+def test_selection_on_vmd_spectra_is_the_selection_on_its_modes(threshold):
+    # The pipeline selects on the solver's spectra; it must choose as select_imfs on the
+    # time-domain modes does (also the fallback at 0.99) and reconstruct the same signal.
+    _, x = modes_and_signal()
+    res = vmd(x, K=4, max_iter=80)
+    fast, slow = select_vmd_imfs(res, threshold=threshold), select_imfs(x, res.modes,
+                                                                        threshold=threshold)
+    assert (fast.selected, fast.fallback, fast.note) == (slow.selected, slow.fallback,
+                                                         slow.note)
+    np.testing.assert_allclose(fast.correlations, slow.correlations, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(fast.reconstructed, slow.reconstructed, rtol=0,
+                               atol=1e-13 * np.abs(x).max())
+
+
+def test_selection_on_spectra_needs_a_native_result():
+    _, x = modes_and_signal()
+    res = vmd(x[:512], K=2, backend='vmdpy')
+    with pytest.raises(DiagnosisError, match='native VMD result'):
+        select_vmd_imfs(res)

@@ -25,6 +25,16 @@ def test_indicators_match_their_textbook_values():
     assert s.sa == pytest.approx(np.pi, abs=0.02)
 
 
+@pytest.mark.parametrize('seed', [0, 1, 2])
+def test_signal_stats_is_the_four_indicators_computed_alone(seed):
+    # signal_stats shares one centring between the four: the same numbers, to the last bit
+    rng = np.random.default_rng(seed)
+    x = rng.standard_normal(65536) ** 3 * 10.0 ** rng.uniform(-3, 3) + rng.uniform(-50, 50)
+    s = signal_stats(x)
+    assert (s.rms, s.kurtosis, s.sa, s.crest_factor) == (rms(x), kurtosis(x), sa(x),
+                                                         crest_factor(x))
+
+
 def test_impulses_raise_kurtosis_and_sa_more_than_rms():
     g = np.random.default_rng(1).standard_normal(65536)
     spiky = g.copy()

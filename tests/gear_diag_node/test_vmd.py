@@ -650,3 +650,46 @@ def test_fixed_point_map_leaves_out_a_bin_shared_by_two_centres_instead_of_nan()
     phi = fixed_point_map(power, freq, np.array([0.0, 0.0, 0.3]), 2000.0, False, out, work)
     assert np.isfinite(phi) and np.all(np.isfinite(out))
     assert out[0] == out[1] > 0.0  # both pulled by the power above bin 0
+
+
+@pytest.mark.parametrize('n_samples', [4096, 4097, 333])
+def test_mode_spectra_give_the_time_domain_correlations_and_sums(n_samples) -> None:
+    # ModeSpectra works on the solver's amplitudes (no inverse transform per mode): its
+    # correlations and sums must be those of the synthesised modes, odd lengths included
+    # (Nyquist quirk, mirror centre), and for a signal with an offset.
+    from gear_diag_node.dsp.selection import imf_correlations
+
+    x = _tones(n_samples) + 2.5
+    res = vmd(x, K=4, max_iter=60)
+    spectra = res.spectra
+    assert spectra is not None and spectra.n_samples == n_samples
+    np.testing.assert_allclose(spectra.correlations(), imf_correlations(x, res.modes),
+                               rtol=0, atol=1e-12)
+    scale = np.abs(res.modes).max()
+    for rows in [(0,), (1, 3), (0, 1, 2, 3)]:
+        summed = spectra.synthesise(rows, summed=True)
+        np.testing.assert_allclose(summed, res.modes[list(rows)].sum(axis=0), rtol=0,
+                                   atol=1e-14 * scale)
+    np.testing.assert_array_equal(spectra.synthesise((2,))[0], res.modes[2])
+
+
+def test_a_mode_without_variance_has_zero_correlation_from_the_spectra() -> None:
+    from dataclasses import replace
+
+    res = vmd(_tones(), K=3, max_iter=40)
+    amplitudes = np.array(res.spectra.amplitudes)
+    amplitudes[1] = 0.0
+    nyquist = np.array(res.spectra.nyquist)
+    nyquist[1] = 0.0
+    silent = replace(res.spectra, amplitudes=amplitudes, nyquist=nyquist)
+    r = silent.correlations()
+    assert r[1] == 0.0 and r[0] != 0.0 and np.all(np.abs(r) <= 1.0)
+
+
+def test_native_modes_are_synthesised_once_on_first_access() -> None:
+    res = vmd(_tones(), K=3, max_iter=20)
+    assert 'modes' not in vars(res)  # not computed by the solver
+    first = res.modes
+    assert res.modes is first and not first.flags.writeable
+    with pytest.raises(VMDParameterError, match='exactly one of spectra'):
+        VMDResult(center_freqs=res.center_freqs, n_iter=1, converged=True)

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import TextIO
 
 from gear_diag_node.dsp.errors import DiagnosisError, MissingSampleRateError
+from gear_msgs_py.allocator import retain_freed_memory
 
 __all__ = ['analyze', 'build_parser', 'main']
 
@@ -254,6 +255,7 @@ def _integrate(x: object, config: object, estimated_shaft_hz: float, *,
 def main(argv: Sequence[str] | None = None) -> None:
     """Console entry point: parse ``argv`` and exit with :func:`analyze`'s code."""
     args = build_parser().parse_args(argv)
+    retain_freed_memory()
     sys.exit(analyze(args))
 
 

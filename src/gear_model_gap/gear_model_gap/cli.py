@@ -16,6 +16,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from gear_diag_node.dsp.errors import MissingSampleRateError
+from gear_msgs_py.allocator import retain_freed_memory
 from gear_msgs_py.errors import GearError
 
 __all__ = ['build_parser', 'command', 'main']
@@ -122,4 +123,6 @@ def command(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> None:
     """Console entry point."""
-    raise SystemExit(command(build_parser().parse_args(argv)))
+    args = build_parser().parse_args(argv)
+    retain_freed_memory()
+    raise SystemExit(command(args))

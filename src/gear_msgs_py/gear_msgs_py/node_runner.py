@@ -21,6 +21,8 @@ import sys
 from collections.abc import Callable
 from typing import Protocol
 
+from gear_msgs_py.allocator import retain_freed_memory
+
 __all__ = ['EXIT_BAD_INPUT', 'EXIT_ROS_FAILED', 'run_node']
 
 #: ROS 2 could not be initialised (context, node or middleware).
@@ -80,6 +82,7 @@ def run_node(name: str, factory: Callable[[], _Node], args: list[str] | None = N
         Exit code for a bad parameter or input (the exception), :data:`EXIT_BAD_INPUT` by
         default.
     """
+    retain_freed_memory()  # before the node allocates its first window (allocator.py)
     try:
         return _run(name, factory, args, spin=spin, input_error_code=input_error_code)
     except KeyboardInterrupt:

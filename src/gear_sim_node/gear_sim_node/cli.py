@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from gear_msgs_py.allocator import retain_freed_memory
 from gear_msgs_py.cli_progress import progress_bar
 from gear_msgs_py.metadata import FS_HZ
 
@@ -230,6 +231,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         func = module.run if module is not None else None
     if func is None:
         parser.error(f'unknown command {args.command!r}')
+    retain_freed_memory()
     # SIGTERM like SIGINT: the bag writer removes its unfinished bag, nothing half-written stays.
     signal.signal(signal.SIGTERM, _raise_interrupt)
     try:

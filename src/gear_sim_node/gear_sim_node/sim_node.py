@@ -138,7 +138,11 @@ class SimNode(Node):
         self._start_wall = time.monotonic()
         self._stamper = FrameStamper(self._config.fs_hz, self._start_ns, DEFAULT_CHANNEL)
         self._publish_metadata()
-        period = min(self._chunk / self._config.fs_hz / 4.0, 0.01) if self._real_time else 0.0
+        # Real time: two wake-ups per chunk. A chunk goes out when its last sample is due, at
+        # most half a chunk late (its stamps come from the sample count, not from the wall
+        # clock). Every wake-up costs the executor a wait-set rebuild, which was most of the
+        # node's CPU at a 10-ms period (8 % of a core at 4096-sample chunks, 4.5 % now).
+        period = self._chunk / self._config.fs_hz / 2.0 if self._real_time else 0.0
         self._timer = self.create_timer(period, self._tick)
         self.finished = False
         self.get_logger().info(

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from scipy import fft as sp_fft
@@ -106,11 +107,12 @@ def bandpass_analytic(
         raise DiagnosisError(msg)
     n = x.shape[0]
     n_fft = sp_fft.next_fast_len(n)
-    spec = sp_fft.fft(x - x.mean(), n_fft)
-    f = np.arange(n_fft // 2 + 1) * fs_hz / n_fft
+    # The real signal's spectrum on the bins 0 .. n_fft/2 (all the analytic signal keeps).
+    spec = sp_fft.rfft(x - x.mean(), n_fft)
+    f = np.arange(spec.shape[0]) * fs_hz / n_fft
     gain = _raised_cosine_band(f, f_lo_hz, f_hi_hz, transition * (f_hi_hz - f_lo_hz))
     analytic_spec = np.zeros(n_fft, dtype=np.complex128)
-    analytic_spec[: f.shape[0]] = spec[: f.shape[0]] * gain
+    analytic_spec[: f.shape[0]] = spec * gain
     # Doubling the positive half gives the analytic signal; DC and Nyquist are not doubled.
     analytic_spec[1 : (n_fft + 1) // 2] *= 2.0
     analytic = sp_fft.ifft(analytic_spec)[:n]
@@ -123,7 +125,11 @@ def bandpass_analytic(
 
 
 def _raised_cosine_band(f: np.ndarray, lo: float, hi: float, width: float) -> np.ndarray:
-    """Gain 1 inside [lo + w/2, hi - w/2], 0 outside [lo - w/2, hi + w/2], cosine between."""
+    """Gain 1 inside [lo + w/2, hi - w/2], 0 outside [lo - w/2, hi + w/2], cosine between.
+
+    ``f`` ascending, Hz. Only the bins inside ``[lo - w/2, hi + w/2]`` are computed: outside
+    it the gain is exactly 0.
+    """
     if width <= 0.0:
         return ((f >= lo) & (f <= hi)).astype(np.float64)
 
@@ -132,9 +138,15 @@ def _raised_cosine_band(f: np.ndarray, lo: float, hi: float, width: float) -> np
         v = np.clip(u + 0.5, 0.0, 1.0)
         return 0.5 - 0.5 * np.cos(np.pi * v)
 
-    upper = edge((hi - f) / width)
+    gain = np.zeros(f.shape[0])
+    first = int(np.searchsorted(f, lo - width / 2.0, side='left'))
+    stop = int(np.searchsorted(f, hi + width / 2.0, side='right'))
+    support = f[first:stop]
+    gain[first:stop] = edge((hi - support) / width)
     # A band starting at 0 Hz (level 0 of the kurtogram) has no lower edge to taper.
-    return upper if lo <= 0.0 else edge((f - lo) / width) * upper
+    if lo > 0.0:
+        gain[first:stop] *= edge((support - lo) / width)
+    return gain
 
 
 def envelope_spectrum(
@@ -162,13 +174,21 @@ def envelope_spectrum(
         msg = f'envelope has {n} samples, need at least 8'
         raise DiagnosisError(msg)
     n_fft = n if n_fft is None else max(int(n_fft), n)
-    window = np.hanning(n)
+    window = _hann(n)
     spec = np.abs(sp_fft.rfft((e - e.mean()) * window, n_fft))
     # Hann coherent gain is 1/2: a line of amplitude A gives A * n / 4 before this scaling.
     amplitude = spec * (2.0 / window.sum())
     freqs = np.arange(amplitude.shape[0]) * fs_hz / n_fft
     return EnvelopeSpectrum(freqs_hz=freqs, amplitude=amplitude,
                             resolution_hz=float(fs_hz / n_fft))
+
+
+@lru_cache(maxsize=8)
+def _hann(n: int) -> np.ndarray:
+    """``numpy.hanning(n)``, computed once per length (read-only): every window needs it."""
+    window = np.hanning(n)
+    window.flags.writeable = False
+    return window
 
 
 def band_edges(center_hz: float, bandwidth_hz: float, fs_hz: float) -> tuple[float, float]:

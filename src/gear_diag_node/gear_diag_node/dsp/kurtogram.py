@@ -16,6 +16,15 @@ modulated by :math:`e^{j 2\pi n/12}`, then shifted by 1/6 and 1/3 of the sample 
 decimation the upper-half branch is multiplied by :math:`(-1)^n`, which moves its band back to
 :math:`[0, f_s/4]` of the new rate, so children stay in frequency order.
 
+All the filters of a bank are modulations of one real symmetric prototype ``w``:
+:math:`h[k] = w[k] e^{j \pi k / 4}` and :math:`g[k] = w[k] e^{j 3 \pi k / 4}` (``w`` being
+symmetric, this is the mirror above), the thirds :math:`w_3[k] e^{j 2 \pi (2 f + 1) k / 12}`.
+Each split is computed as a modulated (DFT) polyphase filter bank [2]_ (see :class:`_Bank`):
+the node is demodulated once, the taps of ``w`` are shared out between ``P`` partial sums
+(``P = 4`` binary, ``6`` ternary), real filters on complex data, and every channel is a small
+DFT of the partial sums times an output phase, the same samples as filtering by each complex
+filter; the band kurtosis is accumulated while the channels are written.
+
 The kurtosis of a complex band signal :math:`c` is
 :math:`E|c|^4 / (E|c|^2)^2 - 2` (zero for circular Gaussian noise); negative values are clipped
 to zero, as in the reference. The raw (real) signal at level 0 uses
@@ -25,6 +34,8 @@ References
 ----------
 .. [1] J. Antoni, "Fast computation of the kurtogram for the detection of transient faults",
    Mechanical Systems and Signal Processing 21(1), 108-124, 2007.
+.. [2] R. E. Crochiere and L. R. Rabiner, "Multirate Digital Signal Processing",
+   Prentice-Hall, 1983 (DFT filter banks and their polyphase structures).
 
 """
 
@@ -214,20 +225,26 @@ class KurtogramResult:
         """
         out: list[KurtogramBand] = []
         ncol = self.kurtogram.shape[1]
-        bands: list[tuple[float, int, int]] = []
+        rows, bands, values = [], [], []
         for row, bw in enumerate(self.bandwidths_hz):
             if bw < min_bandwidth_hz * (1 - 1e-9):
                 continue
             n_bands = round(self.fs_hz / 2.0 / bw)
-            values = self.kurtogram[row, :: ncol // n_bands]
-            bands += [(float(v), row, b) for b, v in enumerate(values)]
+            values.append(self.kurtogram[row, :: ncol // n_bands])
+            rows.append(np.full(n_bands, row))
+            bands.append(np.arange(n_bands))
+        if not rows:
+            return out
+        row_of, band_of, value_of = (np.concatenate(a) for a in (rows, bands, values))
+        width_of = self.bandwidths_hz[row_of]
+        center_of = (band_of + 0.5) * width_of
         # Highest kurtosis first; ties to lower frequency, then wider band (as the maximum).
-        bands.sort(key=lambda t: (-t[0], (t[2] + 0.5) * self.bandwidths_hz[t[1]], t[1]))
-        for k, row, b in bands:
-            bw = float(self.bandwidths_hz[row])
+        order = np.lexsort((row_of, center_of, -value_of))
+        order = order[(band_of[order] + 1) * width_of[order]
+                      <= max_frequency_hz * (1 + 1e-9)]
+        for i in order.tolist():
+            row, b, bw = int(row_of[i]), int(band_of[i]), float(width_of[i])
             lo, hi = b * bw, (b + 1) * bw
-            if hi > max_frequency_hz * (1 + 1e-9):
-                continue
             # A source spreads into neighbouring bands: keep clear of each earlier band
             # widened by half its width on both sides.
             if any(min(hi, c.center_hz + c.bandwidth_hz) - max(lo, c.center_hz - c.bandwidth_hz)
@@ -235,7 +252,8 @@ class KurtogramResult:
                 continue
             m = int(self.row_samples[row]) if self.row_samples is not None else self.n_samples
             out.append(KurtogramBand(level=float(self.levels[row]), row=row, band=b,
-                                     center_hz=(b + 0.5) * bw, bandwidth_hz=bw, kurtosis=k,
+                                     center_hz=(b + 0.5) * bw, bandwidth_hz=bw,
+                                     kurtosis=float(value_of[i]),
                                      null_sd=_NULL_SD_COEF / math.sqrt(max(m, 1))))
             if len(out) >= n:
                 break
@@ -260,114 +278,467 @@ class KurtogramBand:
         return self.kurtosis / self.null_sd if self.null_sd > 0 else 0.0
 
 
-# Reassociation and fused multiply-adds let LLVM vectorise the tap loops (float32, 16 lanes
-# with AVX-512); results change only at rounding level (~1e-7 relative).
+# Reassociation and fused multiply-adds let LLVM vectorise the tap loops (float32, 8 lanes
+# with AVX2, 16 with AVX-512); results change only at rounding level (~1e-7 relative).
 _FASTMATH = {'reassoc', 'contract', 'arcp', 'nsz'}
+#: Outputs per block: the partial sums of a block stay in the L1 cache. A multiple of 4, the
+#: period of the demodulation and output phases (theta_0 * D = pi / 2 for both banks).
+_BLOCK = 512
+#: Samples per single-precision partial sum of the band moments.
+_MOMENT_RUN = 128
 
 
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _tap_madd(v_re: np.ndarray, v_im: np.ndarray, cr: float, ci: float, shift: int,
-              o_re: np.ndarray, o_im: np.ndarray) -> None:
-    """Accumulate ``o[i] += c * v[i - shift]`` for ``i >= shift``, complex in split parts.
+@dataclass(frozen=True, eq=False)
+class _Bank:
+    r"""A modulated filter bank, decomposed for :func:`_bank_kernel`.
 
-    Separate 1-D arrays and unsigned indices are what let LLVM vectorise the loop.
+    Filter ``f`` of the bank is :math:`c_f[k] = w[k] e^{j \theta_f k}`, ``k < K``, with one real
+    prototype ``w`` (Antoni's filters are such modulated low-pass prototypes [1]_) and
+    :math:`\theta_f = \theta_0 + 2 \pi f / P`; each output is decimated by ``D``.
+    Output ``i`` of filter ``f``, at input time :math:`n = D i + D - 1`, is
+
+    .. math::
+
+        y_f[i] = \sum_k c_f[k] x[n - k]
+               = e^{j \theta_0 n} \sum_{r=0}^{P-1} \omega^{f r} R_r[i], \qquad
+        R_r[i] = \sum_{k \equiv r \ (P)} w[k] u[n - k], \qquad
+        u[m] = x[m] e^{-j \theta_0 m},
+
+    :math:`\omega = e^{j 2 \pi / P}` (substitute :math:`x[m] = u[m] e^{j \theta_0 m}`; the
+    factor :math:`e^{j 2 \pi f k / P}` depends on ``k`` only modulo ``P``). The input is
+    demodulated once for the whole bank, the ``P`` partial sums :math:`R_r` are real filters on
+    complex data sharing the ``K`` taps between them (2 multiply-adds per tap and output
+    instead of 4 per tap, output and filter), and each channel is a length-``P`` DFT of the
+    partial sums times an output phase: the modulated (DFT) polyphase filter bank of Crochiere
+    and Rabiner [2]_. ``P`` is a multiple of ``D``, so all taps of :math:`R_r` read the same
+    polyphase component :math:`U_p[j] = u[D j + p]`, ``p = (D - 1 - r) mod D``:
+    :math:`u[n - k] = U_p[i + q_k]` with :math:`q_k = (D - 1 - k - p) / D \le 0`.
+
+    Attributes
+    ----------
+    step : int
+        Decimation ``D``.
+    n_filters : int
+        Number of channels ``F`` (2 or 3).
+    tap_w, tap_off : numpy.ndarray
+        ``(P, T)`` taps of each partial sum and where they read: :math:`w[k]` and
+        ``pad + q_k``, padded with zero taps up to 4 per partial sum.
+    tap_n : numpy.ndarray
+        ``(P,)`` taps of each partial sum (at least 4).
+    tap_p : numpy.ndarray
+        ``(P,)`` polyphase component read by each partial sum.
+    pad : int
+        Zeros ahead of each polyphase component: the filter starts from rest.
+    demod_re, demod_im : numpy.ndarray
+        ``(D, _BLOCK)`` :math:`e^{-j \theta_0 (D t + p)}`, the demodulation of :math:`U_p[j]`
+        for ``j = t`` modulo ``_BLOCK`` (its period divides 4).
+    phase_re, phase_im : numpy.ndarray
+        ``(F, _BLOCK)`` :math:`e^{j \theta_0 (D t + D - 1)}`, times :math:`(-1)^t` on the
+        flipped channel: the output phase of output ``t`` modulo ``_BLOCK``.
+
+    References
+    ----------
+    .. [1] J. Antoni, "Fast computation of the kurtogram for the detection of transient
+       faults", Mechanical Systems and Signal Processing 21(1), 108-124, 2007.
+    .. [2] R. E. Crochiere and L. R. Rabiner, "Multirate Digital Signal Processing",
+       Prentice-Hall, 1983.
+
     """
-    s = np.uint64(shift)
-    for i in range(s, np.uint64(o_re.shape[0])):
-        vr = v_re[i - s]
-        vi = v_im[i - s]
-        o_re[i] += cr * vr - ci * vi
-        o_im[i] += cr * vi + ci * vr
+
+    step: int
+    n_filters: int
+    tap_w: np.ndarray
+    tap_off: np.ndarray
+    tap_n: np.ndarray
+    tap_p: np.ndarray
+    pad: int
+    demod_re: np.ndarray
+    demod_im: np.ndarray
+    phase_re: np.ndarray
+    phase_im: np.ndarray
+
+
+def _modulated_bank(w: np.ndarray, step: int, theta0: float, n_periods: int, n_filters: int,
+                    flip_last: bool) -> _Bank:
+    """Decompose the bank ``w[k] exp(j (theta0 + 2 pi f / n_periods) k)``, ``f < n_filters``."""
+    if n_periods % step or not math.isclose(theta0 * step, math.pi / 2):
+        msg = f'no polyphase decomposition for D={step}, P={n_periods}, theta0={theta0}'
+        raise ValueError(msg)
+    k = np.arange(w.size)
+    d = step - 1 - k
+    p = d % step
+    q = (d - p) // step
+    pad = int(-q.min())
+    groups = [k[k % n_periods == r] for r in range(n_periods)]
+    width = max(4, *(g.size for g in groups))
+    tap_w = np.zeros((n_periods, width), dtype=_WORK_DTYPE)
+    tap_off = np.full((n_periods, width), pad, dtype=np.int64)
+    for r, g in enumerate(groups):
+        tap_w[r, :g.size] = w[g]
+        tap_off[r, :g.size] = pad + q[g]
+    t = np.arange(_BLOCK)
+    demod = np.exp(-1j * theta0 * (step * t + np.arange(step)[:, np.newaxis]))
+    phase = np.exp(1j * theta0 * (step * t + step - 1)) * np.ones((n_filters, 1))
+    if flip_last:
+        phase[-1] *= (-1.0) ** t
+    return _Bank(
+        step=step, n_filters=n_filters, tap_w=tap_w, tap_off=tap_off,
+        tap_n=np.array([max(4, g.size) for g in groups], dtype=np.int64),
+        tap_p=p[np.arange(n_periods) % step].astype(np.int64), pad=pad,
+        demod_re=np.ascontiguousarray(demod.real, dtype=_WORK_DTYPE),
+        demod_im=np.ascontiguousarray(demod.imag, dtype=_WORK_DTYPE),
+        phase_re=np.ascontiguousarray(phase.real, dtype=_WORK_DTYPE),
+        phase_im=np.ascontiguousarray(phase.imag, dtype=_WORK_DTYPE))
+
+
+@lru_cache(maxsize=1)
+def _banks() -> tuple[_Bank, _Bank]:
+    r"""The binary and the ternary bank of :func:`_filters` as modulated polyphase banks.
+
+    Binary: :math:`h[k] = w[k] e^{j \pi k / 4}` and, ``w`` being symmetric,
+    :math:`g[k] = h[16 - k] (-1)^k = w[k] e^{j 3 \pi k / 4}`: :math:`\theta_0 = \pi / 4`,
+    ``P = 4``, ``D = 2``. Ternary: :math:`w_3[k] e^{j 2 \pi (2 f + 1) k / 12}`:
+    :math:`\theta_0 = \pi / 6`, ``P = 6``, ``D = 3``.
+    """
+    return (_modulated_bank(_firwin_lowpass(17, 0.4), 2, math.pi / 4, 4, 2, flip_last=True),
+            _modulated_bank(_firwin_lowpass(25, 2.0 / 3.0 * 0.4), 3, math.pi / 6, 6, 3,
+                            flip_last=False))
 
 
 @njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _decimating_fir_kernel(x_re: np.ndarray, x_im: np.ndarray, c_re: np.ndarray,
-                           c_im: np.ndarray, step: int, flip_last: bool,
-                           out_re: np.ndarray, out_im: np.ndarray) -> None:
-    """Polyphase decimating FIR bank on split real/imaginary rows, children interleaved.
+def _demodulate_split(x_re: np.ndarray, x_im: np.ndarray, real: bool, step: int, pad: int,
+                      t_re: np.ndarray, t_im: np.ndarray, u_re: np.ndarray,
+                      u_im: np.ndarray) -> None:
+    """``u[p, pad + j] = x[step * j + p] * t[p, j % _BLOCK]``, ``u[p, :pad] = 0``.
 
-    ``out[n_filters * r + f, i] = sum_k c[k, f] * x[r, step * i + step - 1 - k]``, samples
-    before the start being zero (a causal filter from rest): exactly
-    ``lfilter(c[:, f], 1, x[r])[step - 1::step]``. Each row is split into its ``step``
-    polyphase components (contiguous), so that every tap is one contiguous multiply-add over
-    the outputs, which LLVM vectorises; only the kept outputs are computed. With
-    ``flip_last`` the last filter's output is multiplied by ``(-1)**i``.
+    The polyphase components of the demodulated row, behind ``pad`` zeros, for ``step`` 2 or
+    3 (a constant stride, all components in one loop: LLVM vectorises the strided loads as
+    interleaved ones); ``x_im`` is not read when ``real``.
+    """
+    n_ph = u_re.shape[1] - pad
+    u_re[:, :pad] = 0.0
+    u_im[:, :pad] = 0.0
+    u0r, u0i, u1r, u1i = u_re[0], u_im[0], u_re[1], u_im[1]
+    u2r, u2i = u_re[step - 1], u_im[step - 1]
+    t0r, t0i, t1r, t1i = t_re[0], t_im[0], t_re[1], t_im[1]
+    t2r, t2i = t_re[step - 1], t_im[step - 1]
+    one, two, three = np.uint64(1), np.uint64(2), np.uint64(3)
+    for j0 in range(0, n_ph, _BLOCK):
+        n = np.uint64(min(_BLOCK, n_ph - j0))
+        src = np.uint64(step * j0)
+        dst = np.uint64(pad + j0)
+        if step == 2 and real:
+            for t in range(n):
+                a0 = x_re[src + two * t]
+                a1 = x_re[src + two * t + one]
+                u0r[dst + t] = a0 * t0r[t]
+                u0i[dst + t] = a0 * t0i[t]
+                u1r[dst + t] = a1 * t1r[t]
+                u1i[dst + t] = a1 * t1i[t]
+        elif step == 2:
+            for t in range(n):
+                a0 = x_re[src + two * t]
+                a1 = x_re[src + two * t + one]
+                b0 = x_im[src + two * t]
+                b1 = x_im[src + two * t + one]
+                u0r[dst + t] = a0 * t0r[t] - b0 * t0i[t]
+                u0i[dst + t] = a0 * t0i[t] + b0 * t0r[t]
+                u1r[dst + t] = a1 * t1r[t] - b1 * t1i[t]
+                u1i[dst + t] = a1 * t1i[t] + b1 * t1r[t]
+        elif real:
+            for t in range(n):
+                a0 = x_re[src + three * t]
+                a1 = x_re[src + three * t + one]
+                a2 = x_re[src + three * t + two]
+                u0r[dst + t] = a0 * t0r[t]
+                u0i[dst + t] = a0 * t0i[t]
+                u1r[dst + t] = a1 * t1r[t]
+                u1i[dst + t] = a1 * t1i[t]
+                u2r[dst + t] = a2 * t2r[t]
+                u2i[dst + t] = a2 * t2i[t]
+        else:
+            for t in range(n):
+                a0 = x_re[src + three * t]
+                a1 = x_re[src + three * t + one]
+                a2 = x_re[src + three * t + two]
+                b0 = x_im[src + three * t]
+                b1 = x_im[src + three * t + one]
+                b2 = x_im[src + three * t + two]
+                u0r[dst + t] = a0 * t0r[t] - b0 * t0i[t]
+                u0i[dst + t] = a0 * t0i[t] + b0 * t0r[t]
+                u1r[dst + t] = a1 * t1r[t] - b1 * t1i[t]
+                u1i[dst + t] = a1 * t1i[t] + b1 * t1r[t]
+                u2r[dst + t] = a2 * t2r[t] - b2 * t2i[t]
+                u2i[dst + t] = a2 * t2i[t] + b2 * t2r[t]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _partial_sum(v_re: np.ndarray, v_im: np.ndarray, w: np.ndarray, off: np.ndarray,
+                 n_taps: int, i0: int, n: int, o_re: np.ndarray, o_im: np.ndarray) -> None:
+    """``o[t] = sum_a w[a] * v[off[a] + i0 + t]`` for ``t < n``: a real FIR on complex data.
+
+    Four taps per pass over the block (then one per pass): contiguous loops on unsigned
+    indices, which LLVM vectorises.
+    """
+    nn = np.uint64(n)
+    w0, w1, w2, w3 = w[0], w[1], w[2], w[3]
+    s0 = np.uint64(off[0] + i0)
+    s1 = np.uint64(off[1] + i0)
+    s2 = np.uint64(off[2] + i0)
+    s3 = np.uint64(off[3] + i0)
+    for t in range(nn):
+        o_re[t] = w0 * v_re[s0 + t] + w1 * v_re[s1 + t] + w2 * v_re[s2 + t] + w3 * v_re[s3 + t]
+        o_im[t] = w0 * v_im[s0 + t] + w1 * v_im[s1 + t] + w2 * v_im[s2 + t] + w3 * v_im[s3 + t]
+    for a in range(4, n_taps):
+        wa = w[a]
+        s = np.uint64(off[a] + i0)
+        for t in range(nn):
+            o_re[t] += wa * v_re[s + t]
+            o_im[t] += wa * v_im[s + t]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _combine2(r_re: np.ndarray, r_im: np.ndarray, ph_re: np.ndarray, ph_im: np.ndarray,
+              d_re: np.ndarray, d_im: np.ndarray, row: int, col: int, n: int) -> None:
+    """Binary channels ``y_f = phase_f * sum_r j**(f r) R_r`` (P = 4) into ``d[row + f, col:]``.
+
+    :math:`y_0 = (R_0 + R_2) + (R_1 + R_3)`, :math:`y_1 = (R_0 - R_2) + j (R_1 - R_3)`.
+    """
+    c = np.uint64(col)
+    a0r, a0i, a1r, a1i = r_re[0], r_im[0], r_re[1], r_im[1]
+    a2r, a2i, a3r, a3i = r_re[2], r_im[2], r_re[3], r_im[3]
+    p0r, p0i, p1r, p1i = ph_re[0], ph_im[0], ph_re[1], ph_im[1]
+    y0r, y0i, y1r, y1i = d_re[row], d_im[row], d_re[row + 1], d_im[row + 1]
+    for t in range(np.uint64(n)):
+        sr = a0r[t] + a2r[t]
+        si = a0i[t] + a2i[t]
+        tr = a1r[t] + a3r[t]
+        ti = a1i[t] + a3i[t]
+        dr = a0r[t] - a2r[t]
+        di = a0i[t] - a2i[t]
+        er = a1r[t] - a3r[t]
+        ei = a1i[t] - a3i[t]
+        zr = sr + tr
+        zi = si + ti
+        y0r[c + t] = zr * p0r[t] - zi * p0i[t]
+        y0i[c + t] = zr * p0i[t] + zi * p0r[t]
+        zr = dr - ei
+        zi = di + er
+        y1r[c + t] = zr * p1r[t] - zi * p1i[t]
+        y1i[c + t] = zr * p1i[t] + zi * p1r[t]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _combine3(r_re: np.ndarray, r_im: np.ndarray, ph_re: np.ndarray, ph_im: np.ndarray,
+              d_re: np.ndarray, d_im: np.ndarray, row: int, col: int, n: int) -> None:
+    r"""Ternary channels ``y_f = phase_f * sum_r w**(f r) R_r`` (P = 6) into ``d[row + f, col:]``.
+
+    With :math:`\omega = e^{j \pi / 3}`, :math:`S_r = R_r + R_{r+3}` and
+    :math:`\Delta_r = R_r - R_{r+3}`: :math:`y_0 = S_0 + S_1 + S_2`,
+    :math:`y_1 = \Delta_0 + (\Delta_1 - \Delta_2) / 2 + j \frac{\sqrt 3}{2} (\Delta_1 + \Delta_2)`,
+    :math:`y_2 = S_0 - (S_1 + S_2) / 2 + j \frac{\sqrt 3}{2} (S_1 - S_2)`.
+    """
+    h = np.float32(0.5)
+    s3 = np.float32(math.sqrt(3.0) / 2.0)
+    c = np.uint64(col)
+    a0r, a0i, a1r, a1i = r_re[0], r_im[0], r_re[1], r_im[1]
+    a2r, a2i, a3r, a3i = r_re[2], r_im[2], r_re[3], r_im[3]
+    a4r, a4i, a5r, a5i = r_re[4], r_im[4], r_re[5], r_im[5]
+    p0r, p0i, p1r, p1i, p2r, p2i = ph_re[0], ph_im[0], ph_re[1], ph_im[1], ph_re[2], ph_im[2]
+    y0r, y0i, y1r, y1i = d_re[row], d_im[row], d_re[row + 1], d_im[row + 1]
+    y2r, y2i = d_re[row + 2], d_im[row + 2]
+    for t in range(np.uint64(n)):
+        s0r = a0r[t] + a3r[t]
+        s0i = a0i[t] + a3i[t]
+        s1r = a1r[t] + a4r[t]
+        s1i = a1i[t] + a4i[t]
+        s2r = a2r[t] + a5r[t]
+        s2i = a2i[t] + a5i[t]
+        e0r = a0r[t] - a3r[t]
+        e0i = a0i[t] - a3i[t]
+        e1r = a1r[t] - a4r[t]
+        e1i = a1i[t] - a4i[t]
+        e2r = a2r[t] - a5r[t]
+        e2i = a2i[t] - a5i[t]
+        zr = s0r + s1r + s2r
+        zi = s0i + s1i + s2i
+        y0r[c + t] = zr * p0r[t] - zi * p0i[t]
+        y0i[c + t] = zr * p0i[t] + zi * p0r[t]
+        zr = e0r + h * (e1r - e2r) - s3 * (e1i + e2i)
+        zi = e0i + h * (e1i - e2i) + s3 * (e1r + e2r)
+        y1r[c + t] = zr * p1r[t] - zi * p1i[t]
+        y1i[c + t] = zr * p1i[t] + zi * p1r[t]
+        zr = s0r - h * (s1r + s2r) - s3 * (s1i - s2i)
+        zi = s0i - h * (s1i + s2i) + s3 * (s1r - s2r)
+        y2r[c + t] = zr * p2r[t] - zi * p2i[t]
+        y2i[c + t] = zr * p2i[t] + zi * p2r[t]
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _accumulate_moments(y_re: np.ndarray, y_im: np.ndarray, lo: int, hi: int,
+                        acc: np.ndarray) -> None:
+    """Add the raw moments of ``y[lo:hi]`` to ``acc`` (float64).
+
+    ``acc`` holds the sums of :math:`c`, :math:`|c|^2`, :math:`|c|^4`, :math:`|c|^2 c` and
+    :math:`c^2` (real and imaginary parts): ``[Re c, Im c, |c|^2, |c|^4, Re |c|^2 c,
+    Im |c|^2 c, Re c^2, Im c^2 / 2]``. Single-precision partial sums over ``_MOMENT_RUN``
+    samples (vectorised, 8 or 16 lanes) are scaled back and added in double: about 1e-7
+    relative, 3 times faster than double accumulation. The samples are divided by the mean
+    modulus of their run first (at most ``_MOMENT_RUN`` times it after), so that fourth
+    powers neither overflow nor underflow in single precision (samples up to 1e30 and more).
+    """
+    for j0 in range(lo, hi, _MOMENT_RUN):
+        j1 = np.uint64(min(j0 + _MOMENT_RUN, hi))
+        size = np.float32(0.0)
+        for t in range(np.uint64(j0), j1):
+            size += abs(y_re[t]) + abs(y_im[t])
+        if not size > 0.0:
+            continue
+        inv = np.float32(min((j1 - j0) / float(size), 1e38))
+        z = np.float32(0.0)
+        s_a, s_b, s_p, s_pp, s_pa, s_pb, s_q, s_ab = z, z, z, z, z, z, z, z
+        for t in range(np.uint64(j0), j1):
+            a = y_re[t] * inv
+            b = y_im[t] * inv
+            p = a * a + b * b
+            s_a += a
+            s_b += b
+            s_p += p
+            s_pp += p * p
+            s_pa += p * a
+            s_pb += p * b
+            s_q += a * a - b * b
+            s_ab += a * b
+        s1 = 1.0 / float(inv)
+        s2 = s1 * s1
+        acc[0] += s_a * s1
+        acc[1] += s_b * s1
+        acc[2] += s_p * s2
+        acc[3] += s_pp * (s2 * s2)
+        acc[4] += s_pa * (s2 * s1)
+        acc[5] += s_pb * (s2 * s1)
+        acc[6] += s_q * s2
+        acc[7] += s_ab * s2
+
+
+@njit(cache=True, nogil=True)
+def _kurtosis_from_moments(acc: np.ndarray, m: int) -> float:
+    r"""E|c - mu|^4 / E^2|c - mu|^2 - 2 from the sums of :func:`_accumulate_moments`.
+
+    With :math:`\mu = E c`: :math:`E|c - \mu|^2 = E|c|^2 - |\mu|^2` and
+    :math:`E|c - \mu|^4 = E|c|^4 - 4 \Re(\bar\mu E|c|^2 c) + 4 |\mu|^2 E|c|^2
+    + 2 \Re(\bar\mu^2 E c^2) - 3 |\mu|^4` (expand :math:`(|c|^2 - 2 \Re(c \bar\mu) +
+    |\mu|^2)^2`). The band signals have a mean much smaller than their spread, so the
+    correction terms are small and nothing cancels.
+    """
+    if m <= 0:
+        return 0.0
+    mr = acc[0] / m
+    mi = acc[1] / m
+    e2 = acc[2] / m
+    e4 = acc[3] / m
+    gr = acc[4] / m
+    gi = acc[5] / m
+    qr = acc[6] / m
+    qi = 2.0 * acc[7] / m
+    mu2 = mr * mr + mi * mi
+    var = e2 - mu2
+    m4 = (e4 - 4.0 * (gr * mr + gi * mi) + 4.0 * mu2 * e2
+          + 2.0 * (qr * (mr * mr - mi * mi) + 2.0 * qi * mr * mi) - 3.0 * mu2 * mu2)
+    return m4 / (var * var) - 2.0 if var > 2.2250738585072014e-298 else 0.0
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _real_kurtosis(x: np.ndarray) -> float:
+    """E x^4 / E^2 x^2 - 3 of a real float64 signal about its mean: the kurtogram's level 0.
+
+    :func:`complex_kurtosis` in two passes without temporaries (0 without energy).
+    """
+    n = x.shape[0]
+    s = 0.0
+    for i in range(n):
+        s += x[i]
+    mean = s / n
+    e2 = 0.0
+    e4 = 0.0
+    for i in range(n):
+        d = x[i] - mean
+        p = d * d
+        e2 += p
+        e4 += p * p
+    e2 /= n
+    e4 /= n
+    return e4 / (e2 * e2) - 3.0 if e2 > 2.2250738585072014e-298 else 0.0
+
+
+@njit(cache=True, nogil=True, fastmath=_FASTMATH)
+def _bank_kernel(x_re: np.ndarray, x_im: np.ndarray, real: bool, step: int,
+                 tap_w: np.ndarray, tap_off: np.ndarray, tap_n: np.ndarray,
+                 tap_p: np.ndarray, pad: int, demod_re: np.ndarray, demod_im: np.ndarray,
+                 phase_re: np.ndarray, phase_im: np.ndarray, start: int, store: bool,
+                 out_re: np.ndarray, out_im: np.ndarray, kurt: np.ndarray) -> None:
+    """Modulated polyphase bank (see :class:`_Bank`) on every row, with the band kurtosis.
+
+    ``out[n_filters * r + f, i]`` is filter ``f`` of row ``r`` at output ``i`` (written only
+    when ``store``); ``kurt[n_filters * r + f]`` is the kurtosis of its outputs ``start:``.
+    Per row: demodulate and split into polyphase components once, then per block of
+    ``_BLOCK`` outputs the ``P`` partial sums, the channels and their moments, all in cache.
     """
     n_nodes, n_in = x_re.shape
-    n_taps, n_filters = c_re.shape
     n_out = n_in // step
-    ph_re = np.empty((step, n_out), dtype=x_re.dtype)
-    ph_im = np.empty((step, n_out), dtype=x_re.dtype)
-    for r in range(n_nodes):
-        xr = x_re[r]
-        xi = x_im[r]
-        for p in range(step):
-            pr = ph_re[p]
-            pi = ph_im[p]
-            for j in range(n_out):
-                pr[j] = xr[step * j + p]
-                pi[j] = xi[step * j + p]
+    n_part = tap_w.shape[0]
+    n_filters = phase_re.shape[0]
+    u_re = np.empty((step, pad + n_out), dtype=np.float32)
+    u_im = np.empty((step, pad + n_out), dtype=np.float32)
+    r_re = np.empty((n_part, _BLOCK), dtype=np.float32)
+    r_im = np.empty((n_part, _BLOCK), dtype=np.float32)
+    y_re = np.empty((n_filters, _BLOCK), dtype=np.float32)
+    y_im = np.empty((n_filters, _BLOCK), dtype=np.float32)
+    acc = np.empty((n_filters, 8))
+    for node in range(n_nodes):
+        _demodulate_split(x_re[node], x_im[node], real, step, pad, demod_re, demod_im,
+                          u_re, u_im)
+        acc[:] = 0.0
+        for i0 in range(0, n_out, _BLOCK):
+            n = min(_BLOCK, n_out - i0)
+            for s in range(n_part):
+                p = tap_p[s]
+                _partial_sum(u_re[p], u_im[p], tap_w[s], tap_off[s], tap_n[s], i0, n,
+                             r_re[s], r_im[s])
+            if store:
+                d_re, d_im, row, col = out_re, out_im, n_filters * node, i0
+            else:
+                d_re, d_im, row, col = y_re, y_im, 0, 0
+            if n_part == 4:
+                _combine2(r_re, r_im, phase_re, phase_im, d_re, d_im, row, col, n)
+            else:
+                _combine3(r_re, r_im, phase_re, phase_im, d_re, d_im, row, col, n)
+            lo = max(start - i0, 0)
+            if lo < n:
+                for f in range(n_filters):
+                    _accumulate_moments(d_re[row + f], d_im[row + f], col + lo, col + n,
+                                        acc[f])
         for f in range(n_filters):
-            o_re = out_re[n_filters * r + f]
-            o_im = out_im[n_filters * r + f]
-            o_re[:] = 0.0
-            o_im[:] = 0.0
-            for k in range(n_taps):
-                # output i reads x[step * i + d] with d = step - 1 - k = step * q + p
-                d = step - 1 - k
-                p = d % step
-                q = (d - p) // step  # <= 0
-                cr = c_re[k, f]
-                ci = c_im[k, f]
-                _tap_madd(ph_re[p], ph_im[p], cr, ci, -q, o_re, o_im)
-            if flip_last and f == n_filters - 1:
-                for i in range(1, n_out, 2):
-                    o_re[i] = -o_re[i]
-                    o_im[i] = -o_im[i]
-
-
-@njit(cache=True, nogil=True, fastmath=_FASTMATH)
-def _row_kurtosis_kernel(x_re: np.ndarray, x_im: np.ndarray, start: int,
-                         out: np.ndarray) -> None:
-    """E|c|^4 / E^2|c|^2 - 2 of every row's samples ``start:`` (mean removed), in float64."""
-    n_rows, n = x_re.shape
-    m = n - start
-    for r in range(n_rows):
-        xr = x_re[r]
-        xi = x_im[r]
-        sr = 0.0
-        si = 0.0
-        for j in range(start, n):
-            sr += xr[j]
-            si += xi[j]
-        mr = sr / m
-        mi = si / m
-        e2 = 0.0
-        e4 = 0.0
-        for j in range(start, n):
-            a = xr[j] - mr
-            b = xi[j] - mi
-            pw = a * a + b * b
-            e2 += pw
-            e4 += pw * pw
-        e2 /= m
-        e4 /= m
-        out[r] = e4 / (e2 * e2) - 2.0 if e2 > 2.2250738585072014e-298 else 0.0
+            kurt[n_filters * node + f] = _kurtosis_from_moments(acc[f], n_out - start)
 
 
 class _Nodes:
-    """Tree nodes of one level as split float32 real and imaginary rows."""
+    """Tree nodes of one level as split float32 real and imaginary rows.
 
-    __slots__ = ('im', 're')
+    ``real`` marks the root, whose imaginary rows are zero and are not read.
+    """
 
-    def __init__(self, re: np.ndarray, im: np.ndarray) -> None:
+    __slots__ = ('im', 're', 'real')
+
+    def __init__(self, re: np.ndarray, im: np.ndarray, real: bool = False) -> None:
         self.re = re
         self.im = im
+        self.real = real
 
     @classmethod
     def from_signal(cls, x: np.ndarray) -> _Nodes:
         re = np.ascontiguousarray(x[np.newaxis, :], dtype=_WORK_DTYPE)
-        return cls(re, np.zeros_like(re))
+        return cls(re, np.zeros_like(re), real=True)
 
     def complex(self) -> np.ndarray:
         out = np.empty(self.re.shape, dtype=np.complex64)
@@ -375,45 +746,44 @@ class _Nodes:
         out.imag = self.im
         return out
 
-    def kurtosis(self, start: int) -> np.ndarray:
-        out = np.empty(self.re.shape[0])
-        _row_kurtosis_kernel(self.re, self.im, int(start), out)
-        return out
 
+def _filter_bank(nodes: _Nodes, bank: _Bank, start: int,
+                 store: bool) -> tuple[_Nodes | None, np.ndarray]:
+    """Run ``bank`` on every node: children (if ``store``) and their kurtosis after ``start``.
 
-def _decimating_fir(nodes: _Nodes, taps: np.ndarray, step: int,
-                    flip_last: bool = False) -> _Nodes:
-    """Causal FIR filtering of every row, keeping outputs ``step-1, 2*step-1, ...``.
-
-    Same samples as ``lfilter(tap, 1, nodes)[:, step-1::step]`` for every column ``tap`` of
-    ``taps`` (a polyphase decimator: only the kept outputs are computed), children
-    interleaved so that row ``n_filters * i + f`` is filter ``f`` of node ``i``, the tree's
-    frequency order.
+    The children are ``lfilter(c_f, 1, node)[D-1::D]`` for each filter ``c_f`` of the bank (a
+    causal filter from rest, only the kept outputs computed), row ``n_filters * i + f`` being
+    filter ``f`` of node ``i``, the tree's frequency order.
     """
-    n_filters = taps.shape[1]
-    shape = (nodes.re.shape[0] * n_filters, nodes.re.shape[-1] // step)
+    n_rows = nodes.re.shape[0] * bank.n_filters
+    n_out = nodes.re.shape[-1] // bank.step
+    shape = (n_rows, n_out) if store else (0, 0)
     out = _Nodes(np.empty(shape, dtype=_WORK_DTYPE), np.empty(shape, dtype=_WORK_DTYPE))
-    _decimating_fir_kernel(nodes.re, nodes.im,
-                           np.ascontiguousarray(taps.real, dtype=_WORK_DTYPE),
-                           np.ascontiguousarray(taps.imag, dtype=_WORK_DTYPE),
-                           int(step), bool(flip_last), out.re, out.im)
-    return out
+    kurt = np.empty(n_rows)
+    _bank_kernel(nodes.re, nodes.im, nodes.real, bank.step, bank.tap_w, bank.tap_off,
+                 bank.tap_n, bank.tap_p, bank.pad, bank.demod_re, bank.demod_im,
+                 bank.phase_re, bank.phase_im, int(start), bool(store), out.re, out.im, kurt)
+    return (out if store else None), kurt
 
 
-def _split2(nodes: _Nodes) -> _Nodes:
+def _split2(nodes: _Nodes, start: int = 0) -> tuple[_Nodes, np.ndarray]:
     """Binary split: row ``2 i`` the lower, ``2 i + 1`` the upper half of node i, decimated by 2.
 
     The upper half is multiplied by ``(-1)**n`` after decimation, which moves it from
-    ``[-fs'/2, 0]`` back to ``[0, fs'/2]`` of the decimated rate.
+    ``[-fs'/2, 0]`` back to ``[0, fs'/2]`` of the decimated rate. Also returns the kurtosis
+    of each child's samples ``start:``.
     """
-    h, g, *_ = _filters()
-    return _decimating_fir(nodes, np.stack([h, g], axis=1), 2, flip_last=True)
+    return _filter_bank(nodes, _banks()[0], start, store=True)
 
 
-def _split3(nodes: _Nodes) -> _Nodes:
-    """Ternary split: row ``3 i + j`` is third ``j`` of node ``i``, decimated by 3."""
-    _, _, h1, h2, h3 = _filters()
-    return _decimating_fir(nodes, np.stack([h1, h2, h3], axis=1), 3)
+def _split3(nodes: _Nodes, start: int = 0,
+            store: bool = True) -> tuple[_Nodes | None, np.ndarray]:
+    """Ternary split: row ``3 i + j`` is third ``j`` of node ``i``, decimated by 3.
+
+    Also returns the kurtosis of each third's samples ``start:``; the thirds themselves only
+    if ``store``.
+    """
+    return _filter_bank(nodes, _banks()[1], start, store)
 
 
 def fast_kurtogram(
@@ -480,21 +850,19 @@ def fast_kurtogram(
     samples = np.zeros(nrow, dtype=np.int64)
     levels = np.zeros(nrow)
 
-    kgram[0, :] = complex_kurtosis(x)
+    kgram[0, :] = _real_kurtosis(x)
     samples[0] = n
     nodes = _Nodes.from_signal(x)
     for k in range(1, nlevel + 1):
         # Ternary split of the level k-1 nodes gives the intermediate level (k-1) + log2(3).
         if k < nlevel:
             row = 2 * k
-            t = _split3(nodes)
-            kt = t.kurtosis(skip3)
+            _, kt = _split3(nodes, skip3, store=False)
             kgram[row, :] = np.repeat(kt, ncol // kt.shape[0])
-            samples[row] = t.re.shape[-1] - skip3
+            samples[row] = nodes.re.shape[-1] // 3 - skip3
             levels[row] = (k - 1) + math.log2(3.0)
-        nodes = _split2(nodes)
+        nodes, kb = _split2(nodes, skip2)
         row = 2 * k - 1
-        kb = nodes.kurtosis(skip2)
         kgram[row, :] = np.repeat(kb, ncol // kb.shape[0])
         samples[row] = nodes.re.shape[-1] - skip2
         levels[row] = k
@@ -564,9 +932,9 @@ def band_signal(signal: np.ndarray, level: float, band: int) -> np.ndarray:
     parent = band if binary else band // 3
     node = _Nodes.from_signal(x)
     for bit in range(k - 1, -1, -1):
-        children = _split2(node)
+        children, _ = _split2(node)
         j = (parent >> bit) & 1
         node = _Nodes(children.re[j:j + 1], children.im[j:j + 1])
     if binary:
         return node.complex()[0, len(h) - 1:] if k > 0 else x
-    return _split3(node).complex()[band % 3, len(h1) - 1:]
+    return _split3(node)[0].complex()[band % 3, len(h1) - 1:]

@@ -40,6 +40,7 @@ modulated mesh harmonics (smooth, not one impulse per revolution).
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -70,7 +71,7 @@ from gear_diag_node.dsp.impulses import ImpulseAnalysis, estimate_h
 from gear_diag_node.dsp.kurtogram import KurtogramBand, fast_kurtogram, max_level
 from gear_diag_node.dsp.residual import mesh_residual
 from gear_diag_node.dsp.result import Diagnosis, FaultKind
-from gear_diag_node.dsp.selection import SelectionResult, select_imfs
+from gear_diag_node.dsp.selection import SelectionResult, select_imfs, select_vmd_imfs
 from gear_diag_node.dsp.vmd import VMDResult, VMDWarmStart, vmd
 from gear_msgs_py.validation import real_signal
 
@@ -106,7 +107,8 @@ def _as_signal(signal: Any, config: DiagnosisConfig) -> np.ndarray:
 
 def _decompose(
     x: np.ndarray, config: DiagnosisConfig, warm_start: VMDWarmStart | None
-) -> tuple[np.ndarray | None, SelectionResult | None, VMDResult | None]:
+) -> tuple[np.ndarray | VMDResult | None, SelectionResult | None, VMDResult | None]:
+    """(modes, selection, VMD result): the modes as an array (EMD) or the VMD result."""
     if config.method == 'fk':
         return None, None, None
     if config.method == 'vmd-fk':
@@ -129,8 +131,7 @@ def _decompose(
                   DC=False, init=int(config.vmd_init), tol=tol, max_iter=max_iter,
                   warm_start=warm_start, relative_tol=relative, init_modes=init_modes,
                   solver=solver)
-        modes = np.asarray(res.modes)
-        return modes, select_imfs(x, modes, threshold=config.corr_threshold), res
+        return res, select_vmd_imfs(res, threshold=config.corr_threshold), res
     modes = emd_modes(x, max_imf=int(config.emd_max_imf),
                       fixed_sifts=int(config.emd_fixed_sifts))
     return modes, select_imfs(x, modes, threshold=config.corr_threshold), None
@@ -301,11 +302,7 @@ def diagnose(
     interval = (imp.impulse_interval_s if imp is not None
                 and kind in ('double_tooth', 'single_tooth') else None)
 
-    try:
-        tsa, _ = _stats.time_synchronous_average(x, fs, speeds.pinion_hz)
-    except DiagnosisError:
-        tsa = None
-        notes.append('window shorter than one pinion revolution: no time-synchronous average')
+    tsa_source = _tsa_source(x, fs, speeds.pinion_hz, notes)
 
     warm_next: VMDWarmStart | None = None
     if vmd_res is not None:
@@ -342,7 +339,7 @@ def diagnose(
         vmd_converged=bool(vmd_res.converged) if vmd_res is not None else None,
         chain='paper',
         candidates=_paper_candidates(fam, detected),
-        modes=modes,
+        mode_source=modes,
         modes_center_hz=(np.asarray(vmd_res.center_freqs) * fs if vmd_res is not None
                          else None),
         reconstructed=target,
@@ -352,9 +349,18 @@ def diagnose(
         spectrum=spec,
         families=fam,
         impulses=imp,
-        tsa=tsa,
+        tsa_source=tsa_source,
         vmd_warm_start=warm_next,
     )
+
+
+def _tsa_source(x: np.ndarray, fs: float, shaft_hz: float,
+                notes: list[str]) -> tuple[np.ndarray, float, float] | None:
+    """What :attr:`Diagnosis.tsa` averages, or None (and a note) without a whole revolution."""
+    if math.floor((x.shape[0] - 1) / (fs / shaft_hz)) < 1:  # time_synchronous_average's test
+        notes.append('window shorter than one pinion revolution: no time-synchronous average')
+        return None
+    return x, fs, shaft_hz
 
 
 def _indicator_fields(ind: Any, speeds: ShaftSpeeds) -> dict[str, Any]:
@@ -410,11 +416,7 @@ def _diagnose_established(x: np.ndarray, config: DiagnosisConfig, speeds: ShaftS
         notes.append('no family has enough significant harmonics (and, for a tooth family, '
                      'an impulse once per revolution in an impulsive band)')
     double = kind == 'double_tooth' and imp is not None
-    try:
-        tsa, _ = _stats.time_synchronous_average(x, fs, speeds.pinion_hz)
-    except DiagnosisError:
-        tsa = None
-        notes.append('window shorter than one pinion revolution: no time-synchronous average')
+    tsa_source = _tsa_source(x, fs, speeds.pinion_hz, notes)
     band = branch.band
     return Diagnosis(
         fault_detected=best is not None,
@@ -448,5 +450,5 @@ def _diagnose_established(x: np.ndarray, config: DiagnosisConfig, speeds: ShaftS
         envelope=branch.bandpass.envelope,
         spectrum=branch.spectrum,
         impulses=imp,
-        tsa=tsa,
+        tsa_source=tsa_source,
     )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -13,7 +14,8 @@ from gear_diag_node.dsp.envelope import EnvelopeSpectrum
 from gear_diag_node.dsp.families import FamilyAnalysis
 from gear_diag_node.dsp.impulses import ImpulseAnalysis
 from gear_diag_node.dsp.kurtogram import KurtogramResult
-from gear_diag_node.dsp.vmd import VMDWarmStart
+from gear_diag_node.dsp.stats import time_synchronous_average
+from gear_diag_node.dsp.vmd import VMDResult, VMDWarmStart
 
 __all__ = ['FAULT_KINDS', 'TOOTH_FAULT_KINDS', 'Diagnosis', 'FaultKind']
 
@@ -130,7 +132,9 @@ class Diagnosis:
     chain: str = 'paper'
     candidates: tuple[dict[str, Any], ...] = ()
     # Arrays and intermediate results: not in to_dict().
-    modes: np.ndarray | None = _array()
+    #: The IMFs: an array (EMD) or the VMD result, whose modes are synthesised only when
+    #: :attr:`modes` is read (the chain itself needs only the sum of the selected ones).
+    mode_source: np.ndarray | VMDResult | None = _array()
     modes_center_hz: np.ndarray | None = _array()
     reconstructed: np.ndarray | None = _array()
     kurtogram: KurtogramResult | None = _array()
@@ -139,8 +143,28 @@ class Diagnosis:
     spectrum: EnvelopeSpectrum | None = _array()
     families: FamilyAnalysis | None = _array()
     impulses: ImpulseAnalysis | None = _array()
-    tsa: np.ndarray | None = _array()
+    #: (raw window, fs_hz, pinion_hz) of :attr:`tsa`, which is computed when first read.
+    tsa_source: tuple[np.ndarray, float, float] | None = _array()
     vmd_warm_start: VMDWarmStart | None = _array()
+
+    @property
+    def modes(self) -> np.ndarray | None:
+        """The IMFs ``(K, N)`` in the signal's unit (None for the FK and established chains)."""
+        source = self.mode_source
+        return source.modes if isinstance(source, VMDResult) else source
+
+    @cached_property
+    def tsa(self) -> np.ndarray | None:
+        """Time-synchronous average of the raw window over pinion revolutions, m/s^2.
+
+        One revolution at the native resolution (:func:`~gear_diag_node.dsp.stats.
+        time_synchronous_average`); None when the window holds no whole revolution. Computed
+        on first access: the chain does not use it.
+        """
+        if self.tsa_source is None:
+            return None
+        x, fs_hz, shaft_hz = self.tsa_source
+        return time_synchronous_average(x, fs_hz, shaft_hz)[0]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready scalars (``None`` for missing values, lists for tuples)."""

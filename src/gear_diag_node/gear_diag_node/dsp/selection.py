@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.vmd import VMDResult
 
-__all__ = ['SelectionResult', 'imf_correlations', 'select_imfs']
+__all__ = ['SelectionResult', 'imf_correlations', 'select_imfs', 'select_vmd_imfs']
 
 
 @dataclass(frozen=True, eq=False)
@@ -81,14 +83,54 @@ def select_imfs(
     SelectionResult
 
     """
-    if not -1.0 < threshold < 1.0:
-        msg = f'threshold={threshold} must be in (-1, 1)'
-        raise DiagnosisError(msg)
+    _check_threshold(threshold)
     u = np.atleast_2d(np.asarray(modes, dtype=np.float64))
     if u.shape[0] == 0:
         msg = 'modes is empty: need at least one IMF'
         raise DiagnosisError(msg)
-    r = imf_correlations(signal, u)
+    return _select(imf_correlations(signal, u), threshold,
+                   lambda selected: u[list(selected)].sum(axis=0))
+
+
+def select_vmd_imfs(result: VMDResult, *, threshold: float = 0.6) -> SelectionResult:
+    """:func:`select_imfs` of a native VMD's modes against the signal it decomposed.
+
+    The same rule, computed on the solver's mode spectra (:class:`~gear_diag_node.dsp.vmd.
+    ModeSpectra`): the correlations come from inner products of spectra and only the sum of
+    the selected modes is transformed back to the time domain (one DCT-III instead of K, and
+    no K x N arrays of modes). Equal to ``select_imfs(signal, result.modes)`` to rounding.
+
+    Parameters
+    ----------
+    result : VMDResult
+        A native-backend result (it has :attr:`~gear_diag_node.dsp.vmd.VMDResult.spectra`).
+    threshold : float
+        Correlation threshold in (-1, 1).
+
+    Returns
+    -------
+    SelectionResult
+
+    """
+    _check_threshold(threshold)
+    if result.spectra is None:
+        msg = ("select_vmd_imfs needs a native VMD result (backend='native'); for vmdpy's "
+               'use select_imfs(signal, result.modes)')
+        raise DiagnosisError(msg)
+    spectra = result.spectra
+    return _select(spectra.correlations(), threshold,
+                   lambda selected: spectra.synthesise(selected, summed=True))
+
+
+def _check_threshold(threshold: float) -> None:
+    if not -1.0 < threshold < 1.0:
+        msg = f'threshold={threshold} must be in (-1, 1)'
+        raise DiagnosisError(msg)
+
+
+def _select(r: np.ndarray, threshold: float,
+            sum_of: Callable[[tuple[int, ...]], np.ndarray]) -> SelectionResult:
+    """The paper's rule on correlations ``r``; ``sum_of(selected)`` reconstructs."""
     passed = np.flatnonzero(r > threshold)
     if passed.size:
         selected = tuple(int(i) for i in passed)
@@ -97,10 +139,8 @@ def select_imfs(
         note = f'{len(selected)} IMF(s) with correlation > {threshold:g}: {listed}'
     else:
         best = int(np.argmax(r))
-        selected = (best,)
-        fallback = True
+        selected, fallback = (best,), True
         note = (f'no IMF has correlation > {threshold:g}; using the best one alone, '
                 f'IMF{best + 1} ({r[best]:.2f})')
-    reconstructed = u[list(selected)].sum(axis=0)
-    return SelectionResult(correlations=r, selected=selected, reconstructed=reconstructed,
+    return SelectionResult(correlations=r, selected=selected, reconstructed=sum_of(selected),
                            threshold=float(threshold), fallback=fallback, note=note)

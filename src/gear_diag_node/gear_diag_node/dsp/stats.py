@@ -64,7 +64,7 @@ def sa(x: np.ndarray) -> float:
     """
     a = np.abs(_centred(x))
     m1 = np.mean(a)
-    return float(np.mean(a**3) / m1**3) if m1 > 0 else math.nan
+    return float(np.mean(a * a * a) / m1**3) if m1 > 0 else math.nan
 
 
 def crest_factor(x: np.ndarray) -> float:
@@ -85,8 +85,20 @@ class SignalStats:
 
 
 def signal_stats(x: np.ndarray) -> SignalStats:
-    """All four indicators of ``x`` (see :func:`rms`, :func:`kurtosis`, :func:`sa`)."""
-    return SignalStats(rms=rms(x), kurtosis=kurtosis(x), sa=sa(x), crest_factor=crest_factor(x))
+    """All four indicators of ``x`` (see :func:`rms`, :func:`kurtosis`, :func:`sa`).
+
+    The same numbers as the four functions, from one centring of ``x`` and its powers (one
+    pass of each instead of four: this runs on every streaming window).
+    """
+    c = _centred(x)
+    a = np.abs(c)
+    c2 = c * c
+    m1, m2 = np.mean(a), np.mean(c2)
+    r = math.sqrt(m2)
+    if not m2 > 0:
+        return SignalStats(rms=r, kurtosis=math.nan, sa=math.nan, crest_factor=math.nan)
+    return SignalStats(rms=r, kurtosis=float(np.mean(c2 * c2) / (m2 * m2)),
+                       sa=float(np.mean(a * c2) / m1**3), crest_factor=float(np.max(a) / r))
 
 
 def time_synchronous_average(

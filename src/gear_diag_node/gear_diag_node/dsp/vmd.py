@@ -31,7 +31,8 @@ from __future__ import annotations
 
 import math
 import operator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property, lru_cache
 from typing import Literal
 
 import numpy as np
@@ -48,6 +49,7 @@ from gear_msgs_py.validation import real_signal
 
 __all__ = [
     'VMD_MIN_LENGTH',
+    'ModeSpectra',
     'VMDResult',
     'VMDWarmStart',
     'vmd',
@@ -142,6 +144,116 @@ class VMDWarmStart:
 
 
 @dataclass(frozen=True, eq=False)
+class ModeSpectra:
+    r"""The modes as the native solver holds them: real amplitudes of the mirrored spectrum.
+
+    The solver works on the non-negative bins ``j = 0 .. N-1`` of the mirrored signal (length
+    ``T = 2N``), where every spectrum is the mirror's phase times a real amplitude, the
+    DCT-II of the time-domain signal (:func:`_vmd_native`). Mode ``k`` in the time domain is
+
+    .. math:: u_k[n] = \frac{1}{T}\,\mathrm{DCT_{III}}(a_k)[n] + \nu_k\,\sigma[n]/T,
+       \qquad \sigma[n] = (-1)^{n + \lfloor N/2 \rfloor},
+
+    the second term being the references' Nyquist quirk (``nu_k`` is the highest positive
+    bin's amplitude times the cosine of its mirror phase). Inner products of such signals
+    need no inverse transform: with the DCT-II ``f = DCT_II(x)`` (scipy's unnormalised one),
+    :math:`\sum_n \mathrm{DCT_{III}}(a)[n]\,x[n] = a \cdot f - a_0 f_0 / 2` (the DCT-III
+    is the transpose of the DCT-II with its first column halved), which is how
+    :meth:`correlations` gets the correlation of every mode with the decomposed signal in
+    one pass over the amplitudes, and :meth:`synthesise` transforms only what is asked for
+    (the sum of the selected modes: one DCT-III instead of K).
+
+    Attributes
+    ----------
+    amplitudes : numpy.ndarray, float64 (K, N)
+        Real amplitudes ``a_k`` of the modes on the non-negative bins, in the signal's unit
+        times samples.
+    nyquist : numpy.ndarray, float64 (K,)
+        ``nu_k``.
+    signal_dct : numpy.ndarray, float64 (N,)
+        ``DCT_II`` of the decomposed signal.
+    """
+
+    amplitudes: np.ndarray
+    nyquist: np.ndarray
+    signal_dct: np.ndarray
+
+    def __post_init__(self) -> None:
+        for arr in (self.amplitudes, self.nyquist, self.signal_dct):
+            arr.setflags(write=False)
+
+    @property
+    def n_samples(self) -> int:
+        """Samples N of the decomposed signal."""
+        return int(self.amplitudes.shape[1])
+
+    def synthesise(self, rows: tuple[int, ...] | None = None, *,
+                   summed: bool = False) -> np.ndarray:
+        """Time-domain modes ``rows`` (default all), ``(len(rows), N)``, or their sum ``(N,)``.
+
+        The sum is the DCT-III of the summed amplitudes (the transform is linear): equal to
+        the sum of the modes to rounding (about 1e-16 of their scale).
+        """
+        n = self.n_samples
+        index = list(range(self.amplitudes.shape[0]) if rows is None else rows)
+        a, nyq = self.amplitudes[index], self.nyquist[index]
+        if summed:
+            a, nyq = a.sum(axis=0, keepdims=True), nyq.sum(keepdims=True)
+        inv_t = 1.0 / (2 * n)
+        out = scipy.fft.dct(a, type=3, axis=-1, workers=1)
+        out *= inv_t
+        out += nyq[:, None] * (inv_t * _alternating(n))
+        return out[0] if summed else out
+
+    def correlations(self) -> np.ndarray:
+        """Pearson correlation of each mode with the decomposed signal, ``(K,)``.
+
+        From the amplitudes alone (see the class docstring): a mode with no variance gets 0,
+        as :func:`gear_diag_node.dsp.selection.imf_correlations` gives it.
+        """
+        a, f, nyq = self.amplitudes, self.signal_dct, self.nyquist
+        n = self.n_samples
+        q = _alternating_dct(n)
+        # <DCT_III(a), y> = a . DCT_II(y) - a_0 DCT_II(y)_0 / 2, row by row.
+        a_f = a @ f - 0.5 * a[:, 0] * f[0]
+        a_q = a @ q - 0.5 * a[:, 0] * q[0]
+        a_a = np.einsum('ij,ij->i', a, a) - 0.5 * a[:, 0] * a[:, 0]
+        inv_t = 1.0 / (2 * n)
+        # Time-domain sums, products and energies of u_k = (DCT_III(a_k) + nu_k sigma) / T and
+        # x = DCT_III(f) / (2N); sigma = DCT_III(q) / (2N), sum(sigma^2) = N.
+        sum_x = 0.5 * f[0]
+        sum_u = inv_t * (n * a[:, 0] + 0.5 * nyq * q[0])
+        u_x = inv_t * (a_f + nyq * (float(q @ f) - 0.5 * q[0] * f[0]) / (2 * n))
+        u_u = inv_t * inv_t * (2 * n * a_a + 2.0 * nyq * a_q + nyq * nyq * n)
+        x_x = (float(f @ f) - 0.5 * f[0] * f[0]) / (2 * n)
+        cov = u_x - sum_u * sum_x / n
+        var_u = u_u - sum_u * sum_u / n
+        var_x = x_x - sum_x * sum_x / n
+        denom = np.sqrt(np.maximum(var_u, 0.0) * max(var_x, 0.0))
+        # A mode whose variance is rounding of its energy (constant or empty) has none.
+        tiny = 1e-24 * np.maximum(u_u, np.finfo(float).tiny)
+        with np.errstate(divide='ignore', invalid='ignore'):
+            r = cov / denom
+        return np.where((denom > 0) & (var_u > tiny), np.clip(r, -1.0, 1.0), 0.0)
+
+
+@lru_cache(maxsize=4)
+def _alternating(n: int) -> np.ndarray:
+    """``sigma[n] = (-1)**(n + N // 2)``, the Nyquist quirk's pattern (read-only)."""
+    sigma = np.where((np.arange(n) + n // 2) % 2 == 0, 1.0, -1.0)
+    sigma.setflags(write=False)
+    return sigma
+
+
+@lru_cache(maxsize=4)
+def _alternating_dct(n: int) -> np.ndarray:
+    """DCT-II of :func:`_alternating` (read-only)."""
+    q = scipy.fft.dct(_alternating(n), type=2, workers=1)
+    q.setflags(write=False)
+    return q
+
+
+@dataclass(frozen=True, eq=False)
 class VMDResult:
     """Result of :func:`vmd`.
 
@@ -150,6 +262,7 @@ class VMDResult:
     modes : numpy.ndarray, float64 (K, N)
         The modes u_k in the input's length N (odd N too), in the signal's unit. Their sum
         approximates the signal (exactly only in the limit of a converged run with tau > 0).
+        Native backend: synthesised from :attr:`spectra` on first access (then kept).
     center_freqs : numpy.ndarray, float64 (K,)
         Centre frequencies omega_k in cycles/sample (vmdpy's final ``omega`` row); in Hz:
         ``center_freqs * fs_hz``.
@@ -167,26 +280,43 @@ class VMDResult:
         ``solver='anderson'``: evaluations of the fixed-point map of the centre frequencies, on
         the coarse bins (1/16 of the bins) and then on the exact ones (one pass over all bins,
         about 2.5 sweeps' time); 0 for ``solver='admm'``.
+    spectra : ModeSpectra or None
+        Native backend: the modes as the solver holds them (correlations and sums of modes
+        without synthesising every mode); None for the vmdpy backend.
+    time_modes : numpy.ndarray or None
+        vmdpy backend: its modes (``modes`` returns them); None for the native backend.
     """
 
-    modes: np.ndarray
     center_freqs: np.ndarray
     n_iter: int
     converged: bool
     u_diff: float = math.nan
     backend: str = 'native'
     n_map_evals: int = 0
+    spectra: ModeSpectra | None = field(default=None, repr=False)
+    time_modes: np.ndarray | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
-        for name in ('modes', 'center_freqs'):
-            arr = getattr(self, name)
-            if arr.flags.writeable:
+        if (self.spectra is None) == (self.time_modes is None):
+            msg = 'VMDResult needs exactly one of spectra (native) and time_modes (vmdpy)'
+            raise VMDParameterError(msg)
+        for arr in (self.center_freqs, self.time_modes):
+            if arr is not None and arr.flags.writeable:
                 arr.setflags(write=False)
+
+    @cached_property
+    def modes(self) -> np.ndarray:
+        """The time-domain modes, ``(K, N)`` float64, read-only (see the class docstring)."""
+        if self.time_modes is not None:
+            return self.time_modes
+        modes = self.spectra.synthesise()
+        modes.setflags(write=False)
+        return modes
 
     @property
     def K(self) -> int:  # noqa: N802 - the paper's and vmdpy's name for the mode count
         """Number of modes."""
-        return int(self.modes.shape[0])
+        return int(self.center_freqs.shape[0])
 
     def warm_start(self, hop: int = 0) -> VMDWarmStart:
         """State to initialise the next window of a sliding analysis.
@@ -571,19 +701,15 @@ def _vmd_native(
         more, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, tol,
                                    max_iter - n_iter, inv_t)
         n_iter += more
-    del f, g, s, lam
+    del g, s, lam
 
-    # Back to the time domain: irfft of phase * u over T = 2N, cut to the signal, is the DCT-III
-    # of u (scaled by 1/T) plus the references' Nyquist quirk (the -1/2 bin gets the conjugate
-    # of the highest positive bin: irfft keeps its real part, (-1)^n times the amplitude).
+    # Back to the time domain (ModeSpectra.synthesise, when asked): irfft of phase * u over
+    # T = 2N, cut to the signal, is the DCT-III of u (scaled by 1/T) plus the references'
+    # Nyquist quirk (the -1/2 bin gets the conjugate of the highest positive bin: irfft keeps
+    # its real part, (-1)^(n + left) times the amplitude).
     nyq = u[:, m_bins - 1] * _nyquist_cos(m_bins, left, t_len)
-    modes = scipy.fft.dct(u, type=3, axis=-1, overwrite_x=True, workers=1)
-    del u
-    sign = np.where((np.arange(n) + left) % 2 == 0, inv_t, -inv_t)
-    modes *= inv_t
-    modes += nyq[:, None] * sign
     return VMDResult(
-        modes=modes,
+        spectra=ModeSpectra(amplitudes=u, nyquist=nyq, signal_dct=f),
         center_freqs=omega,
         n_iter=int(n_iter),
         converged=bool(u_diff <= tol),
@@ -620,7 +746,7 @@ def _vmd_vmdpy(
     n_sweeps = int(omega.shape[0])
     modes = np.ascontiguousarray(u[:, :n], dtype=np.float64)
     return VMDResult(
-        modes=modes,
+        time_modes=modes,
         center_freqs=np.array(omega[-1], dtype=np.float64),
         n_iter=n_sweeps - 1,
         converged=n_sweeps < _VMDPY_NITER - 1,
