@@ -239,6 +239,33 @@ def test_handoff_never_blocks_the_producer_and_keeps_the_latest_window():
     assert handoff.get(timeout_s=0.0) is None
 
 
+def test_a_backlog_delays_windows_instead_of_skipping_them_and_drops_the_oldest():
+    from gear_diag_node.dsp.errors import StreamError
+    from gear_diag_node.streaming import WindowHandoff
+
+    handoff = WindowHandoff(backlog=3)
+    for k in range(3):  # the diagnosis is busy: three windows wait, none is lost
+        handoff.put(k)
+    assert handoff.skipped == 0
+    assert [handoff.get(timeout_s=0.0) for _ in range(3)] == [0, 1, 2]  # oldest first
+    for k in range(3, 1001):  # the diagnosis stays slower than the hop
+        handoff.put(k)
+    assert handoff.skipped == 1001 - 3 - 3
+    assert [handoff.get(timeout_s=0.0) for _ in range(4)] == [998, 999, 1000, None]
+    handoff.put('a')
+    handoff.clear()  # a restart drops what waits, without counting it as skipped
+    assert handoff.get(timeout_s=0.0) is None and handoff.skipped == 995
+    with pytest.raises(StreamError, match='backlog=0 must be >= 1'):
+        WindowHandoff(backlog=0)
+
+
+def test_the_shipped_backlog_holds_one_window_length_of_signal():
+    from gear_diag_node.parameters import default_config_path, read_parameter_file
+
+    p = read_parameter_file(default_config_path())
+    assert p['window_backlog'] * p['hop_s'] == pytest.approx(p['window_s'])
+
+
 def test_the_raw_kurtosis_warning_is_off_by_default(diagnoses):
     import dataclasses
 

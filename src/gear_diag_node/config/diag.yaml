@@ -5,6 +5,11 @@
     # Streaming (diag_node only): window and hop of the sliding analysis, s.
     window_s: 1.0
     hop_s: 0.25
+    # diag_node only: windows that may wait for the diagnosis, oldest first. A window slower
+    # than the hop (the machine busy for a moment) then delays the next ones instead of
+    # making the node skip one; beyond this many the oldest is skipped (skipped_windows).
+    # 4 windows = one window length of signal, results at most 1 s late; 1: only the latest.
+    window_backlog: 4
     # diag_node only: reject frames of another sample rate, Hz (0: accept any).
     expected_fs_hz: 0.0
     # diag_node only: WARN when the window kurtosis exceeds this and no family matched

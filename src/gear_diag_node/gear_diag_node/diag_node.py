@@ -10,9 +10,10 @@ math lives in the libraries.
 
 Threads: the executor thread only receives (decode, append to the ring buffer, hand the due
 window over); one worker thread diagnoses. Reception is never blocked by a window being
-processed, so the frames' reader queue cannot overflow while the diagnosis runs; when the
-diagnosis is slower than ``hop_s`` windows are skipped (counted in ``skipped_windows``),
-never frames.
+processed, so the frames' reader queue cannot overflow while the diagnosis runs. Up to
+``window_backlog`` windows wait for the worker, oldest first (a slow window delays the next
+ones); when the diagnosis stays slower than ``hop_s`` the oldest waiting window is skipped
+(counted in ``skipped_windows``), never frames.
 
 Speed source, in order: the ``rpm`` parameter (> 0), a tachometer message younger than
 ``tacho_timeout_s``, ``nominal_rpm`` from the latched metadata, else estimated from the
@@ -106,6 +107,8 @@ def _int_range(lo: int, hi: int) -> list[IntegerRange]:
 NODE_PARAMETERS: dict[str, tuple[str, object]] = {
     'window_s': ('analysis window length, s', _float_range(0.05, 20.0)),
     'hop_s': ('time between window starts, s (<= window_s)', _float_range(0.01, 20.0)),
+    'window_backlog': ('windows that may wait for the diagnosis, oldest first (1: only the '
+                       'latest); beyond it the oldest is skipped', _int_range(1, 64)),
     'expected_fs_hz': ('reject frames of another sample rate, Hz (0: accept any)',
                        _float_range(0.0, 10.0e6)),
     'kurtosis_warn': ('WARN when the window kurtosis exceeds this and no family matched '
@@ -209,8 +212,7 @@ class DiagNode(Node):
         self._hysteresis = LevelHysteresis(self._p('raise_after'), self._p('clear_after'))
         # Tracking VMD state of the last diagnosed window: ((epoch, run), start, state).
         self._warm_start: tuple[tuple[int, int], int, object] | None = None
-        self._handoff = WindowHandoff()
-        self._burst_skipped = 0
+        self._handoff = WindowHandoff(self._p('window_backlog'))
         # Guards what both threads touch: hysteresis, last values/message, publishing.
         self._lock = threading.Lock()
         self._tacho: tuple[float, float] | None = None  # (rpm, node-clock time in s)
@@ -364,10 +366,10 @@ class DiagNode(Node):
             self._log_throttled(f'continuity:{kind.value}', restarts,
                                 f'{kind.value} frame at stamp {frame.stamp_ns} ns: window '
                                 f'restarted')
-        if windows:
-            # Several windows due at once (a burst after a stall): the latest is offered.
-            self._burst_skipped += len(windows) - 1
-            self._handoff.put((self._epoch, windows[-1]))
+        for window in windows:
+            # Several windows due at once (a burst after a stall) queue up like any other:
+            # the handoff keeps the newest window_backlog of them.
+            self._handoff.put((self._epoch, window))
 
     # -- processing and outputs (worker thread) ---------------------------------------
     def _work(self) -> None:
@@ -465,7 +467,7 @@ class DiagNode(Node):
                 **{f'bad_frames_{kind}': n for kind, n in sorted(self._bad_by_kind.items())},
                 'failed_windows': self._failed_windows,
                 'failed_integrations': self._failed_integrations,
-                'skipped_windows': self._burst_skipped + self._handoff.skipped}
+                'skipped_windows': self._handoff.skipped}
 
     def _publish(self, level: Level, window_stamp_ns: int | None) -> None:
         status = DiagnosticStatus()

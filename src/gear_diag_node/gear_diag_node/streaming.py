@@ -16,8 +16,10 @@ The diagnosis node is a thin shell around these two pieces:
 
 from __future__ import annotations
 
+import collections
 import enum
 import math
+import operator
 import os
 import threading
 from collections.abc import Mapping
@@ -199,43 +201,58 @@ class SlidingWindow:
 
 
 class WindowHandoff:
-    """Latest-window slot between the receiving thread and the diagnosing thread.
+    """Bounded queue of windows between the receiving thread and the diagnosing thread.
 
     :meth:`put` never blocks (it only takes a lock for a few instructions): the receiving
-    thread keeps draining the frame queue whatever the diagnosis is doing. When the
-    diagnosis is slower than the hop, the window waiting in the slot is replaced by the newer
-    one and counted in :attr:`skipped`: results get sparser, the stream stays contiguous.
+    thread keeps draining the frame queue whatever the diagnosis is doing. Up to ``backlog``
+    windows wait, oldest first: a window that takes longer than the hop (the machine busy
+    for a moment) delays the next ones instead of dropping them, and the diagnosis catches
+    up as long as its mean time per window stays below the hop. When the diagnosis is slower
+    for longer, the oldest waiting window is dropped for the newest and counted in
+    :attr:`skipped`: results get sparser (and at most ``backlog`` windows late), the stream
+    stays contiguous. ``backlog=1`` keeps only the latest window.
+
+    Parameters
+    ----------
+    backlog : int
+        Windows that may wait, >= 1.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, backlog: int = 1) -> None:
+        backlog = operator.index(backlog)
+        if backlog < 1:
+            msg = f'backlog={backlog!r} must be >= 1 window'
+            raise StreamError(msg)
+        self.backlog = backlog
         self._cond = threading.Condition()
-        self._pending: object | None = None
+        self._pending: collections.deque[object] = collections.deque()
         self._closed = False
         self.skipped = 0
         self.taken = 0
 
     def put(self, item: object) -> None:
-        """Offer the newest window (replacing, and counting, one not yet taken)."""
+        """Offer the newest window (dropping, and counting, the oldest one beyond the backlog)."""
         with self._cond:
-            if self._pending is not None:
+            if len(self._pending) >= self.backlog:
+                self._pending.popleft()
                 self.skipped += 1
-            self._pending = item
+            self._pending.append(item)
             self._cond.notify()
 
     def clear(self) -> None:
-        """Drop a waiting window (e.g. the stream restarted); it is not counted as skipped."""
+        """Drop the waiting windows (e.g. the stream restarted); not counted as skipped."""
         with self._cond:
-            self._pending = None
+            self._pending.clear()
 
     def get(self, timeout_s: float | None = None) -> object | None:
-        """Take the waiting window; wait up to ``timeout_s`` (None: until one or close)."""
+        """Take the oldest waiting window; wait up to ``timeout_s`` (None: until one or close)."""
         with self._cond:
-            if self._pending is None and not self._closed:
+            if not self._pending and not self._closed:
                 self._cond.wait(timeout_s)
-            item, self._pending = self._pending, None
-            if item is not None:
-                self.taken += 1
-            return item
+            if not self._pending:
+                return None
+            self.taken += 1
+            return self._pending.popleft()
 
     def close(self) -> None:
         """Wake the consumer for good: :meth:`get` returns None from now on once empty."""
