@@ -97,3 +97,14 @@ def test_the_simulator_table_2_statistics_are_the_diagnosis_ones():
     assert (rms(x), kurtosis(x), sa_parameter(x)) == (stats.rms(x), stats.kurtosis(x),
                                                       stats.sa(x))
     assert np.isnan(kurtosis(np.ones(10))) and np.isnan(sa_parameter(np.ones(10)))
+
+
+@pytest.mark.parametrize('shape', [(7,), (8,), (1,), (2,), (5, 6), (6, 5), (4, 3, 9)])
+def test_median_is_numpys_median_to_the_last_bit(shape):
+    from gear_diag_node.dsp.stats import median
+
+    x = np.random.default_rng(sum(shape)).standard_normal(shape) * 1e3
+    for axis in range(-1, len(shape)):
+        for keepdims in (False, True):
+            np.testing.assert_array_equal(median(x, axis=axis, keepdims=keepdims),
+                                          np.median(x, axis=axis, keepdims=keepdims))

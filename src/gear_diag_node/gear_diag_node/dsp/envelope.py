@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 from scipy import fft as sp_fft
@@ -62,6 +62,11 @@ class EnvelopeSpectrum:
     freqs_hz: np.ndarray
     amplitude: np.ndarray
     resolution_hz: float
+
+    @cached_property
+    def max_line(self) -> float:
+        """Largest amplitude above DC (the envelope's unit); 0 without lines."""
+        return float(self.amplitude[1:].max()) if self.amplitude.shape[0] > 1 else 0.0
 
 
 def bandpass_analytic(

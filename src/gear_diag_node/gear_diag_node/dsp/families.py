@@ -20,6 +20,7 @@ import numpy as np
 
 from gear_diag_node.dsp.envelope import EnvelopeSpectrum
 from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.stats import median
 
 __all__ = [
     'DEFAULT_FAMILIES',
@@ -347,8 +348,8 @@ def _line(spec: EnvelopeSpectrum, f: float, tol_hz: float, floor_hz: float) -> t
     j0 = max(1, int((f - floor_hz) / df))
     j1 = min(amp.shape[0], int((f + floor_hz) / df) + 1)
     around = np.concatenate([amp[j0:i0], amp[i1:j1]])
-    floor = float(np.median(around)) if around.size >= 4 else float(np.median(amp[1:]))
-    floor = max(floor, float(amp[1:].max()) * 1e-6, np.finfo(float).tiny)
+    floor = float(median(around)) if around.size >= 4 else float(median(amp[1:]))
+    floor = max(floor, spec.max_line * 1e-6, np.finfo(float).tiny)
     return _peak_freq(freqs, amp, i), float(amp[i] / floor)
 
 

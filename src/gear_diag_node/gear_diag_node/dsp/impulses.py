@@ -24,7 +24,7 @@ from typing import Literal
 import numpy as np
 
 from gear_diag_node.dsp.errors import DiagnosisError
-from gear_diag_node.dsp.stats import time_synchronous_average
+from gear_diag_node.dsp.stats import median, time_synchronous_average
 
 __all__ = ['ImpulseAnalysis', 'ImpulseKind', 'estimate_h', 'h_from_spacing']
 
@@ -208,10 +208,10 @@ def estimate_h(
     guard = min(int(round(guard_s * fs_hz)), room)
     profile, n_revs = time_synchronous_average(envelope, fs_hz, shaft_hz, n_points=n_points,
                                                guard_samples=guard)
-    tooth_part = np.median(profile.reshape(teeth, per_tooth), axis=0)
+    tooth_part = median(profile.reshape(teeth, per_tooth), axis=0)
     residual = _circ_smooth(profile - np.tile(tooth_part, teeth), max(1, per_tooth // 8))
-    base = float(np.median(residual))
-    mad = float(np.median(np.abs(residual - base)))
+    base = float(median(residual))
+    mad = float(median(np.abs(residual - base)))
     noise_sd = max(1.4826 * mad, float(np.max(np.abs(residual))) * 1e-9, 1e-300)
 
     maxima = _local_maxima(residual)

@@ -24,11 +24,30 @@ __all__ = [
     'SignalStats',
     'crest_factor',
     'kurtosis',
+    'median',
     'rms',
     'sa',
     'signal_stats',
     'time_synchronous_average',
 ]
+
+
+def median(x: np.ndarray, axis: int = -1, *, keepdims: bool = False) -> np.ndarray:
+    """``numpy.median`` of finite values by one partition, a fraction of its overhead.
+
+    The same numbers as ``numpy.median`` (the middle value, or the mean of the two middle
+    ones) for finite input; no NaN handling. The detectors take dozens of medians of short
+    arrays per window, where ``numpy.median``'s checks cost more than the partition.
+    """
+    x = np.asarray(x)
+    n = x.shape[axis]
+    k = n // 2
+    if n % 2:
+        mid = np.take(np.partition(x, k, axis=axis), [k], axis=axis)
+    else:
+        part = np.partition(x, (k - 1, k), axis=axis)
+        mid = 0.5 * (np.take(part, [k - 1], axis=axis) + np.take(part, [k], axis=axis))
+    return mid if keepdims else np.squeeze(mid, axis=axis)
 
 
 def _centred(x: np.ndarray) -> np.ndarray:

@@ -108,6 +108,7 @@ from gear_diag_node.dsp.gear_metrics import (
     residual_sum_of_squares,
 )
 from gear_diag_node.dsp.impulses import h_from_spacing
+from gear_diag_node.dsp.stats import median
 from gear_diag_node.dsp.tsa_baseline import (
     ShaftBaseline,
     SynchronousBaseline,
@@ -430,18 +431,6 @@ def detect_impulse_pair(
                  'envelope')
 
 
-def _median(x: np.ndarray, axis: int = -1, *, keepdims: bool = False) -> np.ndarray:
-    """``numpy.median`` of finite values by one partition (a fraction of its overhead)."""
-    n = x.shape[axis]
-    k = n // 2
-    if n % 2:
-        mid = np.take(np.partition(x, k, axis=axis), [k], axis=axis)
-    else:
-        part = np.partition(x, (k - 1, k), axis=axis)
-        mid = 0.5 * (np.take(part, [k - 1], axis=axis) + np.take(part, [k], axis=axis))
-    return mid if keepdims else np.squeeze(mid, axis=axis)
-
-
 def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
                     band_orders: np.ndarray, alpha: float, smooth_orders: int,
                     reference: tuple[np.ndarray, np.ndarray, int] | None = None
@@ -455,16 +444,16 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
     b, p = mean.shape
     per_tooth = p // z
     if reference is None:
-        base = np.tile(_median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
+        base = np.tile(median(mean.reshape(b, z, per_tooth), axis=1), (1, z))
     else:
         ref_mean, ref_var, ref_n = reference
-        gain = _median(mean / ref_mean, axis=1, keepdims=True)
+        gain = median(mean / ref_mean, axis=1, keepdims=True)
         base = gain * ref_mean
     ratio = mean / base
     if smooth_orders:
         ratio = ratio - smooth_modulation(ratio, smooth_orders)
     cv2_bins = rev_variance / (mean * mean)
-    cv2 = _median(cv2_bins.reshape(b, z, per_tooth), axis=1)
+    cv2 = median(cv2_bins.reshape(b, z, per_tooth), axis=1)
     # The mean of squared-envelope samples of Gaussian noise over a bin has c^2 <= 1 (1: one
     # independent sample, the exponential distribution); 1 is therefore the conservative
     # value, and a larger measured one (impulsive, non-Gaussian noise) is kept.
@@ -473,7 +462,7 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
         # The median over z teeth of gamma means: about 2 z / pi times the shape of one.
         base_shape = shape * (2.0 * z / math.pi)
     else:
-        ref_cv2 = _median((ref_var / (ref_mean * ref_mean)).reshape(b, z, per_tooth), axis=1)
+        ref_cv2 = median((ref_var / (ref_mean * ref_mean)).reshape(b, z, per_tooth), axis=1)
         base_shape = ref_n / np.maximum(ref_cv2, 1.0)
     thr = _envelope_threshold(shape, base_shape, p, band_orders, alpha)
     excess = ratio - 1.0
@@ -481,7 +470,7 @@ def _envelope_batch(mean: np.ndarray, rev_variance: np.ndarray, n: int, z: int,
     # the excess over the teeth that stays when the noise's shrinks with the revolutions;
     # where it exceeds the noise's (Var X/Y ~ 1/a + 1/a_b for the F ratio) it scales the
     # threshold (_clutter_scale).
-    noise_sd = _median(np.sqrt(1.0 / shape + 1.0 / base_shape), axis=1)
+    noise_sd = median(np.sqrt(1.0 / shape + 1.0 / base_shape), axis=1)
     thr = thr * _clutter_scale(excess, z, noise_sd)[:, np.newaxis]
     return excess, np.tile(thr, (1, z))
 
@@ -535,11 +524,11 @@ def smooth_modulation(ratio: np.ndarray, orders: int, *, max_iter: int = 30,
         raise DiagnosisError(msg)
     design = _fourier_design(p, m)  # (q, P)
     coef = np.zeros((b, design.shape[0]))
-    coef[:, 0] = _median(y, axis=1)
+    coef[:, 0] = median(y, axis=1)
     for _ in range(max_iter):
         resid = y - coef @ design
         # The residuals' median absolute value (about 0: the fit has a free mean).
-        scale = BIWEIGHT_C * 1.4826 * _median(np.abs(resid), axis=1, keepdims=True)
+        scale = BIWEIGHT_C * 1.4826 * median(np.abs(resid), axis=1, keepdims=True)
         if not np.all(scale > 0):
             break
         u2 = np.square(resid / scale)
@@ -576,7 +565,7 @@ def _clutter_scale(values: np.ndarray, z: int, noise_sd: np.ndarray | float) -> 
     b, p = values.shape
     by_tooth = values.reshape(b, z, p // z)
     steps = by_tooth - np.roll(by_tooth, 1, axis=1)
-    clutter = 1.4826 / math.sqrt(2.0) * _median(np.abs(steps).reshape(b, -1), axis=1)
+    clutter = 1.4826 / math.sqrt(2.0) * median(np.abs(steps).reshape(b, -1), axis=1)
     return np.maximum(1.0, clutter / noise_sd)
 
 
