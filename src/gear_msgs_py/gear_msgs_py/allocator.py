@@ -8,8 +8,9 @@ free; either way the next window's arrays land on new pages, and every new page 
 fault. On a virtual machine a fault costs microseconds: ``bandpass_analytic`` of 65,536
 samples took 5.0 ms with the defaults and 1.7 ms with the setting below in a loop that frees
 its results (a microbenchmark on this suite's 2-core VM), and ``diag_node`` streaming the
-simulator reported ``processing_time_s`` p50 39.5 / p95 46-50 ms with the defaults against
-24.7 / 34-38 ms with it (two 100-s ``tools/soak.py`` runs back to back; README, Benchmarks).
+simulator reported ``processing_time_s`` p95 44.2 / 44.5 ms (first / second half) with the
+defaults against 34.9 / 35.8 ms with it, p50 alike (30.0 and 30.3 ms): medians of three
+interleaved 60-s ``tools/soak.py`` runs per arm, ``bench/bench_allocator.py`` (README).
 
 :func:`retain_freed_memory` sets, with ``mallopt``:
 
