@@ -34,7 +34,8 @@ Printed as p50 / p95 per window, wall and thread CPU time.
 
 4. The whole window as diag_node runs it: the streaming diagnosis and then the integration
    on each window of the same simulation, each part and their sum per window, against issue
-   12's target of p95 <= 25 ms for the whole default chain on one core.
+   12's target of p95 <= 25 ms for the whole default chain on one core: the shipped
+   configuration (``chain: established``), then the paper's chain.
 
 The first window of every run is left out of the distributions (it pays imports, JIT caches
 and, for streaming, the cold start that every run and every gap begins with; its time is
@@ -366,8 +367,24 @@ def _node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> tuple[Run, 
     return runs[0], runs[1], total
 
 
-def show_node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> None:
-    """Print p50 / p95 / max of each part and of the whole window against the 25-ms target."""
+def show_node_windows(x: np.ndarray, n_windows: int, rpm: float) -> None:
+    """Print p50 / p95 / max of each part and of the whole window against the 25-ms target.
+
+    For the node's default configuration (``config/diag.yaml`` as shipped: its ``chain``),
+    which is what the target is about, then for the paper's chain.
+    """
+    from gear_diag_node.parameters import config_from_parameter_file, default_config_path
+
+    shipped = config_from_parameter_file(default_config_path(), fs_hz=FS, rpm=rpm)
+    for cfg, label in ((shipped, f'default chain ({shipped.chain})'),
+                       (shipped.replace(chain='paper'), 'chain: paper')):
+        if label == 'chain: paper' and shipped.chain == 'paper':
+            continue
+        print(f'   {label}:')
+        _show_node_windows(x, n_windows, cfg, rpm)
+
+
+def _show_node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> None:
     for r in node_windows(x, n_windows, cfg, rpm):
         c95 = np.percentile(r.cpu, 95)
         text = (f'{r.label:22s} n={r.times.size:3d}  p50 {np.percentile(r.times, 50) * 1e3:6.1f}'
@@ -477,7 +494,7 @@ def main() -> None:
         return
     if args.node_windows_only:
         print(f'-- the whole window as diag_node runs it, simulator H = 1, {n_int} windows')
-        show_node_windows(x_int, n_int, node_cfg, args.rpm)
+        show_node_windows(x_int, n_int, args.rpm)
         return
     print(f'-- simulator (gear_sim_node.model.simulate), noise {args.noise:g} m/s^2')
     cases = [(0, 2)] + ([(), (0,), (0, 1), (0, 3)] if args.agreement else [])
@@ -514,7 +531,7 @@ def main() -> None:
     show_integration_pair(x_int, n_int, args.rpm, stream_h1)
     print(f'-- the whole window as diag_node runs it (streaming diagnosis, then the '
           f'integration), same simulation, {n_int} windows')
-    show_node_windows(x_int, n_int, node_cfg, args.rpm)
+    show_node_windows(x_int, n_int, args.rpm)
 
     print('-- synthetic double spall (H = 1)')
     x = synthetic(duration, args.rpm)

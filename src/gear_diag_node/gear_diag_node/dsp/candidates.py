@@ -68,6 +68,7 @@ import numpy as np
 from gear_diag_node.dsp.envelope import EnvelopeSpectrum
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.families import FaultFamily, ShaftSpeeds
+from gear_diag_node.dsp.stats import median
 
 __all__ = ['Candidate', 'CandidateRanking', 'line_threshold', 'modulation_hz',
            'score_candidates']
@@ -201,9 +202,12 @@ def modulation_hz(family: FaultFamily, families: Sequence[FaultFamily],
     return None
 
 
-def _local(amp: np.ndarray, df: float, f: float, half_bins: float, floor_hz: float
-           ) -> tuple[float, float, int]:
-    """(peak frequency, peak/floor, bins searched) of the strongest bin within f +- half."""
+def _local(amp: np.ndarray, df: float, f: float, half_bins: float, floor_hz: float,
+           ceiling: float) -> tuple[float, float, int]:
+    """(peak frequency, peak/floor, bins searched) of the strongest bin within f +- half.
+
+    ``ceiling`` is ``amp[1:].max()`` (the floor never goes below 1e-9 of it).
+    """
     n = amp.shape[0]
     i0 = max(1, int(math.ceil(f / df - half_bins - 1e-9)))
     i1 = min(n - 1, int(math.floor(f / df + half_bins + 1e-9)) + 1)
@@ -216,8 +220,8 @@ def _local(amp: np.ndarray, df: float, f: float, half_bins: float, floor_hz: flo
     j0 = max(1, int((f - floor_hz) / df))
     j1 = min(n, int((f + floor_hz) / df) + 1)
     around = np.concatenate([amp[j0:i0], amp[i1:j1]])
-    floor = float(np.median(around)) if around.size >= 8 else float(np.median(amp[1:]))
-    floor = max(floor, float(amp[1:].max()) * 1e-9, np.finfo(float).tiny)
+    floor = float(median(around)) if around.size >= 8 else float(median(amp[1:]))
+    floor = max(floor, ceiling * 1e-9, np.finfo(float).tiny)
     # Parabolic interpolation on the log amplitude for the line frequency.
     fi = i * df
     if 0 < i < n - 1:
@@ -228,16 +232,23 @@ def _local(amp: np.ndarray, df: float, f: float, half_bins: float, floor_hz: flo
     return fi, float(amp[i] / floor), i1 - i0
 
 
-def _common_slip(amp: np.ndarray, df: float, f0: float, ks: Sequence[int], tol: float
-                 ) -> float:
-    """Slip in [-tol, tol] maximising sum_k log amp(k f0 (1 + s)) (local max over +-1 bin)."""
+def _slip_log_amplitude(amp: np.ndarray) -> np.ndarray:
+    """Log of the local maximum over +-1 bin, the surface :func:`_common_slip` searches."""
+    amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))
+    return np.log(amp_max + float(amp.max()) * 1e-12 + np.finfo(float).tiny)
+
+
+def _common_slip(freqs: np.ndarray, log_amp: np.ndarray, df: float, f0: float,
+                 ks: Sequence[int], tol: float) -> float:
+    """Slip in [-tol, tol] maximising sum_k log amp(k f0 (1 + s)) (local max over +-1 bin).
+
+    ``freqs`` are the bin frequencies and ``log_amp`` is :func:`_slip_log_amplitude` of the
+    spectrum (computed once for all families).
+    """
     if not ks or tol <= 0:
         return 0.0
-    amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))
-    log_amp = np.log(amp_max + float(amp.max()) * 1e-12 + np.finfo(float).tiny)
     step = 0.25 * df / (max(ks) * f0)
     grid = np.arange(-tol, tol + step / 2, step)
-    freqs = np.arange(amp.shape[0]) * df
     total = np.zeros(grid.shape[0])
     for k in ks:
         total += np.interp(k * f0 * (1.0 + grid), freqs, log_amp)
@@ -313,6 +324,10 @@ def score_candidates(
     amp = np.asarray(spectrum.amplitude, dtype=float)
     df = float(spectrum.resolution_hz)
     f_mesh = speeds.mesh_hz
+    # What every family's search reads, computed once per spectrum.
+    freqs = np.arange(amp.shape[0]) * df
+    log_amp = _slip_log_amplitude(amp)
+    ceiling = float(amp[1:].max())
 
     shaft_rates = sorted({speeds.pinion_hz, speeds.gear_hz})
 
@@ -343,7 +358,7 @@ def score_candidates(
             if m >= 1 and abs(k * f0 - m * f_mesh) < k * f0 * tol + 2.0 * df:
                 continue
             ks.append(k)
-        slip = _common_slip(amp, df, f0, ks, tol)
+        slip = _common_slip(freqs, log_amp, df, f0, ks, tol)
         floor_hz = max(10.0 * df, 0.5 * f0)
         snrs: list[float] = []
         found: list[int] = []
@@ -353,7 +368,7 @@ def score_candidates(
             # The peak may sit one bin off (leakage), or up to two where the slip's jitter
             # widens a bearing line, never further than the tolerance allows.
             half = max(1.0, min(2.0, k * f0 * tol / df))
-            fk, snr, _ = _local(amp, df, k * f0 * (1.0 + slip), half, floor_hz)
+            fk, snr, _ = _local(amp, df, k * f0 * (1.0 + slip), half, floor_hz, ceiling)
             snrs.append(snr)
             c = line_threshold(int(2 * window_bins + 1), p_false)
             if snr >= c and not shaft_line(fk, k, fam, 2.0 * df):
@@ -399,7 +414,8 @@ def score_candidates(
                     f_sb = fc + sign * mod
                     if f_sb <= 2.0 * df or f_sb + 2.0 * df > max_freq_hz:
                         continue
-                    _, snr, _ = _local(amp, df, f_sb, 2.0, max(10.0 * df, 0.5 * mod))
+                    _, snr, _ = _local(amp, df, f_sb, 2.0, max(10.0 * df, 0.5 * mod),
+                                       ceiling)
                     if snr >= line_threshold(5, p_false):
                         sidebands.append(f'{k}{label}')
                         log_sum += 0.5 * math.log10(snr)

@@ -19,7 +19,7 @@ from scipy import fft as sp_fft
 from gear_diag_node.dsp.errors import DiagnosisError
 
 __all__ = ['BandpassResult', 'EnvelopeSpectrum', 'band_edges', 'bandpass_analytic',
-           'envelope_spectrum']
+           'envelope_spectrum', 'hann']
 
 
 @dataclass(frozen=True, eq=False)
@@ -179,7 +179,7 @@ def envelope_spectrum(
         msg = f'envelope has {n} samples, need at least 8'
         raise DiagnosisError(msg)
     n_fft = n if n_fft is None else max(int(n_fft), n)
-    window = _hann(n)
+    window = hann(n)
     spec = np.abs(sp_fft.rfft((e - e.mean()) * window, n_fft))
     # Hann coherent gain is 1/2: a line of amplitude A gives A * n / 4 before this scaling.
     amplitude = spec * (2.0 / window.sum())
@@ -189,8 +189,13 @@ def envelope_spectrum(
 
 
 @lru_cache(maxsize=8)
-def _hann(n: int) -> np.ndarray:
-    """``numpy.hanning(n)``, computed once per length (read-only): every window needs it."""
+def hann(n: int) -> np.ndarray:
+    """``numpy.hanning(n)``, computed once per length and read-only.
+
+    Every window of a stream needs the same ones (the envelope spectrum, the mesh residual,
+    the speed refinement and estimate), and ``numpy.hanning`` of 65,536 points costs about
+    0.8 ms (a cosine per point).
+    """
     window = np.hanning(n)
     window.flags.writeable = False
     return window

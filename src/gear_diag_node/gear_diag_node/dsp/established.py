@@ -60,6 +60,7 @@ from gear_diag_node.dsp.envelope import (
     band_edges,
     bandpass_analytic,
     envelope_spectrum,
+    hann,
 )
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.families import FaultFamily, ShaftSpeeds
@@ -223,7 +224,7 @@ def refine_speeds(x: np.ndarray, fs_hz: float, speeds: ShaftSpeeds, rel_tol: flo
     ks = [k for k in range(1, n_harmonics + 1) if k * f_m * (1 + rel_tol) < fs_hz / 2.56]
     if not ks or rel_tol <= 0:
         return speeds, False
-    amp = np.abs(np.fft.rfft((y - y.mean()) * np.hanning(n)))
+    amp = np.abs(np.fft.rfft((y - y.mean()) * hann(n)))
     df = fs_hz / n
     amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))
     log_amp = np.log(amp_max + float(amp.max()) * 1e-12 + np.finfo(float).tiny)

@@ -18,7 +18,7 @@ from typing import Literal
 
 import numpy as np
 
-from gear_diag_node.dsp.envelope import EnvelopeSpectrum
+from gear_diag_node.dsp.envelope import EnvelopeSpectrum, hann
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.stats import median
 
@@ -238,7 +238,7 @@ def estimate_speeds_from_mesh(
         msg = (f'cannot estimate the mesh frequency: window of {n} samples at {fs_hz} Hz and '
                f'rpm_range={rpm_range} leave no resolvable mesh band')
         raise DiagnosisError(msg)
-    amp = np.abs(np.fft.rfft((x - x.mean()) * np.hanning(n)))
+    amp = np.abs(np.fft.rfft((x - x.mean()) * hann(n)))
     freqs = np.arange(amp.shape[0]) * df
     # Local maximum over +-1 bin makes the score robust to a peak falling between bins.
     amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))

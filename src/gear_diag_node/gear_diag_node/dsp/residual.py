@@ -37,6 +37,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from gear_diag_node.dsp.envelope import hann
 from gear_diag_node.dsp.errors import DiagnosisError
 
 __all__ = ['mesh_harmonic_amplitudes', 'mesh_residual']
@@ -48,7 +49,10 @@ PHASE_GRID = 16384
 
 def _phase_positions(n: int, fs_hz: float, mesh_hz: float) -> tuple[np.ndarray, np.ndarray]:
     """Grid cell and fraction of every sample's mesh phase on the PHASE_GRID grid."""
-    u = np.mod(np.arange(n) * (mesh_hz / fs_hz), 1.0) * PHASE_GRID
+    t = np.arange(n) * (mesh_hz / fs_hz)
+    # t - floor(t) is the exact fractional part (np.mod's value for t >= 0, without its
+    # sign handling: a third of the cost).
+    u = (t - np.floor(t)) * PHASE_GRID
     cell = np.minimum(np.floor(u).astype(np.int64), PHASE_GRID - 1)
     return cell, u - cell
 
@@ -63,8 +67,8 @@ def _window_geometry(n: int, fs_hz: float, mesh_hz: float
     """
     cell, frac = _phase_positions(n, fs_hz, mesh_hz)
     nxt = np.where(cell + 1 == PHASE_GRID, 0, cell + 1)
-    w = np.hanning(n)
-    for arr in (cell, frac, nxt, w):
+    w = hann(n)
+    for arr in (cell, frac, nxt):
         arr.setflags(write=False)
     return cell, frac, nxt, w, float(w.sum())
 
