@@ -232,8 +232,11 @@ def _local(amp: np.ndarray, df: float, f: float, half_bins: float, floor_hz: flo
     return fi, float(amp[i] / floor), i1 - i0
 
 
-def _slip_log_amplitude(amp: np.ndarray) -> np.ndarray:
-    """Log of the local maximum over +-1 bin, the surface :func:`_common_slip` searches."""
+def slip_log_amplitude(amp: np.ndarray) -> np.ndarray:
+    """Log of the local maximum over +-1 bin, the surface a slip or speed search reads.
+
+    :func:`_common_slip` here and ``established.refine_speeds`` search it.
+    """
     amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))
     return np.log(amp_max + float(amp.max()) * 1e-12 + np.finfo(float).tiny)
 
@@ -242,7 +245,7 @@ def _common_slip(freqs: np.ndarray, log_amp: np.ndarray, df: float, f0: float,
                  ks: Sequence[int], tol: float) -> float:
     """Slip in [-tol, tol] maximising sum_k log amp(k f0 (1 + s)) (local max over +-1 bin).
 
-    ``freqs`` are the bin frequencies and ``log_amp`` is :func:`_slip_log_amplitude` of the
+    ``freqs`` are the bin frequencies and ``log_amp`` is :func:`slip_log_amplitude` of the
     spectrum (computed once for all families).
     """
     if not ks or tol <= 0:
@@ -326,8 +329,8 @@ def score_candidates(
     f_mesh = speeds.mesh_hz
     # What every family's search reads, computed once per spectrum.
     freqs = np.arange(amp.shape[0]) * df
-    log_amp = _slip_log_amplitude(amp)
-    ceiling = float(amp[1:].max())
+    log_amp = slip_log_amplitude(amp)
+    ceiling = spectrum.max_line
 
     shaft_rates = sorted({speeds.pinion_hz, speeds.gear_hz})
 

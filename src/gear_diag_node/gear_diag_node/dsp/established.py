@@ -53,6 +53,7 @@ from gear_diag_node.dsp.candidates import (
     CandidateRanking,
     line_threshold,
     score_candidates,
+    slip_log_amplitude,
 )
 from gear_diag_node.dsp.envelope import (
     BandpassResult,
@@ -226,8 +227,7 @@ def refine_speeds(x: np.ndarray, fs_hz: float, speeds: ShaftSpeeds, rel_tol: flo
         return speeds, False
     amp = np.abs(np.fft.rfft((y - y.mean()) * hann(n)))
     df = fs_hz / n
-    amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))
-    log_amp = np.log(amp_max + float(amp.max()) * 1e-12 + np.finfo(float).tiny)
+    log_amp = slip_log_amplitude(amp)
     freqs = np.arange(amp.shape[0]) * df
     # Searched over twice the tolerance, so that an error at the tolerance is not at the edge.
     step = 0.25 * df / (max(ks) * f_m)
