@@ -35,7 +35,13 @@ Printed as p50 / p95 per window, wall and thread CPU time.
 4. The whole window as diag_node runs it: the streaming diagnosis and then the integration
    on each window of the same simulation, each part and their sum per window, against issue
    12's target of p95 <= 25 ms for the whole default chain on one core: the shipped
-   configuration (``chain: established``), then the paper's chain.
+   configuration (``chain: established``), then the paper's chain. With ``--paced`` the
+   shipped chain runs twice more on the same windows, started every ``hop_s`` as the node
+   receives them: once waiting between windows in ``time.sleep`` (the core idles, as in
+   the node, whose worker blocks until the next window is due) and once spinning (the core
+   stays busy). The three distributions side by side separate the cost of the work from the
+   cost of resuming after an idle core (cold caches and TLB, the virtual CPU given back to
+   the host), which is what ``diag_node``'s live ``processing_time_s`` includes.
 
 The first window of every run is left out of the distributions (it pays imports, JIT caches
 and, for streaming, the cold start that every run and every gap begins with; its time is
@@ -46,6 +52,7 @@ Every part runs with the nodes' allocator setting (:mod:`gear_msgs_py.allocator`
 
 Usage: python bench/bench_diag_window.py [--windows 12] [--rpm 1500] [--noise 0.5]
        [--agreement] [--integration-windows 40] [--integration-only] [--node-windows-only]
+       [--paced]
 """
 
 from __future__ import annotations
@@ -316,7 +323,8 @@ def integration_costs(x: np.ndarray, n_windows: int, rpm: float,
 WINDOW_TARGET_S = 0.025
 
 
-def node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> tuple[Run, Run, Run]:
+def node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float, pace: str | None = None
+                 ) -> tuple[Run, Run, Run]:
     """Diagnose and integrate consecutive windows as diag_node does, timing each part.
 
     Per window: the streaming diagnosis (VMD state carried as ``diag_node._warm_state``
@@ -326,17 +334,32 @@ def node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> tuple[Run, R
     go to a malloc arena of their own, see :mod:`gear_msgs_py.allocator`). Returns the runs
     of the diagnosis, the integration and their sum per window (the first window left out,
     as everywhere here).
+
+    ``pace``: None runs the windows back to back; ``'sleep'`` or ``'spin'`` starts window w
+    at w * hop_s (as the node receives them) and waits for that instant by sleeping (the
+    core idles) or by spinning (it stays busy).
     """
     import threading
 
     out: list[tuple[Run, Run, Run]] = []
-    worker = threading.Thread(target=lambda: out.append(_node_windows(x, n_windows, cfg, rpm)))
+    worker = threading.Thread(
+        target=lambda: out.append(_node_windows(x, n_windows, cfg, rpm, pace)))
     worker.start()
     worker.join()
     return out[0]
 
 
-def _node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> tuple[Run, Run, Run]:
+def _wait_until(deadline: float, pace: str) -> None:
+    """Return at ``deadline`` (perf_counter s): asleep (``'sleep'``) or busy (``'spin'``)."""
+    if pace == 'sleep':
+        time.sleep(max(0.0, deadline - time.perf_counter()))
+        return
+    while time.perf_counter() < deadline:
+        pass
+
+
+def _node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float, pace: str | None = None
+                  ) -> tuple[Run, Run, Run]:
     from gear_diag_node.dsp.pipeline import diagnose
     from gear_diag_node.streaming import Window, WindowIntegration
 
@@ -346,7 +369,10 @@ def _node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> tuple[Run, 
     state = None
     parts: dict[str, tuple[list, list]] = {k: ([], []) for k in ('diagnosis', 'integration')}
     verdicts = []
+    start = time.perf_counter()
     for w in range(n_windows):
+        if pace is not None:
+            _wait_until(start + w * HOP_S, pace)
         seg = x[w * hop:w * hop + win]
         c0, t0 = time.thread_time(), time.perf_counter()
         d = diagnose(seg, cfg, warm_start=state.shifted(hop) if state is not None else None)
@@ -367,25 +393,32 @@ def _node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> tuple[Run, 
     return runs[0], runs[1], total
 
 
-def show_node_windows(x: np.ndarray, n_windows: int, rpm: float) -> None:
+def show_node_windows(x: np.ndarray, n_windows: int, rpm: float, paced: bool = False) -> None:
     """Print p50 / p95 / max of each part and of the whole window against the 25-ms target.
 
     For the node's default configuration (``config/diag.yaml`` as shipped: its ``chain``),
-    which is what the target is about, then for the paper's chain.
+    which is what the target is about, then for the paper's chain; with ``paced``, then the
+    shipped chain paced at ``hop_s`` with the core idle, and busy, between windows.
     """
     from gear_diag_node.parameters import config_from_parameter_file, default_config_path
 
     shipped = config_from_parameter_file(default_config_path(), fs_hz=FS, rpm=rpm)
-    for cfg, label in ((shipped, f'default chain ({shipped.chain})'),
-                       (shipped.replace(chain='paper'), 'chain: paper')):
-        if label == 'chain: paper' and shipped.chain == 'paper':
-            continue
+    runs = [(shipped, f'default chain ({shipped.chain}), back to back', None)]
+    if shipped.chain != 'paper':
+        runs.append((shipped.replace(chain='paper'), 'chain: paper, back to back', None))
+    if paced:
+        runs += [(shipped, f'default chain, a window every {HOP_S:g} s, idle between '
+                  f'(time.sleep: as the node)', 'sleep'),
+                 (shipped, f'default chain, a window every {HOP_S:g} s, busy between (spin)',
+                  'spin')]
+    for cfg, label, pace in runs:
         print(f'   {label}:')
-        _show_node_windows(x, n_windows, cfg, rpm)
+        _show_node_windows(x, n_windows, cfg, rpm, pace)
 
 
-def _show_node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float) -> None:
-    for r in node_windows(x, n_windows, cfg, rpm):
+def _show_node_windows(x: np.ndarray, n_windows: int, cfg, rpm: float,
+                       pace: str | None = None) -> None:
+    for r in node_windows(x, n_windows, cfg, rpm, pace):
         c95 = np.percentile(r.cpu, 95)
         text = (f'{r.label:22s} n={r.times.size:3d}  p50 {np.percentile(r.times, 50) * 1e3:6.1f}'
                 f'  p95 {np.percentile(r.times, 95) * 1e3:6.1f}  max {r.times.max() * 1e3:6.1f} '
@@ -456,6 +489,8 @@ def main() -> None:
                         help='only part 3 (no VMD runs)')
     parser.add_argument('--node-windows-only', action='store_true',
                         help='only part 4 (the whole window as diag_node runs it)')
+    parser.add_argument('--paced', action='store_true',
+                        help='part 4 also paced at hop_s, the core idle / busy between windows')
     args = parser.parse_args()
     # The nodes' allocator setting (gear_msgs_py.allocator; GEAR_MALLOC_TUNING=0 keeps glibc's
     # defaults, as bench/bench_allocator.py does for its other arm).
@@ -494,7 +529,7 @@ def main() -> None:
         return
     if args.node_windows_only:
         print(f'-- the whole window as diag_node runs it, simulator H = 1, {n_int} windows')
-        show_node_windows(x_int, n_int, args.rpm)
+        show_node_windows(x_int, n_int, args.rpm, args.paced)
         return
     print(f'-- simulator (gear_sim_node.model.simulate), noise {args.noise:g} m/s^2')
     cases = [(0, 2)] + ([(), (0,), (0, 1), (0, 3)] if args.agreement else [])
@@ -531,7 +566,7 @@ def main() -> None:
     show_integration_pair(x_int, n_int, args.rpm, stream_h1)
     print(f'-- the whole window as diag_node runs it (streaming diagnosis, then the '
           f'integration), same simulation, {n_int} windows')
-    show_node_windows(x_int, n_int, args.rpm)
+    show_node_windows(x_int, n_int, args.rpm, args.paced)
 
     print('-- synthetic double spall (H = 1)')
     x = synthetic(duration, args.rpm)

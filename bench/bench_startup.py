@@ -12,6 +12,14 @@ beside the targets:
   <= 0.8 s;
 * ``gear-sim --help`` and ``gear-diag --help``: instant.
 
+Beside them, the floors that no command of the suite can go below, measured the same way:
+the interpreter with numpy imported, the same plus scipy.linalg (which numba itself imports
+when it installs its linear-algebra lowering), and the same plus numba calling one trivial
+``@njit(cache=True)`` function whose compiled code is already in numba's cache (importing
+numba and building its CPU target context happen once per process, whatever the kernel).
+Every command that runs a compiled kernel (the simulator's integrator, the VMD) pays the
+last floor before its own work starts.
+
 ``--blas-threads N`` adds the same synth run with ``OPENBLAS_NUM_THREADS=N`` (the processes
 default to one BLAS thread, :mod:`gear_msgs_py.blas_threads`), side by side in the same run.
 The load average of the machine is printed with the results: on a shared machine the wall
@@ -32,6 +40,8 @@ import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
+
+from gear_msgs_py.blas_threads import BLAS_THREAD_VARIABLES
 
 BIN = Path(sys.executable).parent
 
@@ -61,6 +71,31 @@ def run_once(case: Case) -> tuple[float, float]:
     return wall, cpu
 
 
+#: A module with one trivial kernel compiled into numba's on-disk cache (the numba floor).
+_FLOOR_KERNEL = '''import numba
+
+
+@numba.njit(cache=True)
+def plus_one(x):
+    return x + 1.0
+'''
+
+
+def floor_cases(tmp: Path) -> list[Case]:
+    """Processes that do nothing but what every numerical command must: the floors."""
+    (tmp / 'floor_kernel.py').write_text(_FLOOR_KERNEL)
+    python = sys.executable
+    call = f'import sys; sys.path.insert(0, {str(tmp)!r}); import floor_kernel; ' \
+           'floor_kernel.plus_one(1.0)'
+    one_thread = tuple((name, '1') for name in BLAS_THREAD_VARIABLES)  # as the commands run
+    return [
+        Case('floor: python + import numpy', (python, '-c', 'import numpy'), None, one_thread),
+        Case('floor: + import scipy.linalg', (python, '-c', 'import numpy, scipy.linalg'),
+             None, one_thread),
+        Case('floor: + numba, one cached @njit call', (python, '-c', call), None, one_thread),
+    ]
+
+
 def cases(tmp: Path, blas_threads: int | None) -> list[Case]:
     """The commands measured; the synth runs write the files the analyze runs read."""
     sim, diag = str(BIN / 'gear-sim'), str(BIN / 'gear-diag')
@@ -77,6 +112,7 @@ def cases(tmp: Path, blas_threads: int | None) -> list[Case]:
               '1500', '--json'), 0.8),
         Case('gear-sim --help', (sim, '--help'), None),
         Case('gear-diag --help', (diag, '--help'), None),
+        *floor_cases(tmp),
     ]
     if blas_threads is not None:
         out.insert(1, Case(f'gear-sim synth --duration 1 (bag), OPENBLAS_NUM_THREADS='

@@ -25,8 +25,8 @@ def _loaded_after(code: str) -> set[str]:
 
 @pytest.mark.parametrize(('code', 'absent'), [
     # --help and argument errors: the parsers need none of the numerical stack
-    ('from gear_sim_node.cli import build_parser; build_parser()', HEAVY + ('scipy',)),
-    ('from gear_diag_node.cli import build_parser; build_parser()', HEAVY + ('scipy',)),
+    ('from gear_sim_node.cli import build_parser; build_parser()', HEAVY + ('scipy', 'numpy')),
+    ('from gear_diag_node.cli import build_parser; build_parser()', HEAVY + ('scipy', 'numpy')),
     # the diagnosis chain and the simulator do not need scipy.signal, nor what it drags in
     ('import gear_diag_node.dsp.pipeline', ('scipy.signal', 'scipy.stats', 'matplotlib',
                                             'rosbags', 'mcap')),

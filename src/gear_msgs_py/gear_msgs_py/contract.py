@@ -19,11 +19,18 @@ topic                      type                                QoS
 =========================  ==================================  ===============================
 
 See :mod:`gear_msgs_py.codec` for how a frame maps onto ``LaserScan``.
+
+One process may also serve several gearboxes (``diag_node``'s ``streams``): it then joins
+the relative names to each gearbox's namespace with :func:`in_namespace`, and checks the
+namespaces it is given with :func:`is_namespace`.
 """
 
 from __future__ import annotations
 
+import re
 from typing import Final
+
+from gear_msgs_py.errors import ParameterError
 
 #: Accelerometer frames, ``sensor_msgs/msg/LaserScan`` (see :mod:`gear_msgs_py.codec`).
 FRAMES_TOPIC: Final = 'vibration/frames'
@@ -76,8 +83,46 @@ RESULT_TOPICS: Final[dict[str, tuple[str, str, str]]] = {
 DEFAULT_FS_HZ: Final = 65536.0
 #: The only unit frames may carry: SI acceleration.
 UNIT: Final = 'm/s^2'
+#: Standard gravity in m/s^2 (ISO 80000-3), for recordings in g.
+G_MS2: Final = 9.80665
 #: Default channel name: pinion acceleration along the line of action (the paper's a_py).
 DEFAULT_CHANNEL: Final = 'a_py'
 #: Depth of the frame queue. At 65,536 Hz and 4,096-sample frames this is 4 s of data, enough
 #: to ride out a short stall of the subscriber without losing frames.
 FRAMES_QUEUE_DEPTH: Final = 64
+
+
+#: The form :func:`is_namespace` accepts, in words (for error messages).
+NAMESPACE_FORM: Final = ("an absolute ROS namespace such as '/gearbox_0': '/'-separated names "
+                         "of letters, digits and '_', none starting with a digit, no trailing "
+                         "'/'")
+_NAMESPACE = re.compile(r'/|(/[A-Za-z_][A-Za-z0-9_]*)+')
+
+
+def is_namespace(text: object) -> bool:
+    """Whether ``text`` is an absolute ROS 2 namespace (:data:`NAMESPACE_FORM`; ``/`` too).
+
+    The rules are rmw's (``rmw_validate_namespace``): absolute, tokens of letters, digits and
+    underscores not starting with a digit, no empty token, no trailing slash but for the root.
+    """
+    return isinstance(text, str) and _NAMESPACE.fullmatch(text) is not None
+
+
+def in_namespace(namespace: str, topic: str) -> str:
+    """A relative topic of this contract inside ``namespace``, as an absolute name.
+
+    ``in_namespace('/gearbox_1', FRAMES_TOPIC)`` is ``'/gearbox_1/vibration/frames'``;
+    ``in_namespace('/', FRAMES_TOPIC)`` is ``'/vibration/frames'``. An absolute ``topic``
+    (:data:`DIAGNOSTICS_TOPIC`) is returned unchanged.
+
+    Raises
+    ------
+    gear_msgs_py.errors.ParameterError
+        If ``namespace`` is not one (:func:`is_namespace`).
+    """
+    if topic.startswith('/'):
+        return topic
+    if not is_namespace(namespace):
+        msg = f'namespace {namespace!r}: expected {NAMESPACE_FORM}'
+        raise ParameterError(msg)
+    return f'{namespace.rstrip("/")}/{topic}'

@@ -13,15 +13,13 @@ from pathlib import Path
 
 import numpy as np
 
-from gear_msgs_py.contract import UNIT
+from gear_msgs_py.contract import G_MS2, UNIT
 from gear_msgs_py.errors import RecordingError
 from gear_msgs_py.validation import real_signal
 
 __all__ = ['G_MS2', 'Recording', 'RecordingError', 'SUPPORTED_SUFFIXES', 'load_recording',
            'to_ms2']
 
-#: Standard gravity in m/s^2 (ISO 80000-3), for recordings in g.
-G_MS2 = 9.80665
 SUPPORTED_SUFFIXES = ('.csv', '.txt', '.wav', '.npy', '.mat')
 _UNIT_SCALE = {'m/s^2': 1.0, 'm/s2': 1.0, 'g': G_MS2, 'mm/s^2': 1e-3}
 

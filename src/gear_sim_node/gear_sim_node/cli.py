@@ -18,19 +18,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from gear_msgs_py.allocator import retain_freed_memory
 from gear_msgs_py.cli_progress import progress_bar
-from gear_msgs_py.metadata import FS_HZ
 
 if TYPE_CHECKING:
     from gear_sim_node.model import SimConfig
 
 __all__ = ['build_parser', 'main', 'synth_command', 'tvms_command']
 
-# The model (scipy.linalg, numba kernels) is imported by the commands that run it, so that
-# `gear-sim --help` and argument errors answer at once (bench/bench_startup.py).
+# The model (scipy.linalg, numba kernels), numpy and the metadata keys are imported by the
+# commands that use them, so that `gear-sim --help` and argument errors answer at once
+# (bench/bench_startup.py; tests/test_startup_imports.py).
 
 
 def _teeth(text: str) -> tuple[int, ...]:
@@ -61,6 +59,9 @@ def _config(args: argparse.Namespace) -> SimConfig:
 
 def synth_command(args: argparse.Namespace) -> int:
     """Simulate and write a rosbag2 MCAP bag, ``a_py.npy`` + ``meta.json``, or ``a_py.csv``."""
+    import numpy as np
+
+    from gear_msgs_py.metadata import FS_HZ
     from gear_sim_node.model import ModelConfigError, simulate
     from gear_sim_node.model.ground_truth import metadata_for
 
@@ -129,6 +130,7 @@ def tvms_command(args: argparse.Namespace) -> int:
         'double_zone_mean_n_per_m': summary.double_zone_mean_n_per_m}, indent=2))
     if args.plot:
         import matplotlib
+        import numpy as np
 
         matplotlib.use('Agg')
         import matplotlib.pyplot as plt

@@ -20,12 +20,9 @@ import math
 import sys
 from pathlib import Path
 
-from gear_msgs_py import metadata as keys
-from gear_msgs_py.bag import write_frames_bag
 from gear_msgs_py.cli_progress import progress_bar
-from gear_msgs_py.contract import DEFAULT_CHANNEL
+from gear_msgs_py.contract import DEFAULT_CHANNEL, G_MS2
 from gear_msgs_py.errors import GearError
-from gear_msgs_py.recording import G_MS2, load_recording
 
 __all__ = ['add_parser', 'main', 'run']
 
@@ -96,6 +93,11 @@ def add_parser(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParse
 
 def run(args: argparse.Namespace) -> int:
     """Execute ``gear-sim import``; returns the exit code (0 ok, 1 bad input or output)."""
+    # numpy, the bag writer and the readers only when a file is imported, not for --help
+    from gear_msgs_py import metadata as keys
+    from gear_msgs_py.bag import write_frames_bag
+    from gear_msgs_py.recording import load_recording
+
     try:
         source = args.input.resolve()
         if args.output.resolve() == source:
