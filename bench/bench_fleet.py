@@ -1,18 +1,28 @@
-"""A fleet of gearboxes on one machine: N simulated streams, each with its diagnosis.
+"""A fleet of gearboxes on one machine: N simulated streams and their diagnosis.
 
 Issue 12, target 5. Starts, per gearbox i, one ``sim_node`` (65,536 Hz, real time, its own
-fault) and one ``diag_node`` (``config/diag.yaml``) in the namespace ``/gearbox_i``, as
-separate processes over real DDS, i.e. the option "one ``diag_node`` process per
-gearbox". (The other option of the issue, one node diagnosing several frame topics, is not
-implemented.) It listens on ``/diagnostics`` for ``--duration`` seconds and prints, per
-gearbox:
+fault) in the namespace ``/gearbox_i``, and the diagnosis in one of the two layouts of the
+issue (``--layout``), as separate processes over real DDS:
+
+* ``processes`` (the default): one ``diag_node`` process per gearbox, in its namespace
+  (``config/diag.yaml``);
+* ``one-node``: ONE ``diag_node`` process whose ``streams`` lists the N namespaces, with
+  ``--workers`` diagnosis threads (``config/diag.yaml`` otherwise). It publishes one status
+  per gearbox under the same name (``gearbox_i/diag_node: gear diagnosis``), so the rest
+  of the bench is the same. ``--diag-processes K`` shares the gearboxes out over K such
+  processes (gearbox i to process i mod K), the layout in between.
+
+It listens on ``/diagnostics`` for ``--duration`` seconds (a subscription deep enough that
+no update is lost between two spins) and prints, per gearbox:
 
 * the CPU time of its diagnosis and simulator processes over the run as a fraction of one
   core (``/proc/<pid>/stat``, user + system), and their resident memory at the end and peak
-  (``VmRSS``, ``VmHWM``);
+  (``VmRSS``, ``VmHWM``). In the ``one-node`` layout the diagnosis process is shared: its
+  CPU, RSS and peak are divided by N (stated above the table, with the whole process's and
+  its CPU by thread: the executor thread that receives, Fast DDS's, the workers);
 * windows cut and skipped during the measured time (differences of the node's own
-  ``windows`` and ``skipped_windows`` counters between its first and last update) and the
-  largest ``processing_time_s`` it reported;
+  ``windows`` and ``skipped_windows`` counters of that gearbox between its first and last
+  update) and the largest ``processing_time_s`` it reported;
 * the verdict: the share of its diagnosis updates that name the simulated fault (shaft,
   frequency within 5 %, single/double tooth and H; no fault for a healthy gearbox), and the
   last one.
@@ -24,6 +34,8 @@ numbers: other processes on the cores slow every gearbox down.
 Run through ``tools/ros_env.sh`` (DDS kept on this machine, a ROS domain of its own)::
 
     bash tools/ros_env.sh .venv/bin/python bench/bench_fleet.py --gearboxes 8 --duration 600
+    bash tools/ros_env.sh .venv/bin/python bench/bench_fleet.py --gearboxes 8 --duration 600 \
+        --layout one-node --workers 2
 """
 
 from __future__ import annotations
@@ -97,6 +109,7 @@ class Gearbox:
     diag: subprocess.Popen | None = None
     updates: list[dict[str, str]] = field(default_factory=list)
     cpu0: dict[str, float] = field(default_factory=dict)
+    diag_share: int = 1  # gearboxes the diag process serves (its CPU and RSS divided by it)
 
     @property
     def namespace(self) -> str:
@@ -105,7 +118,30 @@ class Gearbox:
 
 def cpu_seconds(pid: int) -> float:
     """User + system CPU seconds of a process so far."""
-    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return cpu_seconds_of(Path(f'/proc/{pid}/stat'))
+
+
+def thread_cpu_seconds(pid: int) -> dict[str, float]:
+    """CPU seconds of a process so far by kind of thread: the main thread (``executor``:
+    rclpy's spin, i.e. frame reception and window cutting), Fast DDS's (``dds``, named
+    ``dds.*``) and the rest (``workers``: the diagnosis threads; numba's and OpenBLAS's
+    pools stay idle with one thread each)."""
+    out = {'executor': 0.0, 'dds': 0.0, 'workers': 0.0}
+    for task in Path(f'/proc/{pid}/task').iterdir():
+        try:
+            comm = (task / 'comm').read_text().strip()
+            seconds = cpu_seconds_of(task / 'stat')
+        except OSError:
+            continue  # the thread ended meanwhile
+        kind = ('executor' if task.name == str(pid) else
+                'dds' if comm.startswith('dds.') else 'workers')
+        out[kind] += seconds
+    return out
+
+
+def cpu_seconds_of(stat: Path) -> float:
+    """User + system CPU seconds from a ``/proc/.../stat`` file."""
+    fields = stat.read_text().rsplit(')', 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / TICKS
 
 
@@ -143,37 +179,66 @@ def main(argv: list[str] | None = None) -> int:
                         help='seconds measured after --settle')
     parser.add_argument('--settle', type=float, default=15.0,
                         help='seconds of start-up not counted')
+    parser.add_argument('--layout', choices=('processes', 'one-node'), default='processes',
+                        help='one diag_node process per gearbox, or one for all (streams)')
+    parser.add_argument('--workers', type=int, default=1,
+                        help='diagnosis threads of the one diag_node (--layout one-node)')
+    parser.add_argument('--diag-processes', type=int, default=1,
+                        help='--layout one-node: share the gearboxes over this many diag_node '
+                             'processes')
     args = parser.parse_args(argv)
+    if args.layout == 'processes' and (args.workers != 1 or args.diag_processes != 1):
+        parser.error('--workers and --diag-processes are parameters of the one-node layout')
+    if not 1 <= args.diag_processes <= args.gearboxes:
+        parser.error(f'--diag-processes={args.diag_processes} must be 1..--gearboxes')
 
     import rclpy
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
     from gear_msgs_py.contract import DIAGNOSTICS_TOPIC
-    from gear_msgs_py.qos import results_qos
 
     boxes = [Gearbox(i + 1, SCENARIOS[i % len(SCENARIOS)]) for i in range(args.gearboxes)]
-    # diag_node names its status '<namespace>/diag_node: gear diagnosis'
-    by_name = {f'{b.namespace}/diag_node': b for b in boxes}
+    # diag_node names its status '<namespace>/<node name>: gear diagnosis' (the node name is
+    # diag_node_<k> when several one-node processes share the gearboxes out)
+    by_name = {b.namespace: b for b in boxes}
     rclpy.init()
     node = rclpy.create_node('fleet_monitor')
     measuring = False
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
         for status in msg.status:
-            box = by_name.get(status.name.split(':')[0].strip('/'))
+            box = by_name.get(status.name.split(':')[0].strip('/').rsplit('/', 1)[0])
             if box is None or not measuring:
                 continue
             values = {kv.key: kv.value for kv in status.values}
             values['_stale'] = str(status.level == DiagnosticStatus.STALE)
             box.updates.append(values)
 
-    node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, results_qos())
+    # Every writer's status kept until taken (results_qos keeps one sample of the topic's one
+    # instance, across all writers: updates arriving between two spins would overwrite it).
+    qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST,
+                     reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    node.create_subscription(DiagnosticArray, DIAGNOSTICS_TOPIC, on_diagnostics, qos)
+    diag_yaml = str(REPO / 'src/gear_diag_node/config/diag.yaml')
     load0 = os.getloadavg()
     try:
+        if args.layout == 'one-node':
+            for k in range(args.diag_processes):
+                group = boxes[k::args.diag_processes]
+                streams = ', '.join(f"'/{b.namespace}'" for b in group)
+                shared = _start([str(BIN / 'diag_node'), '--ros-args', '-r',
+                                 f'__node:=diag_node_{k + 1}', '--params-file', diag_yaml,
+                                 '-p', f'streams:=[{streams}]', '-p',
+                                 f'workers:={args.workers}'])
+                for box in group:
+                    box.diag, box.diag_share = shared, len(group)
         for box in boxes:
             ros_args = ['--ros-args', '-r', f'__ns:=/{box.namespace}']
-            box.diag = _start([str(BIN / 'diag_node'), *ros_args, '--params-file',
-                               str(REPO / 'src/gear_diag_node/config/diag.yaml')])
+            if args.layout == 'processes':
+                box.diag = _start([str(BIN / 'diag_node'), *ros_args, '--params-file',
+                                   diag_yaml])
             teeth = ','.join(str(t) for t in box.scenario.teeth)
             box.sim = _start([str(BIN / 'sim_node'), *ros_args, '--params-file',
                               str(REPO / 'src/gear_sim_node/config/sim.yaml'),
@@ -184,6 +249,9 @@ def main(argv: list[str] | None = None) -> int:
             rclpy.spin_once(node, timeout_sec=0.1)
         for box in boxes:
             box.cpu0 = {'diag': cpu_seconds(box.diag.pid), 'sim': cpu_seconds(box.sim.pid)}
+        diags = list({box.diag.pid: box.diag for box in boxes}.values())  # in gearbox order
+        shared0 = [cpu_seconds(d.pid) for d in diags]
+        threads0 = [thread_cpu_seconds(d.pid) for d in diags]
         measuring = True
         t0 = time.monotonic()
         end = t0 + args.duration
@@ -198,20 +266,39 @@ def main(argv: list[str] | None = None) -> int:
             cpu = {k: (cpu_seconds(p.pid) - box.cpu0[k]) / elapsed
                    for k, p in (('diag', box.diag), ('sim', box.sim))}
             mem = {k: memory_mb(p.pid) for k, p in (('diag', box.diag), ('sim', box.sim))}
+            cpu['diag'] /= box.diag_share
+            mem['diag'] = tuple(v / box.diag_share for v in mem['diag'])
             rows.append((box, cpu, mem))
+        shared = [((cpu_seconds(d.pid) - c0) / elapsed, *memory_mb(d.pid))
+                  for d, c0 in zip(diags, shared0, strict=True)]
+        threads = [{k: (v - t0[k]) / elapsed for k, v in thread_cpu_seconds(d.pid).items()}
+                   for d, t0 in zip(diags, threads0, strict=True)]
         load1 = os.getloadavg()
     finally:
         for box in boxes:
             _stop(box.sim)
-        for box in boxes:
-            _stop(box.diag)
+        for proc in {id(box.diag): box.diag for box in boxes if box.diag}.values():
+            _stop(proc)
         node.destroy_node()
         rclpy.try_shutdown()
 
-    print(f'{len(boxes)} gearboxes (sim_node + diag_node processes each), {elapsed:.0f} s '
+    layout = ('sim_node + diag_node processes each' if args.layout == 'processes' else
+              f'a sim_node process each, {args.diag_processes} diag_node process(es) with '
+              f'{len(boxes) // args.diag_processes}-{-(-len(boxes) // args.diag_processes)} '
+              f'streams and {args.workers} worker(s) each')
+    print(f'{len(boxes)} gearboxes ({layout}), {elapsed:.0f} s '
           f'measured after {args.settle:g} s of start-up; {os.cpu_count()} cores; load '
           f'average (1/5/15 min) {load0[0]:.2f}/{load0[1]:.2f}/{load0[2]:.2f} before, '
           f'{load1[0]:.2f}/{load1[1]:.2f}/{load1[2]:.2f} at the end')
+    if args.layout == 'one-node':
+        for k, ((cpu_share, rss, peak), split_k) in enumerate(zip(shared, threads,
+                                                                   strict=True)):
+            split = ', '.join(f'{name} {100 * v:.1f} %' for name, v in split_k.items())
+            served = sum(1 for box in boxes if box.diag is diags[k])
+            print(f'diag_node process {k + 1}: {served} gearboxes, {100 * cpu_share:.1f} % of a '
+                  f'core ({split}; threads still running at the end), RSS {rss:.0f} MB (peak '
+                  f'{peak:.0f} MB); diag CPU and diag RSS/peak below are these divided by '
+                  f'{served} (per gearbox)')
     print(f'{"gearbox":10s} {"fault":20s} {"diag CPU":>8s} {"sim CPU":>8s} '
           f'{"diag RSS/peak MB":>17s} {"sim RSS MB":>10s} {"windows":>7s} {"skipped":>7s} '
           f'{"max proc s":>10s} {"right":>7s} last')

@@ -197,66 +197,177 @@ def test_windows_carry_their_run_and_start_sample():
     assert [(w.run, w.start_sample) for w in out] == [(1, 0)]
 
 
-def test_handoff_never_blocks_the_producer_and_keeps_the_latest_window():
+def test_queue_never_blocks_the_producer_and_keeps_the_latest_window():
     import threading
     import time
 
-    from gear_diag_node.streaming import WindowHandoff
+    from gear_diag_node.streaming import FairWindowQueue
 
-    handoff = WindowHandoff()
+    queue = FairWindowQueue(['s'])
     release = threading.Event()
     taken = []
 
     def slow_consumer():
         while True:
-            item = handoff.get(timeout_s=1.0)
-            if item is None:
-                if handoff.closed:
+            got = queue.get(timeout_s=1.0)
+            if got is None:
+                if queue.closed:
                     return
                 continue
-            taken.append(item)
+            taken.append(got[1])
             release.wait(5.0)  # a window that takes long to diagnose
+            queue.done(got[0])
 
     worker = threading.Thread(target=slow_consumer)
     worker.start()
     t0 = time.perf_counter()
-    handoff.put(0)
+    queue.put('s', 0)
     deadline = time.monotonic() + 5.0
     while not taken and time.monotonic() < deadline:
         time.sleep(0.001)
     for k in range(1, 1001):  # the consumer is stuck on window 0 meanwhile
-        handoff.put(k)
+        queue.put('s', k)
     put_time = time.perf_counter() - t0
     release.set()
     deadline = time.monotonic() + 5.0
     while len(taken) < 2 and time.monotonic() < deadline:
         time.sleep(0.001)
-    handoff.close()
+    queue.close()
     worker.join(5.0)
     assert taken == [0, 1000]  # the newest window, not a backlog
-    assert handoff.skipped == 999 and handoff.taken == 2
+    assert queue.skipped == {'s': 999} and queue.taken == 2
     assert put_time < 1.0  # 1000 puts while the consumer was busy: none waited for it
-    assert handoff.get(timeout_s=0.0) is None
+    assert queue.get(timeout_s=0.0) is None
+
+
+def _drain(queue):
+    out = []
+    while (got := queue.get(timeout_s=0.0)) is not None:
+        out.append(got)
+        queue.done(got[0])
+    return out
 
 
 def test_a_backlog_delays_windows_instead_of_skipping_them_and_drops_the_oldest():
     from gear_diag_node.dsp.errors import StreamError
-    from gear_diag_node.streaming import WindowHandoff
+    from gear_diag_node.streaming import FairWindowQueue
 
-    handoff = WindowHandoff(backlog=3)
+    queue = FairWindowQueue(['s'], backlog=3)
     for k in range(3):  # the diagnosis is busy: three windows wait, none is lost
-        handoff.put(k)
-    assert handoff.skipped == 0
-    assert [handoff.get(timeout_s=0.0) for _ in range(3)] == [0, 1, 2]  # oldest first
+        queue.put('s', k)
+    assert queue.skipped['s'] == 0
+    assert [item for _, item in _drain(queue)] == [0, 1, 2]  # oldest first
     for k in range(3, 1001):  # the diagnosis stays slower than the hop
-        handoff.put(k)
-    assert handoff.skipped == 1001 - 3 - 3
-    assert [handoff.get(timeout_s=0.0) for _ in range(4)] == [998, 999, 1000, None]
-    handoff.put('a')
-    handoff.clear()  # a restart drops what waits, without counting it as skipped
-    assert handoff.get(timeout_s=0.0) is None and handoff.skipped == 995
+        queue.put('s', k)
+    assert queue.skipped['s'] == 1001 - 3 - 3
+    assert [item for _, item in _drain(queue)] == [998, 999, 1000]
+    queue.put('s', 'a')
+    queue.clear('s')  # a restart drops what waits, without counting it as skipped
+    assert queue.get(timeout_s=0.0) is None and queue.skipped['s'] == 995
+    assert queue.waiting() == 0
     with pytest.raises(StreamError, match='backlog=0 must be >= 1'):
-        WindowHandoff(backlog=0)
+        FairWindowQueue(['s'], backlog=0)
+    with pytest.raises(StreamError, match='each once'):
+        FairWindowQueue(['s', 's'])
+
+
+def test_the_queue_serves_streams_oldest_first_and_one_window_of_a_stream_at_a_time():
+    from gear_diag_node.streaming import FairWindowQueue
+
+    queue = FairWindowQueue(['a', 'b', 'c'], backlog=2)
+    for stream, item in [('a', 'a0'), ('b', 'b0'), ('a', 'a1'), ('c', 'c0'), ('b', 'b1')]:
+        queue.put(stream, item)
+    assert queue.get(timeout_s=0.0) == ('a', 'a0')  # the oldest, and 'a' is now held
+    # a1 is older than c0 and b1, but 'a' is held: another worker gets the next stream's
+    assert queue.get(timeout_s=0.0) == ('b', 'b0')
+    assert queue.get(timeout_s=0.0) == ('c', 'c0')
+    assert queue.get(timeout_s=0.0) is None  # everything left belongs to a held stream
+    queue.done('b')
+    assert queue.get(timeout_s=0.0) == ('b', 'b1')
+    queue.done('a')
+    assert queue.get(timeout_s=0.0) == ('a', 'a1')  # in order, after a0 was done
+    assert queue.waiting() == 0 and queue.skipped == {'a': 0, 'b': 0, 'c': 0}
+
+
+def test_beyond_the_shared_backlog_the_stream_with_most_waiting_loses_its_oldest():
+    from gear_diag_node.streaming import FairWindowQueue
+
+    queue = FairWindowQueue(['a', 'b'], backlog=2)  # 4 windows in all
+    queue.put('b', 'b0')
+    for k in range(4):  # 'a' falls behind: it may use the room 'b' does not need...
+        queue.put('a', f'a{k}')
+    # ...until the total is exceeded: then 'a' (3 waiting against 1) loses its oldest, not b
+    assert queue.skipped == {'a': 1, 'b': 0} and queue.waiting() == 4
+    queue.put('b', 'b1')
+    assert queue.skipped == {'a': 2, 'b': 0}
+    queue.put('b', 'b2')  # now 'b' has the most waiting (3 against 2): it loses b0
+    assert queue.skipped == {'a': 2, 'b': 1}
+    # b has waited since b0 arrived (a dropped window does not reset a stream's wait), a
+    # since a0: b first, then round robin
+    assert [item for _, item in _drain(queue)] == ['b1', 'a2', 'b2', 'a3']
+    # a tie between the longest: the one whose oldest window is oldest loses it
+    queue = FairWindowQueue(['a', 'b', 'c'], backlog=1)
+    for stream, item in [('a', 'a0'), ('b', 'b0'), ('a', 'a1'), ('b', 'b1')]:
+        queue.put(stream, item)
+    assert queue.skipped == {'a': 1, 'b': 0, 'c': 0}
+    assert [item for _, item in _drain(queue)] == ['a1', 'b0', 'b1']
+
+
+@pytest.mark.parametrize('served_after', [(0, 3, 5), (2, 6), (1,)])
+def test_an_overloaded_queue_shares_the_diagnosis_equally_whatever_the_phases(served_after):
+    """Eight periodic streams, windows due in a fixed order, a diagnosis that takes 3, 2 or
+    1 of every 8: each stream gets the same share. (Oldest window first with the drops
+    alone locked onto the phases: the streams due right after a hand-out lost 393-396 of
+    400 windows, the others none.)"""
+    from gear_diag_node.streaming import FairWindowQueue
+
+    queue = FairWindowQueue(range(8), backlog=4)
+    served = [0] * 8
+    for k in range(400):
+        for stream in range(8):
+            queue.put(stream, (k, stream))
+            if stream in served_after:
+                got = queue.get(timeout_s=0.0)
+                served[got[0]] += 1
+                queue.done(got[0])
+    share = 400 * len(served_after) // 8
+    assert all(abs(n - share) <= 1 for n in served), served
+    assert max(queue.skipped.values()) - min(queue.skipped.values()) <= 1, queue.skipped
+    assert sum(served) + sum(queue.skipped.values()) + queue.waiting() == 3200
+
+
+def test_a_waiting_worker_wakes_when_the_stream_it_needs_is_done():
+    import threading
+
+    from gear_diag_node.streaming import FairWindowQueue
+
+    queue = FairWindowQueue(['a'])
+    queue.put('a', 0)
+    assert queue.get(timeout_s=0.0) == ('a', 0)
+    queue.put('a', 1)
+    got = []
+    second = threading.Thread(target=lambda: got.append(queue.get(timeout_s=10.0)))
+    second.start()
+    second.join(0.2)
+    assert second.is_alive() and not got  # window 1 waits for window 0 to be done
+    queue.done('a')
+    second.join(5.0)
+    assert got == [('a', 1)]
+
+
+def test_stream_namespaces_are_checked_with_the_parameter_and_the_form_named():
+    from gear_diag_node.streaming import stream_namespaces
+
+    assert stream_namespaces(['']) == () and stream_namespaces(None) == ()
+    assert stream_namespaces(['/gearbox_1', '', '/plant/gearbox_2']) == (
+        '/gearbox_1', '/plant/gearbox_2')
+    for bad in ('gearbox_1', '/gearbox_1/', '/gear box', '/1st', '//a', '/a-b'):
+        with pytest.raises(StreamError, match=r"streams\[1\]=.* is not a namespace: "
+                                              r"expected an absolute ROS namespace such as "
+                                              r"'/gearbox_0'"):
+            stream_namespaces(['/ok', bad])
+    with pytest.raises(StreamError, match=r"streams\[2\]='/a' is listed twice"):
+        stream_namespaces(['/a', '/b', '/a'])
 
 
 def test_the_shipped_backlog_holds_one_window_length_of_signal():

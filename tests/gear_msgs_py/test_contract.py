@@ -14,6 +14,25 @@ def test_every_topic_but_diagnostics_is_relative_so_namespaces_work():
     assert len(set(names)) == len(names)
 
 
+def test_a_gearbox_namespace_joins_the_relative_topics_and_bad_namespaces_are_refused():
+    import pytest
+
+    from gear_msgs_py.errors import ParameterError
+
+    assert contract.in_namespace('/gearbox_1', contract.FRAMES_TOPIC) == \
+        '/gearbox_1/vibration/frames'
+    assert contract.in_namespace('/plant/gb_2', contract.TACHO_TOPIC) == \
+        '/plant/gb_2/tacho/pinion_rpm'
+    assert contract.in_namespace('/', contract.METADATA_TOPIC) == '/vibration/metadata'
+    assert contract.in_namespace('/gearbox_1', contract.DIAGNOSTICS_TOPIC) == '/diagnostics'
+    for good in ('/', '/gearbox_1', '/_a/b2/C'):
+        assert contract.is_namespace(good), good
+    for bad in ('', 'gearbox_1', '/gearbox_1/', '//a', '/a//b', '/1a', '/a b', '/a-b', None):
+        assert not contract.is_namespace(bad), bad
+    with pytest.raises(ParameterError, match="namespace 'gearbox_1': expected an absolute"):
+        contract.in_namespace('gearbox_1', contract.FRAMES_TOPIC)
+
+
 def test_readme_table_lists_every_topic_of_the_contract_with_its_unit():
     rows = {m[1]: m[2] for m in re.finditer(r'^\| `([^`]+)` \| `([^`]+)` \|', README, re.M)}
     assert rows[contract.FRAMES_TOPIC] == 'sensor_msgs/msg/LaserScan'

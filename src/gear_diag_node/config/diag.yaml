@@ -5,10 +5,27 @@
     # Streaming (diag_node only): window and hop of the sliding analysis, s.
     window_s: 1.0
     hop_s: 0.25
-    # diag_node only: windows that may wait for the diagnosis, oldest first. A window slower
-    # than the hop (the machine busy for a moment) then delays the next ones instead of
-    # making the node skip one; beyond this many the oldest is skipped (skipped_windows).
-    # 4 windows = one window length of signal, results at most 1 s late; 1: only the latest.
+    # diag_node only: the streams (gearboxes) one node diagnoses, as namespaces, e.g.
+    # ['/gearbox_1', '/gearbox_2']: for each, <namespace>/vibration/frames, tacho/pinion_rpm
+    # and vibration/metadata in, <namespace>/diagnosis/* and a status named
+    # '<namespace>/diag_node: gear diagnosis' on /diagnostics out, every stream with its own
+    # window, hysteresis, warm start, averages and counters. [''] (ROS cannot hold an empty
+    # list; blank entries are skipped): the one stream of the node's own namespace, on the
+    # relative topics. Read at start-up; an entry that is not an absolute namespace, or one
+    # listed twice, stops the node.
+    streams: ['']
+    # diag_node only: diagnosis threads shared by the streams (1-8; read at start-up). The
+    # windows of all streams wait in one queue, oldest first; a stream's windows go to one
+    # thread at a time and in order (each warm-starts from the previous one). More than one
+    # helps only where the diagnosis releases the GIL (numba kernels, numpy's FFTs) and there
+    # is a core to spare: see README, "A fleet".
+    workers: 1
+    # diag_node only: windows per stream that may wait for the diagnosis, oldest first. A
+    # window slower than the hop (the machine busy for a moment) then delays the next ones
+    # instead of making the node skip one. The streams share one queue of window_backlog x
+    # streams windows; beyond it the oldest window of the stream with the most waiting is
+    # skipped (that stream's skipped_windows). 4 windows = one window length of signal,
+    # results at most 1 s late; 1: only the latest.
     window_backlog: 4
     # diag_node only: reject frames of another sample rate, Hz (0: accept any).
     expected_fs_hz: 0.0
@@ -22,7 +39,8 @@
     # tacho_timeout_s are ignored (both on the node clock, so use_sim_time replays work), s.
     stale_timeout_s: 3.0
     tacho_timeout_s: 2.0
-    # diag_node only: DiagnosticStatus.hardware_id ("": the namespace).
+    # diag_node only: DiagnosticStatus.hardware_id ("": the namespace, without its leading
+    # '/'; with streams, each stream's is '<hardware_id>/<namespace>', or its namespace).
     hardware_id: ""
     # diag_node only: tooth counts (and nominal rpm) from vibration/metadata, when the source
     # publishes them, win over teeth_pinion / teeth_gear.

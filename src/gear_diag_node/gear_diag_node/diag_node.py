@@ -8,29 +8,46 @@ from the previous window, ``vmd_warm_max_iter`` sweeps) and publishes the result
 ``/diagnostics`` (level with hysteresis) and the ``diagnosis/*`` numeric topics. All the
 math lives in the libraries.
 
-Threads: the executor thread only receives (decode, append to the ring buffer, hand the due
-window over); one worker thread diagnoses. Reception is never blocked by a window being
-processed, so the frames' reader queue cannot overflow while the diagnosis runs. Up to
-``window_backlog`` windows wait for the worker, oldest first (a slow window delays the next
-ones); when the diagnosis stays slower than ``hop_s`` the oldest waiting window is skipped
-(counted in ``skipped_windows``), never frames.
+Several gearboxes in one process: ``streams`` lists namespaces (``['/gearbox_1',
+'/gearbox_2']``); the node then diagnoses ``<namespace>/vibration/frames`` (with that
+namespace's tachometer and metadata) for each, publishes on ``<namespace>/diagnosis/*`` and
+one status per stream on ``/diagnostics``, named ``<namespace>/diag_node: gear diagnosis``
+(hardware_id: the namespace), as one node per gearbox would. Every stream keeps all its
+state apart (:class:`_Stream`: window ring, hysteresis, warm start, tachometer, metadata,
+counters, synchronous averages, stale clock); without ``streams`` the node is that one
+stream in its own namespace, on the relative topics, so both forms run the same code.
 
-Speed source, in order: the ``rpm`` parameter (> 0), a tachometer message younger than
-``tacho_timeout_s``, ``nominal_rpm`` from the latched metadata, else estimated from the
-mesh frequency and the tooth counts. Timeouts (stale, tacho) run on the node clock, so a
-replay with ``use_sim_time`` and ``/clock`` ages them in bag time.
+Threads: the executor thread only receives (decode, append to the stream's ring buffer,
+queue the due window); ``workers`` threads diagnose. Reception is never blocked by a window
+being processed, so the frames' reader queues cannot overflow while the diagnosis runs. The
+due windows of every stream wait in one bounded queue (:class:`FairWindowQueue`), handed out
+oldest first across the streams, never two of one stream at a time (a window warm-starts
+from the previous one of its stream, so a stream's windows are diagnosed in order). Up to
+``window_backlog`` windows per stream wait (a slow window delays the next ones); when the
+diagnosis stays slower than the hop the oldest window of the stream with the most waiting
+is skipped (counted in that stream's ``skipped_windows``), never frames.
+
+Speed source, per stream, in order: the ``rpm`` parameter (> 0, then the same for every
+stream), a tachometer message younger than ``tacho_timeout_s``, ``nominal_rpm`` from the
+latched metadata, else estimated from the mesh frequency and the tooth counts. Timeouts
+(stale, tacho) run on the node clock, so a replay with ``use_sim_time`` and ``/clock`` ages
+them in bag time.
 
 Defaults: every parameter's default is its value in the package's ``config/diag.yaml`` (one
 source of truth): a node started without ``--params-file`` runs as one started with it.
+``streams`` and ``workers`` are read at start-up only (read-only parameters); a bad entry
+in ``streams`` (not an absolute namespace, or listed twice) stops the node with one line
+naming it.
 
 Bad input: a malformed frame is dropped and counted by kind (``bad_frames`` and
 ``bad_frames_<kind>`` in the ``/diagnostics`` key/values, kinds from
 :data:`gear_msgs_py.codec.FRAME_ERROR_KINDS`); gaps, duplicates and reordered frames are
-counted as before. The log gets at most one line per kind per ``log_throttle_s``, with the
-count since the previous line.
+counted as before, per stream. The log gets at most one line per kind and stream per
+``log_throttle_s``, with the count since the previous line (prefixed with the stream's
+namespace when the node has ``streams``).
 
 Shutdown: SIGINT or SIGTERM ends the node with exit code 0 while frames flow and while a
-window is being processed (the worker finishes or drops that window and publishes nothing
+window is being processed (the workers finish or drop their windows and publish nothing
 once the context is gone).
 """
 
@@ -50,6 +67,8 @@ from rcl_interfaces.msg import (
     ParameterDescriptor,
     SetParametersResult,
 )
+from rclpy.event_handler import PublisherEventCallbacks
+from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
@@ -68,13 +87,14 @@ from gear_diag_node.parameters import (
 from gear_diag_node.streaming import (
     INTEGRATION_LEVELS,
     BaselineFiles,
+    FairWindowQueue,
     Level,
     LevelHysteresis,
     SlidingWindow,
-    WindowHandoff,
     WindowIntegration,
     classify_window,
     integrated_values,
+    stream_namespaces,
 )
 from gear_msgs_py.codec import Continuity, decode_frame
 from gear_msgs_py.contract import (
@@ -83,6 +103,7 @@ from gear_msgs_py.contract import (
     METADATA_TOPIC,
     RESULT_TOPICS,
     TACHO_TOPIC,
+    in_namespace,
 )
 from gear_msgs_py.errors import GearError
 from gear_msgs_py.metadata import format_value, status_to_metadata
@@ -107,8 +128,13 @@ def _int_range(lo: int, hi: int) -> list[IntegerRange]:
 NODE_PARAMETERS: dict[str, tuple[str, object]] = {
     'window_s': ('analysis window length, s', _float_range(0.05, 20.0)),
     'hop_s': ('time between window starts, s (<= window_s)', _float_range(0.01, 20.0)),
-    'window_backlog': ('windows that may wait for the diagnosis, oldest first (1: only the '
-                       'latest); beyond it the oldest is skipped', _int_range(1, 64)),
+    'streams': ("namespaces of the streams to diagnose, e.g. ['/gearbox_1', '/gearbox_2']: "
+                "each on <namespace>/vibration/frames with a status of its own ([''], the "
+                "default: the node's own namespace only); start-up only", None),
+    'workers': ('diagnosis threads, shared by the streams (one window of a stream at a '
+                'time, in order); start-up only', _int_range(1, 8)),
+    'window_backlog': ('windows per stream that may wait for the diagnosis, oldest first '
+                       '(1: only the latest); beyond it one is skipped', _int_range(1, 64)),
     'expected_fs_hz': ('reject frames of another sample rate, Hz (0: accept any)',
                        _float_range(0.0, 10.0e6)),
     'kurtosis_warn': ('WARN when the window kurtosis exceeds this and no family matched '
@@ -139,6 +165,10 @@ NODE_PARAMETERS: dict[str, tuple[str, object]] = {
                              '--save-baseline): the integrated detection tests what changed '
                              "since ('': none)", None),
 }
+
+
+#: Parameters read once, at start-up (declared read-only).
+START_UP_PARAMETERS = frozenset({'streams', 'workers'})
 
 
 def _check_integration_level(value: object) -> None:
@@ -190,31 +220,57 @@ def _as_float(value: object) -> float:
     return math.nan
 
 
-class DiagNode(Node):
-    """Sliding-window VMD-FK diagnosis of one accelerometer stream."""
+class _Stream:
+    """Everything diag_node keeps for one accelerometer stream (one gearbox).
 
-    def __init__(self, **kwargs: object) -> None:
-        super().__init__('diag_node', **kwargs)
-        defaults = shipped_parameters()
-        for name, (text, rng) in NODE_PARAMETERS.items():
-            ranges = {}
-            if isinstance(rng, list) and rng and isinstance(rng[0], FloatingPointRange):
-                ranges['floating_point_range'] = rng
-            elif isinstance(rng, list) and rng:
-                ranges['integer_range'] = rng
-            self.declare_parameter(name, defaults[name], ParameterDescriptor(description=text,
-                                                                             **ranges))
-        for name in parameter_defaults():
-            text = f'DiagnosisConfig.{name} (config/diag.yaml explains it; -1: automatic)'
-            self.declare_parameter(name, defaults[name], ParameterDescriptor(description=text))
-        self._window = self._make_window()
-        self._epoch = 0  # incremented whenever self._window is replaced
-        self._hysteresis = LevelHysteresis(self._p('raise_after'), self._p('clear_after'))
+    The window ring and its epoch, the hysteresis, the tracking VMD's warm start, the
+    tachometer and metadata, the counters of bad frames and failed windows, the synchronous
+    averages, the last values and message, the stale clock, and the stream's endpoints: the
+    three subscriptions, its ``diagnosis/*`` publishers and its own publisher on
+    ``/diagnostics`` (each keeps the stream's last status latched for a late dashboard).
+
+    A node without ``streams`` holds one of these in its own namespace, on the contract's
+    relative topics (remappings apply as to any node); with ``streams``, one per namespace on
+    absolute topics (:func:`gear_msgs_py.contract.in_namespace`). The status is named
+    ``<namespace>/<node name>: gear diagnosis`` either way, as a node of its own in that
+    namespace would name it.
+
+    Threads: the executor thread receives (:meth:`on_frame`, :meth:`on_tacho`,
+    :meth:`on_metadata`), checks staleness and applies parameter changes; one worker at a
+    time diagnoses (:meth:`process`: the queue hands a stream to one worker until it is done
+    with the window). ``lock`` guards what both touch: hysteresis, last values and message,
+    publishing.
+
+    Parameters
+    ----------
+    node : DiagNode
+        The node: parameters, clock, logger, endpoints.
+    namespace : str
+        The stream's namespace (absolute).
+    own : bool
+        True for the node's own namespace on relative topics (no ``streams``).
+    """
+
+    def __init__(self, node: DiagNode, namespace: str, *, own: bool) -> None:
+        self._node = node
+        self.namespace = namespace
+        self._own = own
+        label = namespace.strip('/')
+        self.status_name = (f'{label}/{node.get_name()}' if label else node.get_name()) \
+            + ': gear diagnosis'
+        hardware_id = self._p('hardware_id')
+        label = label or 'root'
+        if own:
+            self.hardware_id = hardware_id or label
+        else:
+            self.hardware_id = f'{hardware_id}/{label}' if hardware_id else label
+        self._log_prefix = '' if own else f'{namespace}: '
+        self.window = self._make_window()
+        self.epoch = 0  # incremented whenever self.window is replaced
+        self.hysteresis = LevelHysteresis(self._p('raise_after'), self._p('clear_after'))
         # Tracking VMD state of the last diagnosed window: ((epoch, run), start, state).
         self._warm_start: tuple[tuple[int, int], int, object] | None = None
-        self._handoff = WindowHandoff(self._p('window_backlog'))
-        # Guards what both threads touch: hysteresis, last values/message, publishing.
-        self._lock = threading.Lock()
+        self.lock = threading.Lock()
         self._tacho: tuple[float, float] | None = None  # (rpm, node-clock time in s)
         self._metadata: dict[str, str] = {}
         self._metadata_settings: dict[str, float | int] = {}
@@ -222,49 +278,51 @@ class DiagNode(Node):
         self._bad_frames = 0
         self._bad_by_kind: Counter[str] = Counter()
         self._log_gate: dict[str, tuple[float, int]] = {}  # kind -> (last line, count then)
-        self._closing = threading.Event()
         self._failed_windows = 0
         self._failed_integrations = 0
         self._integration = WindowIntegration()
         self._baselines = BaselineFiles()
         self._last_values: dict[str, object] = {}
         self._last_message = 'waiting for frames'
-        self._config(65536.0)  # invalid YAML values stop the node here, with the reason
-        _check_integration_level(self._p('integration_level'))
-        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._queue: FairWindowQueue | None = None
+        self._closing: threading.Event | None = None
 
-        self._diag_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC, results_qos())
-        self._value_pubs = {key: self.create_publisher(Float64, topic, results_qos())
+    def topic(self, name: str) -> str:
+        """A contract topic of this stream (relative for the node's own namespace)."""
+        return name if self._own else in_namespace(self.namespace, name)
+
+    def open(self, queue: FairWindowQueue, closing: threading.Event) -> None:
+        """Create the stream's endpoints; due windows go to ``queue``."""
+        node = self._node
+        self._queue, self._closing = queue, closing
+        # No default event handlers on the publishers: rclpy adds two waitables per publisher
+        # for them (incompatible QoS and type: a log line, which the subscriber also logs),
+        # and the executor goes over every waitable at every wake-up, i.e. at every frame and
+        # every tachometer message. With 26 publishers per stream a wake-up took 0.37-0.69 ms
+        # of CPU for one stream and 3.4-3.8 ms for eight (~1 core at 256 messages/s); without,
+        # 0.13-0.22 and 0.42-0.84 ms (spin_once with nothing ready, 2 runs each).
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        self._diag_pub = node.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                               results_qos(), event_callbacks=quiet)
+        self._value_pubs = {key: node.create_publisher(Float64, self.topic(topic),
+                                                       results_qos(), event_callbacks=quiet)
                             for key, (topic, _, _) in RESULT_TOPICS.items()}
-        self.create_subscription(LaserScan, FRAMES_TOPIC, self._on_frame, frames_qos())
-        self.create_subscription(Float64, TACHO_TOPIC, self._on_tacho, tacho_qos())
-        self.create_subscription(DiagnosticStatus, METADATA_TOPIC, self._on_metadata,
-                                 metadata_qos())
-        self.create_timer(0.5, self._check_stale)
-        ns = self.get_namespace().strip('/') or 'root'
-        self._status_name = f'{self.get_fully_qualified_name().lstrip("/")}: gear diagnosis'
-        self._hardware_id = self._p('hardware_id') or ns
-        self._worker = threading.Thread(target=self._work, name='diag_worker', daemon=True)
-        self._worker.start()
-        self.get_logger().info(
-            f'diagnosing {self.resolve_topic_name(FRAMES_TOPIC)}: window {self._p("window_s")}'
-            f' s, hop {self._p("hop_s")} s, method {self._p("method")}')
+        node.create_subscription(LaserScan, self.topic(FRAMES_TOPIC), self.on_frame,
+                                 frames_qos())
+        node.create_subscription(Float64, self.topic(TACHO_TOPIC), self.on_tacho, tacho_qos())
+        node.create_subscription(DiagnosticStatus, self.topic(METADATA_TOPIC),
+                                 self.on_metadata, metadata_qos())
 
-    def close(self) -> None:
-        """Stop the diagnosis thread (after the window it is on); nothing is published after."""
-        self._closing.set()
-        self._handoff.close()
-        if self._worker.is_alive() and self._worker is not threading.current_thread():
-            self._worker.join(timeout=30.0)
-
-    def destroy_node(self) -> None:
-        """Stop the diagnosis thread, then the node."""
-        self.close()
-        super().destroy_node()
+    def _p(self, name: str):
+        return self._node.get_parameter(name).value
 
     def _now_s(self) -> float:
         """Node-clock time in s: ROS time, or /clock under ``use_sim_time`` (bag replay)."""
-        return self.get_clock().now().nanoseconds * 1e-9
+        return self._node.get_clock().now().nanoseconds * 1e-9
+
+    def log(self, level: str, text: str) -> None:
+        """Log a line of this stream (prefixed with its namespace when the node has several)."""
+        getattr(self._node.get_logger(), level)(self._log_prefix + text)
 
     def _log_throttled(self, kind: str, total: int, text: str) -> None:
         """Log ``text`` unless a line of this ``kind`` was logged less than log_throttle_s ago."""
@@ -275,40 +333,25 @@ class DiagNode(Node):
         since = total - (last[1] if last is not None else 0)
         self._log_gate[kind] = (now, total)
         suffix = f' ({since} of this kind since the last such line, {total} in all)'
-        self.get_logger().warning(text + suffix)
+        self.log('warning', text + suffix)
 
     # -- parameters -------------------------------------------------------------------
-    def _p(self, name: str):
-        return self.get_parameter(name).value
-
     def _make_window(self, window_s: float | None = None,
                      hop_s: float | None = None) -> SlidingWindow:
         return SlidingWindow(window_s or self._p('window_s'), hop_s or self._p('hop_s'))
 
-    def _on_set_parameters(self, params: list) -> SetParametersResult:
-        new = {p.name: p.value for p in params}
-        window_s = new.get('window_s', self._p('window_s'))
-        hop_s = new.get('hop_s', self._p('hop_s'))
-        if hop_s > window_s:
-            return SetParametersResult(successful=False,
-                                       reason=f'hop_s={hop_s} must be <= window_s={window_s}')
-        try:
-            self._config(65536.0, overrides=new)
-            _check_integration_level(new.get('integration_level',
-                                             self._p('integration_level')))
-        except (GearError, ValueError, TypeError) as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
-        if 'window_s' in new or 'hop_s' in new:
-            self._window = self._make_window(window_s, hop_s)
-            self._epoch += 1
-        if 'raise_after' in new or 'clear_after' in new:
-            with self._lock:
-                self._hysteresis = LevelHysteresis(
-                    new.get('raise_after', self._p('raise_after')),
-                    new.get('clear_after', self._p('clear_after')))
-        return SetParametersResult(successful=True)
+    def restart_window(self, window_s: float, hop_s: float) -> None:
+        """New window length or hop: a new ring (the next window is cold)."""
+        self.window = self._make_window(window_s, hop_s)
+        self.epoch += 1
 
-    def _rpm(self, parameter: float | None = None) -> tuple[float | None, str]:
+    def set_hysteresis(self, raise_after: int, clear_after: int) -> None:
+        """New hysteresis counts (the level starts again from OK)."""
+        with self.lock:
+            self.hysteresis = LevelHysteresis(raise_after, clear_after)
+
+    def rpm(self, parameter: float | None = None) -> tuple[float | None, str]:
+        """The speed to use, rev/min, and where it comes from."""
         rpm = self._p('rpm') if parameter is None else parameter
         if rpm > 0:
             return float(rpm), 'parameter'
@@ -320,8 +363,9 @@ class DiagNode(Node):
             return float(nominal), 'metadata'
         return None, 'estimated from mesh'
 
-    def _config(self, fs_hz: float, overrides: Mapping[str, object] | None = None
-                ) -> DiagnosisConfig:
+    def config(self, fs_hz: float, overrides: Mapping[str, object] | None = None
+               ) -> DiagnosisConfig:
+        """The diagnosis configuration of this stream: parameters, metadata, speed."""
         values = {name: (overrides or {}).get(name, self._p(name))
                   for name in parameter_defaults()}
         values['families'] = [f for f in values['families'] if f.strip()]
@@ -329,26 +373,27 @@ class DiagNode(Node):
             for key in ('teeth_pinion', 'teeth_gear'):
                 if key in self._metadata_settings and not (overrides and key in overrides):
                     values[key] = int(self._metadata_settings[key])
-        rpm, _ = self._rpm(values['rpm'])
+        rpm, _ = self.rpm(values['rpm'])
         return config_from_parameters(values, fs_hz=fs_hz, rpm=rpm)
 
-    # -- inputs -----------------------------------------------------------------------
-    def _on_tacho(self, msg: Float64) -> None:
+    # -- inputs (executor thread) -----------------------------------------------------
+    def on_tacho(self, msg: Float64) -> None:
         if math.isfinite(msg.data) and msg.data > 0:
             self._tacho = (float(msg.data), self._now_s())
 
-    def _on_metadata(self, msg: DiagnosticStatus) -> None:
+    def on_metadata(self, msg: DiagnosticStatus) -> None:
         metadata = status_to_metadata(msg)
         try:
-            settings = settings_from_metadata(metadata, self.resolve_topic_name(METADATA_TOPIC))
-            self._config(65536.0, overrides={k: v for k, v in settings.items() if k != 'rpm'})
+            source = self._node.resolve_topic_name(self.topic(METADATA_TOPIC))
+            settings = settings_from_metadata(metadata, source)
+            self.config(65536.0, overrides={k: v for k, v in settings.items() if k != 'rpm'})
         except (GearError, ValueError) as exc:
-            self.get_logger().error(f'ignoring measurement metadata: {exc}')
+            self.log('error', f'ignoring measurement metadata: {exc}')
             return
         self._metadata, self._metadata_settings = metadata, settings
-        self.get_logger().info(f'measurement metadata: {len(metadata)} keys, using {settings}')
+        self.log('info', f'measurement metadata: {len(metadata)} keys, using {settings}')
 
-    def _on_frame(self, msg: LaserScan) -> None:
+    def on_frame(self, msg: LaserScan) -> None:
         expected = self._p('expected_fs_hz') or None
         try:
             frame = decode_frame(msg, expected_fs_hz=expected)
@@ -360,31 +405,18 @@ class DiagNode(Node):
                                 f'dropped a malformed frame ({kind}): {exc}')
             return
         self._last_frame_time = self._now_s()
-        kind, windows = self._window.push(frame)
+        kind, windows = self.window.push(frame)
         if kind not in (Continuity.FIRST, Continuity.CONTIGUOUS):
-            restarts = self._window.counters.restarts
+            restarts = self.window.counters.restarts
             self._log_throttled(f'continuity:{kind.value}', restarts,
                                 f'{kind.value} frame at stamp {frame.stamp_ns} ns: window '
                                 f'restarted')
         for window in windows:
             # Several windows due at once (a burst after a stall) queue up like any other:
-            # the handoff keeps the newest window_backlog of them.
-            self._handoff.put((self._epoch, window))
+            # the queue keeps the newest window_backlog per stream of them.
+            self._queue.put(self, (self.epoch, window))
 
-    # -- processing and outputs (worker thread) ---------------------------------------
-    def _work(self) -> None:
-        while not self._handoff.closed:
-            item = self._handoff.get(timeout_s=0.5)
-            if item is None:
-                continue
-            epoch, window = item
-            try:
-                self._process(window, epoch)
-            except Exception as exc:  # noqa: BLE001 - a running node logs and goes on
-                if self._closing.is_set() or not self.context.ok():
-                    return  # shutting down: the publishers are gone with the context
-                self.get_logger().error(f'publishing window {window.index} failed: {exc!r}')
-
+    # -- processing and outputs (one worker thread at a time) -------------------------
     def _warm_state(self, window, epoch: int):
         """Return the previous window's VMD state shifted to ``window`` (None: other run)."""
         if self._warm_start is None:
@@ -395,10 +427,11 @@ class DiagNode(Node):
             return None
         return state.shifted(hop)
 
-    def _process(self, window, epoch: int = 0) -> None:
+    def process(self, window, epoch: int = 0) -> None:
+        """Diagnose one window of this stream and publish the result."""
         t0 = time.perf_counter()
         try:
-            config = self._config(window.fs_hz)
+            config = self.config(window.fs_hz)
             # 'shifted' needs the modes themselves (shifted here by the actual offset, windows
             # may have been skipped); 'fixed_point' only the centre frequencies.
             result = diagnose(window.samples, config,
@@ -407,23 +440,23 @@ class DiagNode(Node):
         except Exception as exc:  # noqa: BLE001 - a running node logs, counts, goes on
             self._failed_windows += 1
             self._warm_start = None
-            self.get_logger().error(f'window {window.index} failed '
-                                    f'(#{self._failed_windows}): {exc!r}')
+            self.log('error', f'window {window.index} failed (#{self._failed_windows}): '
+                               f'{exc!r}')
             return
         elapsed = time.perf_counter() - t0
         self._warm_start = ((epoch, window.run), window.start_sample,
                             getattr(result, 'vmd_warm_start', None))
         values = result.to_dict()
         values['processing_time_s'] = elapsed
-        values['speed_source'] = self._rpm()[1] if config.rpm is not None else (
+        values['speed_source'] = self.rpm()[1] if config.rpm is not None else (
             values.get('speed_source', 'estimated from mesh'))
         values.update(self._integrate(window, epoch, config, values))
         raw = classify_window(values, kurtosis_warn=self._p('kurtosis_warn'),
                               integration_level=self._p('integration_level'))
         if self._closing.is_set():
             return
-        with self._lock:
-            level = self._hysteresis.update(raw)
+        with self.lock:
+            level = self.hysteresis.update(raw)
             self._last_values = values
             self._last_message = _summary(values, raw, level)
             self._publish(level, window.stamp_ns)
@@ -459,7 +492,7 @@ class DiagNode(Node):
         return out
 
     def _counters(self) -> dict[str, object]:
-        c = self._window.counters
+        c = self.window.counters
         return {'frames': c.frames, 'windows': c.windows, 'gaps': c.gaps,
                 'missing_samples': c.missing_samples, 'duplicates': c.duplicates,
                 'reordered': c.reordered, 'format_changes': c.format_changes,
@@ -467,20 +500,20 @@ class DiagNode(Node):
                 **{f'bad_frames_{kind}': n for kind, n in sorted(self._bad_by_kind.items())},
                 'failed_windows': self._failed_windows,
                 'failed_integrations': self._failed_integrations,
-                'skipped_windows': self._handoff.skipped}
+                'skipped_windows': self._queue.skipped[self]}
 
     def _publish(self, level: Level, window_stamp_ns: int | None) -> None:
         status = DiagnosticStatus()
         status.level = _LEVEL_BYTES[level]
-        status.name = self._status_name
-        status.hardware_id = self._hardware_id
+        status.name = self.status_name
+        status.hardware_id = self.hardware_id
         status.message = self._last_message
         items = {**self._last_values, **self._counters()}
         if window_stamp_ns is not None:
             items['window_stamp_ns'] = window_stamp_ns
         status.values = [KeyValue(key=k, value=status_text(v)) for k, v in items.items()]
         array = DiagnosticArray()
-        array.header.stamp = self.get_clock().now().to_msg()
+        array.header.stamp = self._node.get_clock().now().to_msg()
         array.status = [status]
         self._diag_pub.publish(array)
         if level is Level.STALE:
@@ -489,18 +522,132 @@ class DiagNode(Node):
             if key in self._last_values:
                 pub.publish(Float64(data=_as_float(self._last_values[key])))
 
-    def _check_stale(self) -> None:
-        if self._last_frame_time is None or self._hysteresis.level is Level.STALE:
+    def check_stale(self) -> None:
+        """STALE when no frame came for ``stale_timeout_s`` (node clock); then a new ring."""
+        if self._last_frame_time is None or self.hysteresis.level is Level.STALE:
             return
         if self._now_s() - self._last_frame_time > self._p('stale_timeout_s'):
-            self._handoff.clear()
-            with self._lock:
-                self._hysteresis.mark_stale()
+            self._queue.clear(self)
+            with self.lock:
+                self.hysteresis.mark_stale()
                 self._last_message = (f'no frames for more than '
                                       f'{self._p("stale_timeout_s")} s')
                 self._publish(Level.STALE, None)  # with the counters of the stream that ended
-            self._window = self._make_window()
-            self._epoch += 1
+            self.window = self._make_window()
+            self.epoch += 1
+
+
+class DiagNode(Node):
+    """Sliding-window VMD-FK diagnosis of one accelerometer stream, or of several.
+
+    Without ``streams`` (the default) the node diagnoses the stream of its own namespace;
+    with ``streams`` one per listed namespace, each with all its state of its own
+    (:class:`_Stream`), on ``workers`` diagnosis threads that share one
+    :class:`~gear_diag_node.streaming.FairWindowQueue`.
+    """
+
+    def __init__(self, **kwargs: object) -> None:
+        super().__init__('diag_node', **kwargs)
+        defaults = shipped_parameters()
+        for name, (text, rng) in NODE_PARAMETERS.items():
+            ranges = {}
+            if isinstance(rng, list) and rng and isinstance(rng[0], FloatingPointRange):
+                ranges['floating_point_range'] = rng
+            elif isinstance(rng, list) and rng:
+                ranges['integer_range'] = rng
+            self.declare_parameter(name, defaults[name], ParameterDescriptor(
+                description=text, read_only=name in START_UP_PARAMETERS, **ranges))
+        for name in parameter_defaults():
+            text = f'DiagnosisConfig.{name} (config/diag.yaml explains it; -1: automatic)'
+            self.declare_parameter(name, defaults[name], ParameterDescriptor(description=text))
+        namespaces = stream_namespaces(self._streams_parameter())
+        self._streams = ([_Stream(self, ns, own=False) for ns in namespaces] if namespaces
+                         else [_Stream(self, self.get_namespace(), own=True)])
+        for stream in self._streams:  # invalid YAML values stop the node here, with the reason
+            stream.config(65536.0)
+        _check_integration_level(self._p('integration_level'))
+        self.add_on_set_parameters_callback(self._on_set_parameters)
+        self._closing = threading.Event()
+        self._queue = FairWindowQueue(self._streams, self._p('window_backlog'))
+        for stream in self._streams:
+            stream.open(self._queue, self._closing)
+        self.create_timer(0.5, self._check_stale)
+        self._workers = [threading.Thread(target=self._work, name=f'diag_worker_{i}',
+                                          daemon=True)
+                         for i in range(self._p('workers'))]
+        for worker in self._workers:
+            worker.start()
+        topics = ', '.join(self.resolve_topic_name(s.topic(FRAMES_TOPIC))
+                           for s in self._streams)
+        self.get_logger().info(
+            f'diagnosing {topics}: window {self._p("window_s")} s, hop {self._p("hop_s")} s, '
+            f'method {self._p("method")}, {len(self._workers)} worker(s)')
+
+    def close(self) -> None:
+        """Stop the diagnosis threads (after their current windows); nothing is published after."""
+        self._closing.set()
+        self._queue.close()
+        deadline = time.monotonic() + 30.0
+        for worker in self._workers:
+            if worker.is_alive() and worker is not threading.current_thread():
+                worker.join(timeout=max(0.0, deadline - time.monotonic()))
+
+    def destroy_node(self) -> None:
+        """Stop the diagnosis threads, then the node."""
+        self.close()
+        super().destroy_node()
+
+    def _p(self, name: str):
+        return self.get_parameter(name).value
+
+    def _streams_parameter(self) -> list[str]:
+        """The ``streams`` entries; ``streams:=[]`` (rcl gives an empty list no type) is none."""
+        try:
+            return list(self._p('streams'))
+        except ParameterUninitializedException:
+            return []
+
+    def _on_set_parameters(self, params: list) -> SetParametersResult:
+        new = {p.name: p.value for p in params}
+        window_s = new.get('window_s', self._p('window_s'))
+        hop_s = new.get('hop_s', self._p('hop_s'))
+        if hop_s > window_s:
+            return SetParametersResult(successful=False,
+                                       reason=f'hop_s={hop_s} must be <= window_s={window_s}')
+        try:
+            for stream in self._streams:
+                stream.config(65536.0, overrides=new)
+            _check_integration_level(new.get('integration_level',
+                                             self._p('integration_level')))
+        except (GearError, ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        for stream in self._streams:
+            if 'window_s' in new or 'hop_s' in new:
+                stream.restart_window(window_s, hop_s)
+            if 'raise_after' in new or 'clear_after' in new:
+                stream.set_hysteresis(new.get('raise_after', self._p('raise_after')),
+                                      new.get('clear_after', self._p('clear_after')))
+        return SetParametersResult(successful=True)
+
+    # -- workers ----------------------------------------------------------------------
+    def _work(self) -> None:
+        while not self._queue.closed:
+            got = self._queue.get(timeout_s=0.5)
+            if got is None:
+                continue
+            stream, (epoch, window) = got
+            try:
+                stream.process(window, epoch)
+            except Exception as exc:  # noqa: BLE001 - a running node logs and goes on
+                if self._closing.is_set() or not self.context.ok():
+                    return  # shutting down: the publishers are gone with the context
+                stream.log('error', f'publishing window {window.index} failed: {exc!r}')
+            finally:
+                self._queue.done(stream)
+
+    def _check_stale(self) -> None:
+        for stream in self._streams:
+            stream.check_stale()
 
 
 def _summary(values: Mapping[str, object], raw: Level, level: Level) -> str:

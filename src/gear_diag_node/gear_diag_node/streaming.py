@@ -1,15 +1,17 @@
 """Sliding analysis windows over a frame stream, and alarm hysteresis (no rclpy needed).
 
-The diagnosis node is a thin shell around these two pieces:
+The diagnosis node is a thin shell around these pieces:
 
 * :class:`SlidingWindow` collects contiguous frames in a ring buffer and hands out a window
   of ``window_s`` every ``hop_s``. A dropped, duplicated, reordered or reformatted frame
   (see :class:`gear_msgs_py.codec.ContinuityChecker`) empties the buffer: a window never
   splices samples across a gap, because the splice is a step that looks like an impulse.
-* :class:`WindowHandoff` passes windows from the thread that receives frames to the thread
-  that diagnoses them without ever blocking reception: it holds the latest due window, and
-  a window that was not taken before a newer one arrived is dropped and counted (the
-  diagnosis falls behind by skipping windows, never by losing frames).
+* :class:`FairWindowQueue` passes windows from the thread that receives frames to the
+  threads that diagnose them without ever blocking reception: a bounded queue shared by
+  every stream of the node, oldest window first across streams, one window of a stream at a
+  time; beyond its bound a window is dropped and counted (the diagnosis falls behind by
+  skipping windows, never by losing frames), from the stream with the most waiting.
+  :func:`stream_namespaces` checks the list of streams a node is given.
 * :class:`LevelHysteresis` turns the per-window verdicts into the published level, so that
   one noisy window does not flip the state.
 """
@@ -18,11 +20,13 @@ from __future__ import annotations
 
 import collections
 import enum
+import itertools
 import math
 import operator
 import os
 import threading
-from collections.abc import Mapping
+import time
+from collections.abc import Hashable, Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,9 +37,11 @@ from gear_diag_node.dsp.tsa import IntegratedResult, IntegrationConfig, Synchron
 from gear_diag_node.dsp.tsa_baseline import SynchronousBaseline
 from gear_diag_node.dsp.tsa_baseline import load as load_baseline
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame
+from gear_msgs_py.contract import NAMESPACE_FORM, is_namespace
 
-__all__ = ['BaselineFiles', 'Level', 'LevelHysteresis', 'SlidingWindow', 'StreamCounters',
-           'Window', 'WindowHandoff', 'WindowIntegration', 'classify_window', 'integrated_values']
+__all__ = ['BaselineFiles', 'FairWindowQueue', 'Level', 'LevelHysteresis', 'SlidingWindow',
+           'StreamCounters', 'Window', 'WindowIntegration', 'classify_window',
+           'integrated_values', 'stream_namespaces']
 
 
 
@@ -200,62 +206,185 @@ class SlidingWindow:
         return windows
 
 
-class WindowHandoff:
-    """Bounded queue of windows between the receiving thread and the diagnosing thread.
+def stream_namespaces(entries: Sequence[str] | None, parameter: str = 'streams'
+                      ) -> tuple[str, ...]:
+    """The namespaces of a list parameter such as diag_node's ``streams``, checked.
 
-    :meth:`put` never blocks (it only takes a lock for a few instructions): the receiving
-    thread keeps draining the frame queue whatever the diagnosis is doing. Up to ``backlog``
-    windows wait, oldest first: a window that takes longer than the hop (the machine busy
-    for a moment) delays the next ones instead of dropping them, and the diagnosis catches
-    up as long as its mean time per window stays below the hop. When the diagnosis is slower
-    for longer, the oldest waiting window is dropped for the newest and counted in
-    :attr:`skipped`: results get sparser (and at most ``backlog`` windows late), the stream
-    stays contiguous. ``backlog=1`` keeps only the latest window.
+    Blank entries are skipped: ROS cannot declare an empty string array, so the shipped
+    default is ``['']`` (no entry: the node diagnoses the one stream of its own namespace).
 
     Parameters
     ----------
+    entries : sequence of str or None
+        The parameter's value (None: not set).
+    parameter : str
+        Its name, for the error message.
+
+    Returns
+    -------
+    tuple of str
+        The namespaces in the given order (empty: none given).
+
+    Raises
+    ------
+    StreamError
+        If an entry is not an absolute namespace (:data:`gear_msgs_py.contract.
+        NAMESPACE_FORM`) or is listed twice; the message names the parameter, the entry
+        and the expected form.
+    """
+    out: list[str] = []
+    for i, entry in enumerate(entries or ()):
+        if isinstance(entry, str) and not entry.strip():
+            continue
+        if not is_namespace(entry):
+            msg = f'{parameter}[{i}]={entry!r} is not a namespace: expected {NAMESPACE_FORM}'
+            raise StreamError(msg)
+        if entry in out:
+            msg = (f'{parameter}[{i}]={entry!r} is listed twice: each stream is diagnosed '
+                   f'once, list every namespace one time')
+            raise StreamError(msg)
+        out.append(entry)
+    return tuple(out)
+
+
+class FairWindowQueue:
+    """Bounded queue of the due windows of several streams, shared by the diagnosis workers.
+
+    * :meth:`put` never blocks (it only takes a lock for a few instructions): the receiving
+      thread keeps draining the frame queues whatever the diagnosis is doing.
+    * :meth:`get` hands out the oldest window of the stream that has waited longest for a
+      worker, of the streams that no other worker holds, and the stream stays held until
+      :meth:`done`: a stream's windows are diagnosed one at a time and in order (each
+      warm-starts from the previous one), while windows of other streams go to the other
+      workers. A stream waits from the arrival of a window into its empty queue, or from its
+      last hand-out when windows are left (a dropped window does not reset the wait). While
+      the diagnosis keeps up that is oldest window first across the streams; when it does
+      not, it is round robin over them. (Oldest window first alone, with the drops below,
+      locks onto the phases of periodic streams: streams whose windows arrive just after
+      others' lost nearly all of them while those lost none, ``tests/gear_diag_node/
+      test_streaming.py``.)
+    * Up to ``backlog`` windows per stream wait, ``backlog * len(streams)`` in all, shared: a
+      window that takes longer than the hop (the machine busy for a moment) delays the next
+      ones instead of dropping them. Beyond the total, the oldest window of the stream with
+      the most waiting (of those, the one whose oldest window is oldest) is dropped and
+      counted in that stream's :attr:`skipped`: a stream that falls behind loses its own
+      windows first, not the others'. Results get sparser (and at most about ``backlog``
+      hops late per stream), every stream stays contiguous.
+
+    With one stream this is a first-in first-out queue of ``backlog`` windows that drops its
+    oldest (``backlog=1``: only the latest window).
+
+    Parameters
+    ----------
+    streams : sequence of hashable
+        The streams (keys of :meth:`put`), at least one, distinct.
     backlog : int
-        Windows that may wait, >= 1.
+        Windows that may wait per stream, >= 1.
     """
 
-    def __init__(self, backlog: int = 1) -> None:
+    def __init__(self, streams: Sequence[Hashable], backlog: int = 1) -> None:
         backlog = operator.index(backlog)
         if backlog < 1:
             msg = f'backlog={backlog!r} must be >= 1 window'
             raise StreamError(msg)
+        streams = list(streams)
+        if not streams or len(set(streams)) != len(streams):
+            msg = f'streams={streams!r}: expected at least one stream, each once'
+            raise StreamError(msg)
         self.backlog = backlog
+        self.capacity = backlog * len(streams)
         self._cond = threading.Condition()
-        self._pending: collections.deque[object] = collections.deque()
+        self._pending: dict[Hashable, collections.deque[tuple[int, object]]] = {
+            s: collections.deque() for s in streams}
+        self._held: set[Hashable] = set()
+        self._clock = itertools.count()  # ticks at every arrival and every hand-out
+        # Per stream: the tick since which it has been waiting for a worker (None: no window).
+        self._waiting_since: dict[Hashable, int | None] = dict.fromkeys(streams)
+        self._waiting = 0
         self._closed = False
-        self.skipped = 0
+        #: Windows dropped per stream because the total backlog was exceeded.
+        self.skipped: dict[Hashable, int] = dict.fromkeys(streams, 0)
+        #: Windows handed out by :meth:`get`, all streams.
         self.taken = 0
 
-    def put(self, item: object) -> None:
-        """Offer the newest window (dropping, and counting, the oldest one beyond the backlog)."""
+    def put(self, stream: Hashable, item: object) -> None:
+        """Queue the newest window of ``stream`` (dropping one beyond the total backlog)."""
         with self._cond:
-            if len(self._pending) >= self.backlog:
-                self._pending.popleft()
-                self.skipped += 1
-            self._pending.append(item)
-            self._cond.notify()
+            tick = next(self._clock)
+            if not self._pending[stream]:
+                self._waiting_since[stream] = tick
+            self._pending[stream].append((tick, item))
+            self._waiting += 1
+            if self._waiting > self.capacity:
+                longest = max(self._pending.values(), key=lambda q: (len(q), -q[0][0] if q else 0))
+                victim = next(s for s, q in self._pending.items() if q is longest)
+                longest.popleft()
+                self._waiting -= 1
+                self.skipped[victim] += 1
+            self._cond.notify_all()
 
-    def clear(self) -> None:
-        """Drop the waiting windows (e.g. the stream restarted); not counted as skipped."""
-        with self._cond:
-            self._pending.clear()
+    def _longest_waiting_free(self) -> Hashable | None:
+        """The stream not held that has waited longest for a worker (None: no window).
 
-    def get(self, timeout_s: float | None = None) -> object | None:
-        """Take the oldest waiting window; wait up to ``timeout_s`` (None: until one or close)."""
+        A stream waits from the arrival of a window into its empty queue, or from its last
+        hand-out when windows are left; a dropped window does not reset the wait. Ties
+        (never two events on one tick) go to the older head window.
+        """
+        best, best_key = None, None
+        for stream, queue in self._pending.items():
+            if not queue or stream in self._held:
+                continue
+            key = (self._waiting_since[stream], queue[0][0])
+            if best_key is None or key < best_key:
+                best, best_key = stream, key
+        return best
+
+    def get(self, timeout_s: float | None = None) -> tuple[Hashable, object] | None:
+        """Take the longest-waiting window of a stream not held; wait up to ``timeout_s``.
+
+        Returns ``(stream, item)``, the stream now held by the caller until it calls
+        :meth:`done` (also when the window fails), or None on time-out or once closed and
+        nothing can be handed out.
+        """
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
         with self._cond:
-            if not self._pending and not self._closed:
-                self._cond.wait(timeout_s)
-            if not self._pending:
-                return None
-            self.taken += 1
-            return self._pending.popleft()
+            while True:
+                stream = self._longest_waiting_free()
+                if stream is not None:
+                    _, item = self._pending[stream].popleft()
+                    self._waiting -= 1
+                    self._held.add(stream)
+                    tick = next(self._clock)
+                    self._waiting_since[stream] = tick if self._pending[stream] else None
+                    self.taken += 1
+                    return stream, item
+                if self._closed:
+                    return None
+                remaining = None if deadline is None else deadline - time.monotonic()
+                if remaining is not None and remaining <= 0:
+                    return None
+                self._cond.wait(remaining)
+
+    def done(self, stream: Hashable) -> None:
+        """The window of ``stream`` taken by :meth:`get` is finished: the stream is free."""
+        with self._cond:
+            self._held.discard(stream)
+            self._cond.notify_all()
+
+    def clear(self, stream: Hashable) -> None:
+        """Drop the waiting windows of ``stream`` (e.g. it went stale); not counted as skipped."""
+        with self._cond:
+            self._waiting -= len(self._pending[stream])
+            self._pending[stream].clear()
+            self._waiting_since[stream] = None
+
+    def waiting(self, stream: Hashable | None = None) -> int:
+        """Windows waiting, of ``stream`` or of all streams (None)."""
+        with self._cond:
+            return self._waiting if stream is None else len(self._pending[stream])
 
     def close(self) -> None:
-        """Wake the consumer for good: :meth:`get` returns None from now on once empty."""
+        """Wake every worker for good: :meth:`get` returns None from now on once empty."""
         with self._cond:
             self._closed = True
             self._cond.notify_all()
