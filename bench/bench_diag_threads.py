@@ -44,35 +44,17 @@ HOP_S = 0.25
 FAULTS = ((0, 2), (3,), (0, 1), (), (5, 7), (0, 3))
 
 
-def simulated(spalled: tuple[int, ...], duration_s: float, seed: int) -> np.ndarray:
-    import numpy as np
-
-    from gear_sim_node.model import SimConfig, simulate
-
-    cfg = SimConfig(spalled_teeth=spalled, duration_s=duration_s, noise_std_ms2=5.0,
-                    rpm=1500.0, seed=seed)
-    return np.asarray(simulate(cfg).a_py, dtype=np.float64)
-
-
 class StreamRun:
     """One stream's windows, diagnosed in order as diag_node's ``_Stream.process`` does."""
 
     def __init__(self, signal: np.ndarray, n_windows: int) -> None:
-        from gear_diag_node.dsp.tsa import IntegrationConfig
-        from gear_diag_node.parameters import (
-            config_from_parameter_file,
-            default_config_path,
-            read_parameter_file,
-        )
+        from bench_diag_window import node_integration_config  # the bench beside this one
+
+        from gear_diag_node.parameters import config_from_parameter_file, default_config_path
         from gear_diag_node.streaming import WindowIntegration
 
-        p = read_parameter_file(default_config_path())
         self.config = config_from_parameter_file(default_config_path(), fs_hz=FS, rpm=1500.0)
-        self.integration_config = IntegrationConfig(
-            angle_source=p['integration_angle_source'],
-            false_alarm=p['integration_false_alarm'],
-            speed_tolerance=p['integration_speed_tolerance'],
-            evaluate_every_s=p['integration_evaluate_s'])
+        self.integration_config = node_integration_config()
         self.signal = signal
         self.n_windows = n_windows
         self.integration = WindowIntegration()
@@ -156,7 +138,9 @@ def main() -> None:
 
     retain_freed_memory()  # the nodes' allocator setting (gear_msgs_py.allocator)
     duration = WINDOW_S + HOP_S * (args.windows + 1)
-    signals = [simulated(FAULTS[i % len(FAULTS)], duration, seed=7 + i)
+    from bench_diag_window import simulated  # the bench beside this one (imports numpy)
+
+    signals = [simulated(FAULTS[i % len(FAULTS)], duration, 1500.0, 5.0, seed=7 + i)
                for i in range(args.streams)]
     run_arm(signals, 1, 1)  # warm the numba caches and imports
     load0 = os.getloadavg()

@@ -225,8 +225,9 @@ class _Stream:
 
     The window ring and its epoch, the hysteresis, the tracking VMD's warm start, the
     tachometer and metadata, the counters of bad frames and failed windows, the synchronous
-    averages, the last values and message, the stale clock, and the stream's endpoints: the
-    three subscriptions, its ``diagnosis/*`` publishers and its own publisher on
+    averages (against the node's shared baselines), the last values and message, the stale
+    clock, and the stream's endpoints: the three subscriptions, its ``diagnosis/*``
+    publishers and its own publisher on
     ``/diagnostics`` (each keeps the stream's last status latched for a late dashboard).
 
     A node without ``streams`` holds one of these in its own namespace, on the contract's
@@ -281,7 +282,6 @@ class _Stream:
         self._failed_windows = 0
         self._failed_integrations = 0
         self._integration = WindowIntegration()
-        self._baselines = BaselineFiles()
         self._last_values: dict[str, object] = {}
         self._last_message = 'waiting for frames'
         self._queue: FairWindowQueue | None = None
@@ -478,7 +478,7 @@ class _Stream:
                 false_alarm=self._p('integration_false_alarm'),
                 speed_tolerance=self._p('integration_speed_tolerance'),
                 evaluate_every_s=self._p('integration_evaluate_s'))
-            baseline = self._baselines.get(self._p('integration_baseline'))
+            baseline = self._node.baselines.get(self._p('integration_baseline'))
             result = self._integration.update(window, shaft_hz, settings, epoch=epoch,
                                               baseline=baseline)
         except (GearError, ValueError) as exc:
@@ -561,6 +561,9 @@ class DiagNode(Node):
             text = f'DiagnosisConfig.{name} (config/diag.yaml explains it; -1: automatic)'
             self.declare_parameter(name, defaults[name], ParameterDescriptor(description=text))
         namespaces = stream_namespaces(self._streams_parameter())
+        #: The healthy references of ``integration_baseline`` (one node-wide parameter), read
+        #: once for all streams.
+        self.baselines = BaselineFiles()
         self._streams = ([_Stream(self, ns, own=False) for ns in namespaces] if namespaces
                          else [_Stream(self, self.get_namespace(), own=True)])
         for stream in self._streams:  # invalid YAML values stop the node here, with the reason

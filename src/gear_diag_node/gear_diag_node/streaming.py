@@ -300,7 +300,6 @@ class FairWindowQueue:
         self._clock = itertools.count()  # ticks at every arrival and every hand-out
         # Per stream: the tick since which it has been waiting for a worker (None: no window).
         self._waiting_since: dict[Hashable, int | None] = dict.fromkeys(streams)
-        self._waiting = 0
         self._closed = False
         #: Windows dropped per stream because the total backlog was exceeded.
         self.skipped: dict[Hashable, int] = dict.fromkeys(streams, 0)
@@ -314,12 +313,14 @@ class FairWindowQueue:
             if not self._pending[stream]:
                 self._waiting_since[stream] = tick
             self._pending[stream].append((tick, item))
-            self._waiting += 1
-            if self._waiting > self.capacity:
-                longest = max(self._pending.values(), key=lambda q: (len(q), -q[0][0] if q else 0))
-                victim = next(s for s, q in self._pending.items() if q is longest)
-                longest.popleft()
-                self._waiting -= 1
+            if self._count() > self.capacity:
+                # The stream with the most waiting; of those, the one whose oldest is oldest.
+                def most_waiting(s: Hashable) -> tuple[int, int]:
+                    queue = self._pending[s]
+                    return len(queue), -queue[0][0] if queue else 0
+
+                victim = max(self._pending, key=most_waiting)
+                self._pending[victim].popleft()
                 self.skipped[victim] += 1
             self._cond.notify_all()
 
@@ -352,7 +353,6 @@ class FairWindowQueue:
                 stream = self._longest_waiting_free()
                 if stream is not None:
                     _, item = self._pending[stream].popleft()
-                    self._waiting -= 1
                     self._held.add(stream)
                     tick = next(self._clock)
                     self._waiting_since[stream] = tick if self._pending[stream] else None
@@ -374,14 +374,17 @@ class FairWindowQueue:
     def clear(self, stream: Hashable) -> None:
         """Drop the waiting windows of ``stream`` (e.g. it went stale); not counted as skipped."""
         with self._cond:
-            self._waiting -= len(self._pending[stream])
             self._pending[stream].clear()
             self._waiting_since[stream] = None
 
     def waiting(self, stream: Hashable | None = None) -> int:
         """Windows waiting, of ``stream`` or of all streams (None)."""
         with self._cond:
-            return self._waiting if stream is None else len(self._pending[stream])
+            return self._count() if stream is None else len(self._pending[stream])
+
+    def _count(self) -> int:
+        """Windows waiting in all streams (the caller holds the lock)."""
+        return sum(map(len, self._pending.values()))
 
     def close(self) -> None:
         """Wake every worker for good: :meth:`get` returns None from now on once empty."""
@@ -548,11 +551,12 @@ class BaselineFiles:
     :meth:`get` returns None for ``''`` and raises :class:`DiagnosisError` naming the file
     and the problem when it cannot be used, every time it is asked (a monitoring node logs it
     and publishes no integrated result rather than one without the reference it was told to
-    use).
+    use). Safe to share between threads (diag_node's workers): a file is read by one of them.
     """
 
     def __init__(self) -> None:
         self._cache: dict[str, tuple[float, SynchronousBaseline]] = {}
+        self._lock = threading.Lock()
 
     def get(self, path: str) -> SynchronousBaseline | None:
         """The baseline at ``path`` (None for an empty path)."""
@@ -563,10 +567,11 @@ class BaselineFiles:
         except OSError as exc:
             msg = f'integration_baseline {path!r}: {exc.strerror or exc}'
             raise DiagnosisError(msg) from None
-        cached = self._cache.get(path)
-        if cached is None or cached[0] != mtime:
-            cached = (mtime, load_baseline(path))
-            self._cache[path] = cached
+        with self._lock:
+            cached = self._cache.get(path)
+            if cached is None or cached[0] != mtime:
+                cached = (mtime, load_baseline(path))
+                self._cache[path] = cached
         return cached[1]
 
 
