@@ -98,6 +98,7 @@ def solve_ivp_run(sim: Simulator, n: int, rtol: float) -> tuple[np.ndarray, floa
     elapsed = time.perf_counter() - t0
     # Output equation (same as the kernel's).
     g = model.coupling
+    dof = g.shape[0]
     out = np.empty(n)
     kb, cb, mp = (cfg.pair.pinion.bearing.stiffness_n_per_m,
                   cfg.pair.pinion.bearing.damping_ns_per_m, cfg.pair.pinion.mass_kg)
@@ -106,10 +107,8 @@ def solve_ivp_run(sim: Simulator, n: int, rtol: float) -> tuple[np.ndarray, floa
         theta = theta0 + omega * t
         k = float(stiff.evaluate(theta))
         e, de = excitation(theta)
-        force = k * (g @ s[:5] - e) + float(model.mesh_damping(k)) * (g @ s[5:] - de)
-        ax = (-kb * s[0] - cb * s[5] - force * g[0]) / mp
-        ay = (-kb * s[1] - cb * s[6] - force * g[1]) / mp
-        out[i] = ax * g[0] + ay * g[1]
+        force = k * (g @ s[:dof] - e) + float(model.mesh_damping(k)) * (g @ s[dof:] - de)
+        out[i] = (-kb * s[0] - cb * s[dof] - force) / mp  # u_p'' (dynamics: state order)
     return out, elapsed
 
 

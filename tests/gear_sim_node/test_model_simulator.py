@@ -32,11 +32,67 @@ def test_static_mesh_force_equals_input_torque_over_base_radius() -> None:
     assert 3e3 < f[0] < 6e3 and 1.0e4 < f[-1] < 1.5e4
 
 
+def _full_eq11(pair: GearPairParams, k: float) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                        np.ndarray]:
+    """Eq. 11 in x and y (with q for the rotations), written here from the paper, not the
+    package: A, B (mesh excitation force u = k e + c e' along the line of action, and F_0),
+    and the output a_LOA = cos(phi) x_p'' + sin(phi) y_p'' as C s + D [u, F_0]."""
+    m_red = LinearGearModel.from_params(pair)
+    phi = np.radians(pair.line_of_action_angle_deg)
+    cs, sn = np.cos(phi), np.sin(phi)
+    mp, mg = pair.pinion.mass_kg, pair.gear.mass_kg
+    kp, kg = pair.pinion.bearing.stiffness_n_per_m, pair.gear.bearing.stiffness_n_per_m
+    cp, cg = pair.pinion.bearing.damping_ns_per_m, pair.gear.bearing.damping_ns_per_m
+    g = np.array([cs, sn, -cs, -sn, 1.0])
+    masses = np.array([mp, mp, mg, mg, m_red.m_e])
+    c = float(m_red.mesh_damping(k))
+    a = np.zeros((10, 10))
+    a[:5, 5:] = np.eye(5)
+    a[5:, :5] = -(np.diag([kp, kp, kg, kg, 0.0]) + k * np.outer(g, g)) / masses[:, None]
+    a[5:, 5:] = -(np.diag([cp, cp, cg, cg, 0.0]) + c * np.outer(g, g)) / masses[:, None]
+    b = np.zeros((10, 2))
+    b[5:, 0] = g / masses
+    b[9, 1] = 1.0 / m_red.m_e
+    out = cs * a[5] + sn * a[6]
+    d = np.array([cs * b[5, 0] + sn * b[6, 0], 0.0])
+    return a, b, out, d
+
+
+@pytest.mark.parametrize('phi_deg', [90.0, 20.0, -65.0])
+def test_the_three_dof_along_the_line_of_action_have_the_response_of_the_full_eq11(
+        phi_deg: float) -> None:
+    # Isotropic bearings: the motion across the line of action is never driven, so the
+    # integrated [u_p, u_g, q] system has the full model's transfer functions from the mesh
+    # excitation force and from F_0 to a_LOA, at every k and frequency (not only at phi = 90).
+    pair = GearPairParams(line_of_action_angle_deg=phi_deg)
+    model = LinearGearModel.from_params(pair)
+    b_g, b_f = model.input_vectors()
+    for k in (0.6e8, 1.7e8, 3.1e8):
+        a_full, b_full, c_full, d_full = _full_eq11(pair, k)
+        a_red, c_red = model.augmented(k)
+        n = a_red.shape[0] - 3
+        a6 = a_red[:n, :n]
+        b6 = np.column_stack([b_g, b_f])
+        # Output row of the reduced model: c_red over the states, and the excitation force u
+        # enters a_LOA as k e + c e' -> 1/m_p per unit u (the columns of e and e' of c_red).
+        c6 = c_red[:n]
+        d6 = np.array([c_red[n] / k, 0.0])
+        for f_hz in (50.0, 900.0, 4.4e3, 9.3e3, 11.8e3, 30e3):
+            s = 2j * np.pi * f_hz
+            h_full = c_full @ np.linalg.solve(s * np.eye(10) - a_full, b_full) + d_full
+            h_red = c6 @ np.linalg.solve(s * np.eye(n) - a6, b6) + d6
+            # Column 0 cancels towards 0 Hz (force through to acceleration, 1/m_p, less the
+            # support's reaction): its rounding is that of the 1/m_p term.
+            np.testing.assert_allclose(h_red[0], h_full[0], rtol=1e-9, atol=1e-13 * d_full[0])
+            np.testing.assert_allclose(h_red[1], h_full[1], rtol=1e-9)
+
+
 def test_mean_deflection_matches_static_equilibrium() -> None:
-    # No excitation: the mean pinion y displacement equals F_0 / k_b (force balance).
+    # No excitation: the mean pinion displacement along the line of action (y, Table 1's
+    # 90 degrees) equals F_0 / k_b (force balance). The state is [u_p, u_g, q, ...].
     sim = Simulator(SimConfig(pair=GearPairParams(te_amplitude_m=0.0)))
     sim.step(6554)
-    y_p = sim._state[1]
+    y_p = sim._state[0]
     assert y_p == pytest.approx(-695.1 / 3.5e9, rel=0.3)
 
 

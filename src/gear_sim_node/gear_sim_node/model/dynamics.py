@@ -13,7 +13,19 @@ rotation equation from r_bp/I_p times the pinion's gives
     F_0 = m_e (r_bp T_M / I_p + r_bg T_L / I_g),
 
 exactly, while the remaining rigid-body rotation (no restoring force) is the imposed steady
-speed and is not integrated. The state is z = [x_p, y_p, x_g, y_g, q] and velocities.
+speed and is not integrated.
+
+The bearings of Eq. 11 are isotropic (one k_b and one c_b per shaft, in x and in y, Table 1),
+and the mesh force acts along the line of action, the direction (cos phi, sin phi). Written in
+that direction, u = x cos phi + y sin phi, and across it, w = -x sin phi + y cos phi, the
+translations of each shaft separate exactly:
+
+    m_p u_p'' + c_bp u_p' + k_bp u_p = -F_pg,   m_p w_p'' + c_bp w_p' + k_bp w_p = 0,
+
+and the same for the gear with +F_pg. No force drives w: from the static equilibrium (on the
+line of action) it stays zero, whatever k_m(t) and e(t) do. So the integrated state is
+z = [u_p, u_g, q] and its velocities: 6 states instead of 10, the same solution. (With the
+default phi = 90 degrees, u is y and w is -x.)
 
 Mesh deflection (Eq. 12, derived)
 ---------------------------------
@@ -21,11 +33,11 @@ With the mesh force acting on the pinion as -F_pg (cos phi, sin phi) and resisti
 rotation, as Eq. 11 states, potential-energy consistency requires the compression along the
 line of action
 
-    delta = (x_p - x_g) cos phi + (y_p - y_g) sin phi + q - e(t),
+    delta = (x_p - x_g) cos phi + (y_p - y_g) sin phi + q - e(t) = u_p - u_g + q - e(t),
     F_pg = k_m(t) delta + c_m(t) delta',
 
-i.e. delta = g . z - e with g = [cos phi, sin phi, -cos phi, -sin phi, 1]. (The printed Eq. 12
-mixes x and y terms and carries a stray minus sign.)
+i.e. delta = g . z - e with g = [1, -1, 1]. (The printed Eq. 12 mixes x and y terms and
+carries a stray minus sign.)
 
 Mesh damping: c_m = 2 zeta sqrt(k_m m_e) with zeta = 0.07 by default (the paper defers to
 [48]); it follows k_m in time.
@@ -54,8 +66,10 @@ from gear_sim_node.model.params import GearPairParams
 
 __all__ = ['N_PACKED', 'N_STATES', 'DiscreteTables', 'LinearGearModel', 'build_tables']
 
-#: Number of states: 5 displacements and 5 velocities.
-N_STATES = 10
+#: Degrees of freedom integrated: u_p, u_g (along the line of action) and q.
+N_DOF = 3
+#: Number of states: the 3 displacements and their velocities.
+N_STATES = 2 * N_DOF
 #: Split resolution of an event step: 2^-SPLIT_LEVELS of a step.
 SPLIT_LEVELS = 10
 _N_K = 512
@@ -63,7 +77,10 @@ _N_K = 512
 
 @dataclass(frozen=True, eq=False)
 class LinearGearModel:
-    """Mass, support and coupling data of the reduced Eq. 11 (SI units)."""
+    """Mass, support and coupling data of Eq. 11 along the line of action (SI units).
+
+    Each array has one entry per degree of freedom [u_p, u_g, q] (module docstring).
+    """
 
     masses: np.ndarray
     k_support: np.ndarray
@@ -85,15 +102,13 @@ class LinearGearModel:
         ip, ig = pair.pinion.inertia_kgm2, pair.gear.inertia_kgm2
         m_e = 1.0 / (r_bp**2 / ip + r_bg**2 / ig)
         mp, mg = pair.pinion.mass_kg, pair.gear.mass_kg
-        phi = math.radians(pair.line_of_action_angle_deg)
         kb_p, kb_g = pair.pinion.bearing.stiffness_n_per_m, pair.gear.bearing.stiffness_n_per_m
         cb_p, cb_g = pair.pinion.bearing.damping_ns_per_m, pair.gear.bearing.damping_ns_per_m
         return cls(
-            masses=np.array([mp, mp, mg, mg, m_e]),
-            k_support=np.array([kb_p, kb_p, kb_g, kb_g, 0.0]),
-            c_support=np.array([cb_p, cb_p, cb_g, cb_g, 0.0]),
-            coupling=np.array([math.cos(phi), math.sin(phi), -math.cos(phi), -math.sin(phi),
-                               1.0]),
+            masses=np.array([mp, mg, m_e]),
+            k_support=np.array([kb_p, kb_g, 0.0]),
+            c_support=np.array([cb_p, cb_g, 0.0]),
+            coupling=np.array([1.0, -1.0, 1.0]),
             m_e=m_e, zeta=pair.mesh_damping_ratio, r_bp=r_bp, r_bg=r_bg,
             inertia_p=ip, inertia_g=ig)
 
@@ -116,8 +131,8 @@ class LinearGearModel:
         return self.system_matrices(np.array([float(k)]))[0]
 
     def system_matrices(self, ks: np.ndarray) -> np.ndarray:
-        """A(k) for each k of ``ks`` (N/m): shape (len(ks), 10, 10)."""
-        n = 5
+        """A(k) for each k of ``ks`` (N/m): shape (len(ks), 6, 6)."""
+        n = N_DOF
         ks = np.asarray(ks, dtype=float)
         c = self.mesh_damping(ks)
         gg = np.outer(self.coupling, self.coupling)
@@ -132,7 +147,7 @@ class LinearGearModel:
 
     def input_vectors(self) -> tuple[np.ndarray, np.ndarray]:
         """(b_g, b_F): state derivative per unit mesh force along g and per unit F_0."""
-        n = 5
+        n = N_DOF
         b_g = np.zeros(2 * n)
         b_g[n:] = self.coupling / self.masses
         b_f = np.zeros(2 * n)
@@ -142,10 +157,10 @@ class LinearGearModel:
     def augmented(self, k: float) -> tuple[np.ndarray, np.ndarray]:
         """Frozen-k system with its inputs as states, and the output row of a_LOA.
 
-        x = [s (10), e, e', F_0] with x' = A_x x (e, e' and F_0 held constant) and
+        x = [s (6), e, e', F_0] with x' = A_x x (e, e' and F_0 held constant) and
         a_LOA = c_x . x, the pinion acceleration along the line of action
-        (-k_b p - c_b p' - F_pg)/m_p, p = cos(phi) x_p + sin(phi) y_p (Eqs. 11-12). Used for
-        the anti-alias treatment of the stiffness jumps (:mod:`.antialias`).
+        u_p'' = (-k_b u_p - c_b u_p' - F_pg)/m_p (Eqs. 11-12). Used for the anti-alias
+        treatment of the stiffness jumps (:mod:`.antialias`).
         """
         n = N_STATES
         c = float(self.mesh_damping(k))
@@ -158,32 +173,35 @@ class LinearGearModel:
         g = self.coupling
         mp, kb, cb = self.masses[0], self.k_support[0], self.c_support[0]
         c_x = np.zeros(n + 3)
-        c_x[:2] = -kb * g[:2] / mp
-        c_x[5:7] = -cb * g[:2] / mp
-        c_x[:5] -= k * g / mp
-        c_x[5:10] -= c * g / mp
+        c_x[0] = -kb / mp
+        c_x[N_DOF] = -cb / mp
+        c_x[:N_DOF] -= k * g / mp
+        c_x[N_DOF:n] -= c * g / mp
         c_x[n] = k / mp
         c_x[n + 1] = c / mp
         return a_x, c_x
 
     def natural_frequencies_hz(self, k: float) -> np.ndarray:
-        """Undamped natural frequencies at mesh stiffness k, sorted, in Hz."""
-        n = 5
+        """Undamped natural frequencies along the line of action at mesh stiffness k, in Hz.
+
+        Sorted; these are the modes the mesh drives. The modes across it,
+        sqrt(k_b / m) / (2 pi) per shaft, are not driven (module docstring) and not listed.
+        """
         kk = np.diag(self.k_support) + k * np.outer(self.coupling, self.coupling)
         w2 = scipy.linalg.eigh(kk, np.diag(self.masses), eigvals_only=True)
-        return np.sqrt(np.clip(w2, 0.0, None))[:n] / (2 * math.pi)
+        return np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
 
     def static_state(self, k: float, force_n: float, e_m: float = 0.0) -> np.ndarray:
         """Equilibrium state for constant k, F_0 and e."""
         kk = np.diag(self.k_support) + k * np.outer(self.coupling, self.coupling)
-        rhs = np.zeros(5)
-        rhs[4] = force_n
+        rhs = np.zeros(N_DOF)
+        rhs[N_DOF - 1] = force_n
         rhs += k * e_m * self.coupling
         z = np.linalg.solve(kk, rhs)
-        return np.concatenate([z, np.zeros(5)])
+        return np.concatenate([z, np.zeros(N_DOF)])
 
 
-#: Rows of one packed table entry: the 10 columns of Phi, then G0, G1, g_F.
+#: Rows of one packed table entry: the 6 columns of Phi, then G0, G1, g_F.
 N_PACKED = N_STATES + 3
 
 
@@ -191,12 +209,12 @@ N_PACKED = N_STATES + 3
 class DiscreteTables:
     """Tabulated one-step maps on a uniform k grid, for steps h / 2^j, j = 0..SPLIT_LEVELS.
 
-    ``packed`` holds them as the integrator reads them, shape (J+1, N_k, 2 * 13, 10): for grid
-    point i, rows 0-9 are the columns of Phi(k_i), rows 10-12 are G0, G1 and g_F (so each row
+    ``packed`` holds them as the integrator reads them, shape (J+1, N_k, 2 * 9, 6): for grid
+    point i, rows 0-5 are the columns of Phi(k_i), rows 6-8 are G0, G1 and g_F (so each row
     is contiguous over the state index and the matrix-vector product vectorises), and rows
-    13-25 the same for the difference to the next grid point, M(k_{i+1}) - M(k_i), so that the
+    9-17 the same for the difference to the next grid point, M(k_{i+1}) - M(k_i), so that the
     linear interpolation M(k_i) + w (M(k_{i+1}) - M(k_i)) costs one multiply-add per entry.
-    ``phi`` (J+1, N_k, 10, 10), ``g0``, ``g1``, ``gf`` (J+1, N_k, 10) are views of it.
+    ``phi`` (J+1, N_k, 6, 6), ``g0``, ``g1``, ``gf`` (J+1, N_k, 6) are views of it.
     """
 
     k0: float
@@ -206,7 +224,7 @@ class DiscreteTables:
 
     @property
     def phi(self) -> np.ndarray:
-        """Phi(k_i) per level and grid point, (J+1, N_k, 10, 10)."""
+        """Phi(k_i) per level and grid point, (J+1, N_k, 6, 6)."""
         return np.swapaxes(self.packed[:, :, :N_STATES, :], 2, 3)
 
     @property
@@ -231,7 +249,7 @@ class DiscreteTables:
 
 
 def _augmented_matrices(model: LinearGearModel, ks: np.ndarray) -> np.ndarray:
-    """M(k) (n_k, 14, 14) whose exponential e^{M h} holds Phi and the input integrals."""
+    """M(k) (n_k, 10, 10) whose exponential e^{M h} holds Phi and the input integrals."""
     n = N_STATES
     b_g, b_f = model.input_vectors()
     aug = np.zeros((len(ks), n + 4, n + 4))

@@ -27,11 +27,11 @@ _ND = N_PACKED
 
 
 def _apply_source() -> str:
-    """Source of ``_apply``: the 13 x 10 multiply-add of one step written out.
+    """Source of ``_apply``: the 9 x 6 multiply-add of one step written out.
 
     s <- Phi(k) s + G0(k) e0 + G1(k) e1 + g_F(k) f0 with the maps interpolated linearly in k
     between grid points i and i + 1 as M_i + w (M_{i+1} - M_i) (:attr:`DiscreteTables.packed`).
-    Straight-line code keeps the 10 accumulators in registers (a loop over a scratch array
+    Straight-line code keeps the 6 accumulators in registers (a loop over a scratch array
     would store and reload them: numba cannot tell the scratch array from the tables), and
     LLVM's SLP vectoriser (enabled for this kernel, :func:`_slp_vectorize`) packs the rows
     into vector fused multiply-adds. The sum runs in two chains, the inputs (e0, e1, f0,
@@ -91,17 +91,15 @@ def _kernel(mat, k0, dk, levels, state, k_a, k_b, split, e, f0,
             k_s, c_s, de_s, coef, ev_pos, ev_state, out):  # pragma: no cover
     n_steps = k_a.shape[0]
     full = 1 << levels
-    gx, gy = coef[0], coef[1]
-    kb, cb, mp = coef[2], coef[3], coef[4]
+    kb, cb, mp = coef[0], coef[1], coef[2]
     row = 0  # row of ev_state for the next recorded event
     for n in range(n_steps):
-        # Pinion acceleration along the line of action at t_n (Eq. 11, first two rows).
-        d = gx * state[0] + gy * state[1] - gx * state[2] - gy * state[3] + state[4] - e[n]
-        dd = gx * state[5] + gy * state[6] - gx * state[7] - gy * state[8] + state[9] - de_s[n]
+        # Pinion acceleration along the line of action at t_n (Eq. 11, first two rows):
+        # state = [u_p, u_g, q, u_p', u_g', q'] (dynamics), delta = u_p - u_g + q - e.
+        d = state[0] - state[1] + state[2] - e[n]
+        dd = state[3] - state[4] + state[5] - de_s[n]
         force = k_s[n] * d + c_s[n] * dd
-        ax = (-kb * state[0] - cb * state[5] - force * gx) / mp
-        ay = (-kb * state[1] - cb * state[6] - force * gy) / mp
-        out[n] = ax * gx + ay * gy
+        out[n] = (-kb * state[0] - cb * state[3] - force) / mp
         m = split[n]
         rec = ev_pos[n]
         if rec == 0:
@@ -130,11 +128,13 @@ def _kernel(mat, k0, dk, levels, state, k_a, k_b, split, e, f0,
 
 
 class OutputCoefficients:
-    """Constants of the output equation: LOA direction, pinion support and mass."""
+    """Constants of the output equation: pinion bearing stiffness, damping and mass.
 
-    def __init__(self, cos_phi: float, sin_phi: float, k_bearing: float, c_bearing: float,
-                 mass_kg: float) -> None:
-        self.array = np.array([cos_phi, sin_phi, k_bearing, c_bearing, mass_kg])
+    In N/m, N s/m and kg.
+    """
+
+    def __init__(self, k_bearing: float, c_bearing: float, mass_kg: float) -> None:
+        self.array = np.array([k_bearing, c_bearing, mass_kg])
 
 
 def integrate(tables: DiscreteTables, state: np.ndarray, *, k_a: np.ndarray, k_b: np.ndarray,
@@ -148,7 +148,8 @@ def integrate(tables: DiscreteTables, state: np.ndarray, *, k_a: np.ndarray, k_b
     tables : DiscreteTables
         One-step maps for the step of this run.
     state : numpy.ndarray
-        (10,) state [x_p, y_p, x_g, y_g, q, and their velocities], m and m/s; updated.
+        (6,) state [u_p, u_g, q, and their velocities] along the line of action
+        (:mod:`.dynamics`), m and m/s; updated.
     k_a, k_b : numpy.ndarray
         Mesh stiffness over each step (k_a before, k_b after the split), N/m.
     split : numpy.ndarray
@@ -170,7 +171,7 @@ def integrate(tables: DiscreteTables, state: np.ndarray, *, k_a: np.ndarray, k_b
     out : numpy.ndarray
         a_LOA at each step start, m/s^2.
     event_states : numpy.ndarray
-        (number of events, 10) state at each recorded event, in step order.
+        (number of events, 6) state at each recorded event, in step order.
     """
     n = len(k_a)
     out = np.empty(n)

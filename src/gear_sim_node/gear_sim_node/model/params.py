@@ -145,7 +145,9 @@ class GearPairParams:
         zeta of the mesh damping c_m = 2 zeta sqrt(k_m m_e) (paper: "mentioned in [48]").
     line_of_action_angle_deg : float
         phi_pg of Eq. 11, angle of the line of action from the x axis. 90 puts y along the line
-        of action, so a_py is the acceleration "in the direction of the meshing line".
+        of action, so a_py is the acceleration "in the direction of the meshing line". With the
+        isotropic bearings of Eq. 11 the output along the line of action does not depend on
+        it (the model integrates that direction only, :mod:`.dynamics`); it names the axes.
     te_amplitude_m : float
         Delta f'_ic of Eqs. 13-14 in m (see docs/model.md for the ISO 1328 argument).
     te_phase_rad : float

@@ -137,10 +137,9 @@ class Simulator:
         self._tables = self._tables_for(self._stiffness)
         self._excitations = excitations_for(config)
         self._stages = output_stages_for(config)
-        phi = math.radians(config.pair.line_of_action_angle_deg)
         bearing = config.pair.pinion.bearing
-        self._coef = OutputCoefficients(math.cos(phi), math.sin(phi), bearing.stiffness_n_per_m,
-                                        bearing.damping_ns_per_m, config.pair.pinion.mass_kg)
+        self._coef = OutputCoefficients(bearing.stiffness_n_per_m, bearing.damping_ns_per_m,
+                                        config.pair.pinion.mass_kg)
         self._rpm = _Ramp(config.rpm)
         self._t_in = _Ramp(config.input_torque_nm)
         self._t_out = _Ramp(config.load_torque_nm)
@@ -514,22 +513,23 @@ def simulate(config: SimConfig, *,
     sim = Simulator(config)
     n_total = int(round(config.duration_s * config.fs_hz))
     chunk = 1 << 15
-    parts: list[np.ndarray] = []
-    angles: list[np.ndarray] = []
-    stiff: list[np.ndarray] = []
+    # Filled chunk by chunk: a list of chunks joined at the end would copy every sample once
+    # more (for minutes of signal, hundreds of MB written and faulted in again).
+    a_py = np.empty(n_total)
+    angle = np.empty(n_total)
+    stiffness = np.empty(n_total)
     done = 0
     while done < n_total:
         n = min(chunk, n_total - done)
         a, th, k = sim.step_with_state(n)
-        parts.append(a)
-        angles.append(th)
-        stiff.append(k)
+        a_py[done:done + n] = a
+        angle[done:done + n] = th
+        stiffness[done:done + n] = k
         done += n
         if progress is not None:
             progress(done, n_total)
-    a_py = np.concatenate(parts) if parts else np.empty(0)
+    time_s = np.arange(n_total, dtype=float)
+    time_s /= config.fs_hz
     return SimulationResult(
-        a_py=a_py, fs_hz=config.fs_hz, time_s=np.arange(n_total) / config.fs_hz,
-        pinion_angle_rad=np.concatenate(angles) if angles else np.empty(0),
-        mesh_stiffness_n_per_m=np.concatenate(stiff) if stiff else np.empty(0),
-        config=dataclasses.replace(config))
+        a_py=a_py, fs_hz=config.fs_hz, time_s=time_s, pinion_angle_rad=angle,
+        mesh_stiffness_n_per_m=stiffness, config=dataclasses.replace(config))
