@@ -70,3 +70,55 @@ def test_sim_node_streams_contiguous_frames_and_takes_parameter_changes(
         node.destroy_node()
         rclpy.try_shutdown()
     assert proc.interrupt() == 0, proc.output()
+
+
+def test_real_time_sim_node_wakes_once_per_chunk_also_after_a_chunk_size_change(ros_env) -> None:
+    # Each executor wake-up costs a wait-set rebuild: the timer runs on the chunks' own grid
+    # (one wake-up per chunk, each finding one chunk due), and a new chunk_size moves the grid.
+    import rclpy
+    from rclpy.parameter import Parameter
+
+    from gear_sim_node.sim_node import SimNode
+
+    rclpy.init()
+    try:
+        node = SimNode()
+        counts = {'ticks': 0, 'frames': 0}
+        tick, publish = node._tick, node._frames.publish
+
+        def counting_tick() -> None:
+            counts['ticks'] += 1
+            tick()
+
+        def counting_publish(msg) -> None:  # noqa: ANN001
+            counts['frames'] += 1
+            publish(msg)
+
+        node._frames.publish = counting_publish
+        node.destroy_timer(node._timer)
+        node._tick = counting_tick  # the timer made below calls the counting wrapper
+        node._timer = node._frame_timer()
+        sizes = []
+
+        def spin_for(seconds: float) -> tuple[int, int]:
+            counts.update(ticks=0, frames=0)
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            return counts['ticks'], counts['frames']
+
+        for chunk in (4096, 8192):
+            if chunk != node._chunk:
+                assert node.set_parameters([Parameter('chunk_size', value=chunk)])[0].successful
+                spin_for(1.0)  # the first publication after the change moves the grid
+            ticks, frames = spin_for(3.0)
+            sizes.append(node._chunk)
+            expected = 3.0 * 65536 / chunk
+            # Late wake-ups (a loaded machine) publish two chunks at once: fewer ticks, never
+            # more; two wake-ups per chunk (the old half-chunk timer) fail here.
+            assert frames >= 0.6 * expected, (chunk, ticks, frames)
+            assert ticks <= 1.15 * frames + 2, (chunk, ticks, frames)
+        assert sizes == [4096, 8192]
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()

@@ -24,6 +24,8 @@ from rcl_interfaces.msg import (
     ParameterType,
     SetParametersResult,
 )
+from rclpy.clock import Clock, ClockType
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
@@ -129,26 +131,45 @@ class SimNode(Node):
         self._duration_samples = int(round(p['duration_s'] * self._config.fs_hz))
         self._errors = 0
 
-        self._frames = self.create_publisher(LaserScan, FRAMES_TOPIC, frames_qos())
-        self._meta = self.create_publisher(DiagnosticStatus, METADATA_TOPIC, metadata_qos())
-        self._tacho = self.create_publisher(Float64, TACHO_TOPIC, tacho_qos())
+        # No default event handlers: the executor walks every handler at every wake-up (as
+        # for diag_node's publishers); the subscribers still log QoS mismatches.
+        quiet = PublisherEventCallbacks(use_default_callbacks=False)
+        self._frames = self.create_publisher(LaserScan, FRAMES_TOPIC, frames_qos(),
+                                             event_callbacks=quiet)
+        self._meta = self.create_publisher(DiagnosticStatus, METADATA_TOPIC, metadata_qos(),
+                                           event_callbacks=quiet)
+        self._tacho = self.create_publisher(Float64, TACHO_TOPIC, tacho_qos(),
+                                            event_callbacks=quiet)
         self.add_on_set_parameters_callback(self._on_parameters)
 
         self._start_ns = self.get_clock().now().nanoseconds
         self._start_wall = time.monotonic()
         self._stamper = FrameStamper(self._config.fs_hz, self._start_ns, DEFAULT_CHANNEL)
         self._publish_metadata()
-        # Real time: two wake-ups per chunk. A chunk goes out when its last sample is due, at
-        # most half a chunk late (its stamps come from the sample count, not from the wall
-        # clock). Every wake-up costs the executor a wait-set rebuild, which was most of the
-        # node's CPU at a 10-ms period (8 % of a core at 4096-sample chunks, 4.5 % now).
-        period = self._chunk / self._config.fs_hz / 2.0 if self._real_time else 0.0
-        self._timer = self.create_timer(period, self._tick)
+        self._timer = self._frame_timer()
+        self._retime = False
         self.finished = False
         self.get_logger().info(
             f'sim_node streaming a_py at {self._config.fs_hz:.0f} Hz, rpm={self._config.rpm}, '
             f'spalled_teeth={list(self._config.spalled_teeth)}, chunk={self._chunk}, '
             f'real_time={self._real_time}')
+
+    def _frame_timer(self):  # noqa: ANN202 - an rclpy Timer
+        """Real time: one wake-up per chunk, on the steady clock, just after a chunk falls due.
+
+        A chunk goes out when its last sample is due (its stamps come from the sample count,
+        not from the wall clock). The timer is created just after a due time (the start, or a
+        publication after a change of ``chunk_size`` or ``real_time``), and rcl keeps its grid
+        (creation + k chunks, without drift, also after a late call), so it stays just behind
+        the chunks' due times (start + k chunks, the same monotonic clock) and each wake-up
+        finds one chunk due. Every wake-up costs the executor a wait-set rebuild: a 10-ms
+        period took 8 % of a core at 4096-sample chunks, two wake-ups per chunk 5.8-5.9 %, one
+        per chunk with the quiet publishers 4.2-4.3 % (measured side by side, 20 s each). As
+        fast as possible (``real_time`` false): a zero-period timer.
+        """
+        period = self._chunk / self._config.fs_hz if self._real_time else 0.0
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        return self.create_timer(period, self._tick, clock=steady)
 
     def _params(self) -> dict[str, object]:
         names = ('rpm', 'torque_nm', 'spalled_teeth', 'spall_radius_m', 'spall_depth_m',
@@ -185,8 +206,10 @@ class SimNode(Node):
                     changes['noise_std_ms2'] = float(value)
                 elif name == 'real_time':
                     self._real_time = bool(value)
+                    self._retime = True
                 elif name == 'chunk_size':
                     self._chunk = int(value)
+                    self._retime = True
             if spall_changed:
                 changes['spall'] = spall
             if changes:
@@ -221,6 +244,12 @@ class SimNode(Node):
                 self._errors += 1
                 self.get_logger().error(f'simulation step failed ({self._errors}): {exc}')
                 return
+            if self._retime:
+                # A new chunk length or pacing: the new timer's grid starts here, just after
+                # the chunk just published fell due.
+                self._retime = False
+                self.destroy_timer(self._timer)
+                self._timer = self._frame_timer()
             if self._duration_samples and self._sim.sample_index >= self._duration_samples:
                 self.finished = True
                 self.get_logger().info('duration reached, stopping')
