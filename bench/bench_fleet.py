@@ -23,6 +23,9 @@ no update is lost between two spins) and prints, per gearbox:
 * windows cut and skipped during the measured time (differences of the node's own
   ``windows`` and ``skipped_windows`` counters of that gearbox between its first and last
   update) and the largest ``processing_time_s`` it reported;
+* when windows were skipped (10-s bins of the measured time, the gearboxes whose
+  ``skipped_windows`` rose in each), to tell a stalled process or machine from one
+  stream's load;
 * the verdict: the share of its diagnosis updates that name the simulated fault (shaft,
   frequency within 5 %, single/double tooth and H; no fault for a healthy gearbox), and the
   last one.
@@ -213,6 +216,7 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             values = {kv.key: kv.value for kv in status.values}
             values['_stale'] = str(status.level == DiagnosticStatus.STALE)
+            values['_t'] = time.monotonic()
             box.updates.append(values)
 
     # Every writer's status kept until taken (results_qos keeps one sample of the topic's one
@@ -252,6 +256,7 @@ def main(argv: list[str] | None = None) -> int:
         diags = list({box.diag.pid: box.diag for box in boxes}.values())  # in gearbox order
         shared0 = [cpu_seconds(d.pid) for d in diags]
         threads0 = [thread_cpu_seconds(d.pid) for d in diags]
+        stat0 = machine_cpu_ticks()
         measuring = True
         t0 = time.monotonic()
         end = t0 + args.duration
@@ -274,6 +279,7 @@ def main(argv: list[str] | None = None) -> int:
         threads = [{k: (v - t0[k]) / elapsed for k, v in thread_cpu_seconds(d.pid).items()}
                    for d, t0 in zip(diags, threads0, strict=True)]
         load1 = os.getloadavg()
+        stat1 = machine_cpu_ticks()
     finally:
         for box in boxes:
             _stop(box.sim)
@@ -323,7 +329,48 @@ def main(argv: list[str] | None = None) -> int:
     print(f'per gearbox: {100 * tot_cpu / len(rows):.1f} % of a core, '
           f'{tot_rss / len(rows):.0f} MB resident (diagnosis + simulator); fleet: '
           f'{tot_cpu:.2f} cores of {os.cpu_count()}')
+    used = {k: (stat1[k] - stat0[k]) / TICKS / elapsed for k in stat0}
+    print(f'machine over the measured time (/proc/stat, cores busy): user+system '
+          f'{used["user"] + used["system"]:.2f}, idle {used["idle"]:.2f}, iowait '
+          f'{used["iowait"]:.2f}, steal {used["steal"]:.2f}')
+    print(skip_timeline(boxes, t0))
     return 0 if all_ok else 1
+
+
+def machine_cpu_ticks() -> dict[str, int]:
+    """The machine's CPU time by kind, in clock ticks (first line of /proc/stat)."""
+    with open('/proc/stat') as fh:
+        fields = fh.readline().split()[1:]
+    names = ('user', 'nice', 'system', 'idle', 'iowait', 'irq', 'softirq', 'steal')
+    ticks = dict(zip(names, (int(v) for v in fields), strict=False))
+    ticks['user'] += ticks.pop('nice')
+    ticks['system'] += ticks.pop('irq') + ticks.pop('softirq')
+    return ticks
+
+
+def skip_timeline(boxes: list[Gearbox], t0: float, bin_s: float = 10.0) -> str:
+    """When windows were skipped: per ``bin_s`` of the measured time, the gearboxes whose
+    ``skipped_windows`` rose in it and by how much (from consecutive status updates).
+
+    Skips of all gearboxes of one process in the same bins point at that process (or the
+    machine) stalling, not at one stream's load.
+    """
+    bins: dict[int, list[str]] = {}
+    for box in boxes:
+        prev = None
+        for u in box.updates:
+            if 'skipped_windows' not in u:
+                continue
+            count = int(u['skipped_windows'])
+            if prev is not None and count > prev:
+                k = int((float(u['_t']) - t0) // bin_s)
+                bins.setdefault(k, []).append(f'{box.namespace.split("_")[-1]}+{count - prev}')
+            prev = count
+    if not bins:
+        return 'skipped windows by time: none'
+    rows = [f'  {k * bin_s:5.0f}-{(k + 1) * bin_s:<5.0f} s: gearbox ' + ' '.join(sorted(v))
+            for k, v in sorted(bins.items())]
+    return f'skipped windows by time (gearbox+count, {bin_s:g}-s bins):\n' + '\n'.join(rows)
 
 
 if __name__ == '__main__':
