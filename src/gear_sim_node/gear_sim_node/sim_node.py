@@ -163,9 +163,9 @@ class SimNode(Node):
         (creation + k chunks, without drift, also after a late call), so it stays just behind
         the chunks' due times (start + k chunks, the same monotonic clock) and each wake-up
         finds one chunk due. Every wake-up costs the executor a wait-set rebuild: a 10-ms
-        period took 8 % of a core at 4096-sample chunks, two wake-ups per chunk 5.8-5.9 %, one
-        per chunk with the quiet publishers 4.2-4.3 % (measured side by side, 20 s each). As
-        fast as possible (``real_time`` false): a zero-period timer.
+        period took 8 % of a core at 4096-sample chunks, two wake-ups per chunk 5.8-6.5 %, one
+        per chunk with the quiet publishers 4.2-4.7 % (20 s each, side by side, 2-3 runs of
+        each). As fast as possible (``real_time`` false): a zero-period timer.
         """
         period = self._chunk / self._config.fs_hz if self._real_time else 0.0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
