@@ -5,6 +5,9 @@ Pinned to one core. Prints
 * the real-time factor of the full model at 65,536 Hz (simulated seconds per wall-clock second
   and per second of CPU time of the simulating thread; best of three interleaved 2 s runs, the
   machine being shared), with the acquisition anti-alias filter on (the default) and off;
+* where the time of one 2 s run goes (filter on): the integrator kernel, k_m per step, the
+  excitation, the anti-alias treatment of the jumps, and the rest (glue), from cProfile's own
+  time of those functions (best of three runs; the profiler adds a little to the glue);
 * convergence: the RMS change of the output when the step is halved (1 -> 2 -> 4 steps per
   sample, anti-alias filter on);
 * ours against solve_ivp at matched accuracy. solve_ivp integrates the bare ODE and samples
@@ -19,8 +22,10 @@ Pinned to one core. Prints
 from __future__ import annotations
 
 import copy
+import cProfile
 import math
 import os
+import pstats
 import time
 
 import numpy as np
@@ -54,6 +59,39 @@ def real_time_factors(configs: dict[str, SimConfig], seconds: float, repeats: in
             wall[name] = min(wall[name], time.perf_counter() - t0)
             cpu[name] = min(cpu[name], time.thread_time() - c0)
     return {name: (seconds / wall[name], seconds / cpu[name]) for name in configs}
+
+
+#: Parts of a run for the breakdown: compiled function names (module file, function).
+_STAGES = {'integrator kernel': ('integrator.py', '_kernel'),
+           'k_m per step': ('_stiffness_kernels.py', 'step_values'),
+           'excitation': ('excitation.py', '_harmonic'),
+           'anti-alias jumps': ('antialias.py', '_add_jumps')}
+
+
+def stage_times(cfg: SimConfig, seconds: float, repeats: int = 3) -> dict[str, float]:
+    """Own time of each part of :data:`_STAGES` in one run of ``seconds`` (s), and 'total'.
+
+    Best of ``repeats`` profiled runs by total; 'glue' is the total less the parts.
+    """
+    simulate(cfg.replace(duration_s=0.01))
+    best: dict[str, float] | None = None
+    for _ in range(repeats):
+        prof = cProfile.Profile()
+        t0 = time.thread_time()
+        prof.enable()
+        simulate(cfg.replace(duration_s=seconds))
+        prof.disable()
+        total = time.thread_time() - t0
+        stats = pstats.Stats(prof).stats  # (file, line, name) -> (cc, nc, tottime, ...)
+        parts = {label: sum(v[2] for (f, _, name), v in stats.items()
+                            if f.endswith(file) and name == func)
+                 for label, (file, func) in _STAGES.items()}
+        parts['glue'] = total - sum(parts.values())
+        parts['total'] = total
+        if best is None or total < best['total']:
+            best = parts
+    assert best is not None
+    return best
 
 
 def solve_ivp_run(sim: Simulator, n: int, rtol: float) -> tuple[np.ndarray, float]:
@@ -96,19 +134,13 @@ def solve_ivp_run(sim: Simulator, n: int, rtol: float) -> tuple[np.ndarray, floa
     sol = solve_ivp(rhs, (0.0, t_eval[-1]), s0, method='DOP853', t_eval=t_eval, rtol=rtol,
                     atol=rtol * 1e-9)
     elapsed = time.perf_counter() - t0
-    # Output equation (same as the kernel's).
-    g = model.coupling
-    dof = g.shape[0]
+    # Output equation: the model's own row of a_LOA over [state, e, e', F_0].
     out = np.empty(n)
-    kb, cb, mp = (cfg.pair.pinion.bearing.stiffness_n_per_m,
-                  cfg.pair.pinion.bearing.damping_ns_per_m, cfg.pair.pinion.mass_kg)
     for i, t in enumerate(t_eval):
-        s = sol.y[:, i]
         theta = theta0 + omega * t
-        k = float(stiff.evaluate(theta))
         e, de = excitation(theta)
-        force = k * (g @ s[:dof] - e) + float(model.mesh_damping(k)) * (g @ s[dof:] - de)
-        out[i] = (-kb * s[0] - cb * s[dof] - force) / mp  # u_p'' (dynamics: state order)
+        _, c_x = model.augmented(float(stiff.evaluate(theta)))
+        out[i] = c_x @ np.concatenate([sol.y[:, i], [e, de, f0]])
     return out, elapsed
 
 
@@ -120,6 +152,12 @@ def main() -> None:
     for key, label in (('on', 'on (default)'), ('off', 'off')):
         print(f'real-time factor, full model, anti-alias filter {label}: {rtf[key][0]:.1f}x '
               f'wall clock, {rtf[key][1]:.1f}x CPU time')
+    parts = stage_times(cfg, 2.0)
+    total = parts.pop('total')
+    print(f'one 2 s run (filter on, profiled): {total * 1e3:.1f} ms of CPU; '
+          + ', '.join(f'{label} {v * 1e3:.1f} ms' for label, v in parts.items())
+          + f'; the kernel {parts["integrator kernel"] / (2.0 * cfg.fs_hz) * 1e9:.0f} ns per '
+          f'step; 500x real time would leave {2.0 / 500 * 1e3:.0f} ms for the whole run')
     for sub in (1, 2):
         a = simulate(cfg.replace(duration_s=0.5, substeps=sub)).a_py
         b = simulate(cfg.replace(duration_s=0.5, substeps=2 * sub)).a_py

@@ -27,6 +27,7 @@ from rcl_interfaces.msg import (
 from rclpy.clock import Clock, ClockType
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.node import Node
+from rclpy.timer import Timer
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
 
@@ -154,7 +155,7 @@ class SimNode(Node):
             f'spalled_teeth={list(self._config.spalled_teeth)}, chunk={self._chunk}, '
             f'real_time={self._real_time}')
 
-    def _frame_timer(self):  # noqa: ANN202 - an rclpy Timer
+    def _frame_timer(self) -> Timer:
         """Real time: one wake-up per chunk, on the steady clock, just after a chunk falls due.
 
         A chunk goes out when its last sample is due (its stamps come from the sample count,
