@@ -98,8 +98,9 @@ def test_no_frame_is_lost_while_slow_windows_are_processed(start_process, venv_b
                                                           ros_monitor):
     """Windows slower than the hop skip windows, never frames.
 
-    Every window runs a full cold VMD (no tracking budget, a tolerance never met: 500 sweeps,
-    several times the hop at 4x real time) while 8 s of contiguous frames arrive in 2 s:
+    Every window runs the paper chain with a full VMD (the default established chain has no
+    VMD; ADMM, no tracking budget, a tolerance never met: 500 sweeps, several times the hop at
+    4x real time, on any machine this suite runs on) while 8 s of contiguous frames arrive in 2 s:
     more frames than the reader queue holds (FRAMES_QUEUE_DEPTH = 64) come in during the
     processing, so a node that diagnoses on the receiving thread loses frames (gaps, window
     restarts). The node must receive all of them and drop whole windows instead.
@@ -112,8 +113,8 @@ def test_no_frame_is_lost_while_slow_windows_are_processed(start_process, venv_b
     node_proc = start_process([
         venv_bin / 'diag_node', '--ros-args', '-r', '__ns:=/box9', '--params-file',
         REPO / 'src/gear_diag_node/config/diag.yaml', '-p', 'rpm:=1500.0',
-        '-p', 'vmd_warm_max_iter:=0', '-p', 'vmd_warm_rel_tol:=0.0', '-p', 'vmd_tol:=1e-30',
-        '-p', 'stale_timeout_s:=2.0'])
+        '-p', 'chain:=paper', '-p', 'vmd_solver:=admm', '-p', 'vmd_warm_max_iter:=0',
+        '-p', 'vmd_warm_rel_tol:=0.0', '-p', 'vmd_tol:=1e-30', '-p', 'stale_timeout_s:=2.0'])
     monitor = ros_monitor('diag_node_load_test', 'box9/diag_node')
     statuses = monitor.statuses
     pub = FramePublisher(monitor.node, fs_hz=65536.0, channel='a_py', start_ns=10**18,
