@@ -47,9 +47,10 @@ def main() -> None:
             s['effect'] + (f' ({s["variant"]})' if s['variant'] else '') + ': ' +
             ', '.join(f'{k} {v:.3g}' for k, v in s['params'].items()) for s in obj['steps'])
         unexplained = '; '.join(f'{u["where"]} (z {u["z"]:+.0f})' for u in obj['unexplained'][:3])
-        print(f'| [{bag}](model_gap/{bag}/report.md) | {obj["gap_initial"]:.2f} -> '
-              f'{obj["gap_final"]:.2f} | {steps or "-"} | {unexplained or "-"} | '
-              f'{seconds:.0f} |')
+        gap = (f'{obj["gap_initial"]:.2f} -> {obj["gap_final"]:.2f} over '
+               f'{obj["features_compared"]}' if obj['features_compared'] else 'none compared')
+        print(f'| [{bag}](model_gap/{bag}/report.md) | {gap} | {steps or "-"} | '
+              f'{unexplained or "-"} | {seconds:.0f} |')
 
 
 if __name__ == '__main__':

@@ -14,9 +14,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_model_gap.features import feature_spec, nonsynchronous_excess
+from gear_model_gap.features import (
+    CONTAMINATION_Z,
+    compute_features,
+    feature_spec,
+    line_view_contamination,
+    nonsynchronous_excess,
+)
 from gear_model_gap.rig import RigModel
-from gear_model_gap.workflow import run_model_gap
+from gear_model_gap.workflow import RESOLUTION, run_model_gap
 from gear_sim_node.model import SimConfig, simulate
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'tools'))
@@ -72,6 +78,30 @@ def test_a_bearing_defect_is_impulsive_and_a_line_is_tonal_at_its_frequency(rig)
         assert e.line_hz == pytest.approx(f_line, abs=1.0)
 
 
+def _moved(x: np.ndarray, model: np.ndarray, spec) -> tuple[int, int]:
+    """(line-view features moved beyond CONTAMINATION_Z noise units, line-view features)."""
+    measured, modelled = compute_features(x, spec), compute_features(model, spec)
+    shift = line_view_contamination(x, model, spec, measured, modelled,
+                                    nonsynchronous_excess(x, model, spec).multiple)
+    res = np.array([RESOLUTION[n.split('_')[0]] for n in measured.names])
+    unit = np.sqrt(measured.errors ** 2 + modelled.errors ** 2 + res ** 2)
+    views = np.array([n.split('_')[0] in ('line', 'sb') for n in measured.names])
+    assert np.all(shift[~views] == 0.0)
+    return int(np.count_nonzero(shift[views] > CONTAMINATION_Z * unit[views])), int(views.sum())
+
+
+def test_the_line_views_of_the_models_own_output_are_not_taken_as_contaminated(rig):
+    rpm, model, spec = rig
+    for seed in (7, 8):
+        for gain in (1.0, 100.0):
+            moved, total = _moved(gain * _sim(rpm, seed), model, spec)
+            assert moved <= 1, (seed, gain, moved)
+    rng = np.random.default_rng(5)
+    x = hidden.bearing_defect(_sim(rpm, 7), FS, rng, rpm / 60.0, 4.3, 0.5)
+    moved, total = _moved(x, model, spec)
+    assert moved >= total // 3, moved  # a bearing defect reaches many of them
+
+
 def test_the_workflow_names_no_noise_floor_for_a_line_and_says_where_it_is():
     rpm = 4500.0
     # 713.3 Hz: not a multiple of the 25 Hz hunting rate (a line on that grid is synchronous).
@@ -86,19 +116,63 @@ def test_the_workflow_names_no_noise_floor_for_a_line_and_says_where_it_is():
     assert '713.3 Hz' in first['where']
 
 
-def test_a_bearing_defect_is_reported_as_impulsive_content_first():
-    rpm = 4500.0
-    rng = np.random.default_rng(12)
-    x = hidden.bearing_defect(_sim(rpm, 6), FS, rng, rpm / 60.0, 4.7, 0.6)
+def _rig(rpm: float, spalled=()) -> RigModel:
     clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=0.5)).a_py
-    rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, noise_std_ms2=0.01 * float(
-        np.std(clean)), seed=1), sources=('test',))
-    res = run_model_gap(x, FS, rig)
-    # The ringing moves every broadband view; only the line views are compared. Neither a
-    # noise floor nor a speed fluctuation (whose fill and smearing imitate it) is named; the
-    # line views can still take it for the library's own impulsive fault (here an extra
-    # spall: the study page counts how often).
-    assert not {'noise_floor', 'speed_fluctuation'} & set(res.found)
+    return RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, spalled_teeth=spalled, seed=1,
+                                     noise_std_ms2=0.01 * float(np.std(clean))),
+                    sources=('test',))
+
+
+@pytest.mark.parametrize(('rpm', 'order', 'level', 'seed', 'gain', 'spalled'), [
+    (4500.0, 4.7, 0.6, 12, 1.0, ()), (1500.0, 3.6, 0.4, 3, 30.0, ()),
+    (3000.0, 5.3, 0.8, 5, 1.0, (0,)), (1500.0, 4.2, 0.3, 8, 1.0, (0,))])
+def test_a_bearing_defect_names_no_effect_and_is_reported_first(rpm, order, level, seed,
+                                                                 gain, spalled):
+    # The ringing moves every broadband view, so only the line views are compared; its
+    # harmonics and jitter-smeared floor also reach the sidebands of the weak low mesh lines
+    # (and the lines themselves), and those features are left out. Nothing of the library
+    # is named: not a noise floor or a speed fluctuation (whose fill and smearing imitate
+    # it), not an extra spall or an eccentricity (the library's own sideband makers).
+    x = hidden.bearing_defect(_sim(rpm, 6, spalled=spalled), FS, np.random.default_rng(seed),
+                              rpm / 60.0, order, level)
+    res = run_model_gap(gain * x, FS, _rig(rpm, spalled))
+    assert res.found == (), res.steps
     first = res.unexplained[0]
     assert first['feature'] == 'nonsynchronous_residual'
-    assert 'impulsive' in first['where']
+    assert 'impulsive' in first['where'] and 'moved by this content' in first['where']
+    obj = res.to_dict()
+    assert obj['moved_features'] and all(n.startswith(('line_', 'sb_'))
+                                         for n in obj['moved_features'])
+    assert obj['features_compared'] + len(obj['moved_features']) == sum(
+        n.startswith(('line_', 'sb_')) for n in res.measured.names)
+
+
+@pytest.mark.parametrize('rpm', [1500.0, 3000.0])
+def test_a_structural_mode_under_a_bearing_defect_is_still_named(rpm):
+    # The mode lifts the mesh lines around 5.2 kHz; the fit starts from the lines, since
+    # the bands (where the bearing's 9 kHz ringing is) are not compared.
+    x = hidden.structural_mode(_sim(rpm, 6), FS, 5200.0, 0.04, 6.0)
+    x = hidden.bearing_defect(x, FS, np.random.default_rng(3), rpm / 60.0, 4.4, 0.4)
+    res = run_model_gap(x, FS, _rig(rpm))
+    assert res.found == ('transfer_path',), res.steps
+    assert res.steps[0].params['natural_hz'] == pytest.approx(5200.0, rel=0.1)
+    assert res.gap_final < res.gap_initial / 3
+
+
+def test_an_eccentricity_under_a_bearing_defect_is_never_put_on_the_wrong_shaft():
+    # With the sidebands the defect reaches left out, a pinion eccentricity (AM 0.5, PM
+    # 0.1 rad) is still named on the pinion (from its phase part, on the strong lines); a
+    # gear eccentricity of depth 0.3 is not named at all (its sidebands are where the
+    # defect's content is; the previous code named it on the pinion).
+    rpm = 3000.0
+    for shaft, shaft_hz, depth, pm in (('pinion', rpm / 60.0, 0.5, 0.1),
+                                       ('gear', rpm / 60.0 / 1.5, 0.3, 0.05)):
+        x = hidden.eccentric_wheel(_sim(rpm, 6), FS, shaft_hz, 16 * rpm / 60.0, depth, 0.4, pm)
+        x = hidden.bearing_defect(x, FS, np.random.default_rng(5 if shaft == 'gear' else 3),
+                                  rpm / 60.0, 4.3 if shaft == 'gear' else 4.4,
+                                  0.3 if shaft == 'gear' else 0.4)
+        res = run_model_gap(x, FS, _rig(rpm))
+        named = [s.variant for s in res.steps if s.effect == 'eccentricity']
+        assert set(named) <= {shaft}, res.steps
+        if shaft == 'pinion':
+            assert named == ['pinion'], res.steps

@@ -83,6 +83,21 @@ def test_an_additive_component_is_never_taken_for_a_speed(rpm, kind):
         assert not phase_modulation_line(y, _spec(rpm)).speed_like
 
 
+@pytest.mark.parametrize(('rpm', 'order', 'level', 'seed'), [
+    (3000.0, 5.3, 0.8, 5), (1500.0, 4.053, 0.68, 5), (4500.0, 3.7, 0.9, 2)])
+def test_a_bearing_defect_burying_the_tracked_harmonics_is_not_a_speed(rpm, order, level,
+                                                                       seed):
+    # The weak low mesh harmonics are buried under the ringing of jittered impulses, whose
+    # timing wanders like a speed of its own: every tracked harmonic reads the same index
+    # (about 1 rad at 1.5 Hz). The strongest mesh line stays sharp, which no speed
+    # fluctuation of that index allows (1 - J0(k beta_1)^2 of it would be in sidebands).
+    x = hidden.bearing_defect(_record(rpm, 6), FS, np.random.default_rng(seed), rpm / 60.0,
+                              order, level)
+    for gain in (1.0, 1e3):
+        line = phase_modulation_line(gain * x, _spec(rpm))
+        assert not line.speed_like, line
+
+
 def test_without_a_speed_line_no_speed_fluctuation_is_fitted():
     rpm = 4500.0
     x = hidden.interference_lines(_record(rpm, 4), FS, 0.6 * 16 * rpm / 60.0, 0.4)

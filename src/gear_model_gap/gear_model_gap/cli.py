@@ -108,7 +108,7 @@ def command(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result.to_dict(), indent=1))
         return 0
-    print(f'gap {result.gap_initial:.2f} -> {result.gap_final:.2f}')
+    print(f'gap {result.gap_text()}')
     for i, s in enumerate(result.steps, 1):
         vals = ', '.join(f'{k}={v:.4g}+-{s.uncertainty.get(k, float("nan")):.2g}'
                          for k, v in s.params.items())

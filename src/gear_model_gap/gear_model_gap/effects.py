@@ -172,6 +172,8 @@ def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, .
     # Start at the 3 bands most lifted, the gain from the lift.
     edges = np.geomspace(0.5 * ctx.mesh_hz, 0.45 * ctx.fs_hz, 17)
     bands = _band_centres(gap, 'bandmean_')
+    if not bands:
+        return _tp_line_starts(ctx, gap)
     median = float(np.median([v for _, v in bands])) if bands else 0.0
     best = sorted(bands, key=lambda kv: -kv[1])[:3]
     out = []
@@ -181,6 +183,26 @@ def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, .
         for u in (np.linspace(0.1, 0.9, 5) if rank == 0 else (0.5,)):
             fc = edges[k] * (edges[k + 1] / edges[k]) ** u
             out.append((float(fc), 0.05, min(g, 100.0)))
+    return out
+
+
+def _tp_line_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
+    """Starting points of a transfer path from the mesh lines alone.
+
+    Used when the bands are not compared (content not locked to the shafts moves them): at
+    the 3 harmonics most lifted re the median line, and halfway to each neighbour of the
+    first, the gain from the lift.
+    """
+    lines = _band_centres({k.replace('line_h', 'line_'): v for k, v in gap.items()
+                           if k.startswith('line_h')}, 'line_')
+    if not lines:
+        return []
+    median = float(np.median([v for _, v in lines]))
+    out = []
+    for rank, (h, lift) in enumerate(sorted(lines, key=lambda kv: -kv[1])[:3]):
+        g = min(max(10.0 ** (max(lift - median, 1.0) / 20.0) - 1.0, 0.1), 100.0)
+        for u in ((-0.5, 0.0, 0.5) if rank == 0 else (0.0,)):
+            out.append((float((h + u) * ctx.mesh_hz), 0.05, g))
     return out
 
 

@@ -45,6 +45,7 @@ import numpy as np
 import scipy.fft
 import scipy.interpolate
 import scipy.signal
+import scipy.special
 
 from gear_diag_node.dsp.angle import (
     angle_from_mesh_phase,
@@ -58,7 +59,8 @@ from gear_model_gap.errors import ModelGapError
 
 __all__ = ['DYNAMIC_RANGE_DB', 'FeatureSet', 'FeatureSpec', 'NonSynchronousExcess',
            'PhaseModulationLine', 'band_limited_reader', 'compute_features', 'feature_spec',
-           'nonsynchronous_excess', 'phase_modulation_line', 'remove_nonsynchronous_lines']
+           'line_view_contamination', 'nonsynchronous_excess', 'phase_modulation_line',
+           'remove_nonsynchronous_lines']
 
 #: Floor of every PSD bin below the mean PSD, dB (24-bit acquisition dynamic range).
 DYNAMIC_RANGE_DB = 120.0
@@ -198,6 +200,28 @@ def _bin_power(p: np.ndarray, df: float, f: float, half_bins: int = 1) -> float:
     return float(np.sum(p[lo:hi]) * df) if hi > lo else 0.0
 
 
+def _line_view_terms(p: np.ndarray, df: float, spec: FeatureSpec
+                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Power and reference of every ``line`` and ``sb`` feature from one PSD.
+
+    Returns ``(line, line_ref, sideband, sideband_ref)`` (unit^2): line h is the power of
+    h f_m +- 1 bin re the power of all mesh lines together (the 1x line alone can be weak);
+    sideband (h, shaft, k) is the power at h f_m - k f_shaft plus at h f_m + k f_shaft re
+    line h, in the order of the feature names.
+    """
+    fm = spec.mesh_hz
+    lines = np.array([_bin_power(p, df, h * fm) for h in range(1, spec.n_lines + 1)])
+    sidebands, refs = [], []
+    for h in range(1, 4):
+        for shaft in (spec.pinion_hz, spec.gear_hz):
+            for k in (1, 2):
+                sidebands.append(_bin_power(p, df, h * fm - k * shaft)
+                                 + _bin_power(p, df, h * fm + k * shaft))
+                refs.append(lines[h - 1])
+    return (lines, np.full(lines.size, float(np.sum(lines))), np.array(sidebands),
+            np.array(refs))
+
+
 def _segment_spectral(seg: np.ndarray, spec: FeatureSpec) -> tuple[list[float], np.ndarray]:
     """Line, band and sideband features of one segment, and its PSD."""
     n = seg.size
@@ -207,25 +231,17 @@ def _segment_spectral(seg: np.ndarray, spec: FeatureSpec) -> tuple[list[float], 
     df = fs / n
     floor = 10.0 ** (-DYNAMIC_RANGE_DB / 10.0) * max(float(np.mean(p)), 1e-300)
     p = np.maximum(p, floor)
-    fm = spec.mesh_hz
-    lines = [_bin_power(p, df, h * fm) for h in range(1, spec.n_lines + 1)]
-    # Reference: the power of all mesh lines together (the 1x line alone can be weak).
-    p1 = float(np.sum(lines))
-    out = [10.0 * math.log10(v / p1) for v in lines]
+    lines, p1, sidebands, sb_refs = _line_view_terms(p, df, spec)
+    out = list(10.0 * np.log10(lines / p1))
     f = np.arange(p.size) * df
     edges = spec.band_edges_hz()
     for k in range(N_BANDS):
         band = p[(f >= edges[k]) & (f < edges[k + 1])]
         if band.size == 0:
             band = p[[int(round(0.5 * (edges[k] + edges[k + 1]) / df))]]
-        out.append(10.0 * math.log10(float(np.mean(band)) * fm / p1))
-        out.append(10.0 * math.log10(float(np.median(band)) * fm / p1))
-    for h in range(1, 4):
-        line = lines[h - 1]
-        for shaft in (spec.pinion_hz, spec.gear_hz):
-            for k in (1, 2):
-                s = _bin_power(p, df, h * fm - k * shaft) + _bin_power(p, df, h * fm + k * shaft)
-                out.append(10.0 * math.log10(s / line))
+        out.append(10.0 * math.log10(float(np.mean(band)) * spec.mesh_hz / p1[0]))
+        out.append(10.0 * math.log10(float(np.median(band)) * spec.mesh_hz / p1[0]))
+    out += list(10.0 * np.log10(sidebands / sb_refs))
     return out, p
 
 
@@ -305,6 +321,14 @@ def _modulation(spectrum: np.ndarray, n: int, spec: FeatureSpec, n_seg: int
     return out
 
 
+def _segment_length(spec: FeatureSpec) -> int:
+    """Samples per segment: a fast FFT length within 0.2 % of ``segment_s``.
+
+    (A prime length is 10x slower.)
+    """
+    return scipy.fft.next_fast_len(int(round(spec.segment_s * spec.fs_hz)), real=True)
+
+
 def compute_features(signal: np.ndarray, spec: FeatureSpec, *, max_segments: int = 32
                      ) -> FeatureSet:
     """Compute the features of ``signal`` for the rig of ``spec``.
@@ -327,8 +351,7 @@ def compute_features(signal: np.ndarray, spec: FeatureSpec, *, max_segments: int
     if not np.all(np.isfinite(x)):
         msg = 'signal holds NaN or infinite samples (expected finite samples)'
         raise ModelGapError(msg)
-    # A fast FFT length within 0.2 % of the segment (a prime length is 10x slower).
-    seg_len = scipy.fft.next_fast_len(int(round(spec.segment_s * spec.fs_hz)), real=True)
+    seg_len = _segment_length(spec)
     n_seg = min(x.size // seg_len, int(max_segments))
     if n_seg < 4:
         msg = (f'signal has {x.size} samples = {x.size / spec.fs_hz:.3f} s; at least 4 '
@@ -401,6 +424,11 @@ PM_MIN_DEPTH = 1e-5
 #: (its pass band is flat to a quarter of the gear rate): a harmonic k whose deviation
 #: k beta_1 f_v exceeds it may lose a deep speed fluctuation and read it low.
 PM_TRACKED_DEVIATION = 0.25
+#: A speed fluctuation of index b at a mesh harmonic leaves 1 - J0(b)^2 of that harmonic's
+#: power outside its carrier (the Bessel spectrum of phase modulation); the record's most
+#: prominent harmonic must show at least this fraction of what the read index predicts
+#: (the index is read low, never high, so the prediction is not too high for a speed).
+PM_CARRIER_RATIO = 0.25
 
 
 @dataclass(frozen=True)
@@ -524,7 +552,9 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
     not seen; one deeper than the pass band (eps z_g > ~0.5) is read low, by up to 4x in
     the tests, which is why the readings may differ by :data:`PM_HARMONIC_RATIO`; a
     harmonic whose deviation is beyond :data:`PM_TRACKED_DEVIATION` of the gear rate may
-    read it lower still and is then set aside, if two other readings agree.
+    read it lower still and is then set aside, if two other readings agree. Last, the
+    record's most prominent mesh line must be as spread as that index makes it
+    (:data:`PM_CARRIER_RATIO`, :func:`_carrier_disagreement`).
     """
     x = np.asarray(signal, dtype=np.float64).ravel()
     fm = spec.mesh_hz
@@ -589,8 +619,45 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
         reason = (f'the mesh-phase line at {f[i]:.2f} Hz reads beta_1 = '
                   + ', '.join(f'{b:.3g} rad from harmonic {k}' for k, b in readings.items())
                   + ': not a speed fluctuation, which moves the angle of every harmonic alike')
+    if not reason:
+        reason = _carrier_disagreement(x, spec, beta, float(f[i]))
     checked = readings
     return PhaseModulationLine(float(f[i]), beta, k1, checked, not reason, reason)
+
+
+def _carrier_disagreement(x: np.ndarray, spec: FeatureSpec, beta_1: float, f_v: float
+                          ) -> str:
+    """Why the strongest mesh line contradicts a speed fluctuation of index ``beta_1``.
+
+    A speed fluctuation moves every shaft-locked line: harmonic k is phase-modulated with
+    index b = k beta_1, and keeps J0(b)^2 of its power in its carrier, the rest in
+    sidebands k f_m +- n f_v within Carson's band (b + 1) f_v. Content that only buries the
+    weak harmonics the tracker reads (a bearing defect, whose jittered impulses wander like
+    a speed of their own) leaves the strongest line sharp. Measured on the record's most
+    prominent harmonic (the least disturbed by additive content): the power within
+    +-2.5 record bins of the line (the carrier, Hann main lobe) and within
+    max((b + 2) f_v, 3/4 f_gear) (at most half the mesh spacing). '' when consistent.
+    """
+    n_fft = scipy.fft.next_fast_len(4 * x.size)
+    power = np.abs(scipy.fft.rfft((x - x.mean()) * np.hanning(x.size), n_fft)) ** 2
+    df = spec.fs_hz / n_fft
+    ratio = mesh_harmonic_prominence(np.sqrt(power), spec.fs_hz, n_fft, spec.mesh_hz,
+                                     spec.gear_hz, max_frequency_hz=0.45 * spec.fs_hz)
+    k = int(np.argmax(ratio)) + 1
+    b = k * beta_1
+    expected = 1.0 - float(scipy.special.j0(b)) ** 2
+    centre = int(round(k * _teeth_gear(spec) * _mean_gear_hz(x, spec) / df))
+    half = int(min(max((b + 2.0) * f_v, 0.75 * spec.gear_hz), 0.5 * spec.mesh_hz) / df)
+    main_lobe = int(round(2.5 * spec.fs_hz / x.size / df))
+    band = float(np.sum(power[max(centre - half, 0):centre + half + 1]))
+    carrier = float(np.sum(power[max(centre - main_lobe, 0):centre + main_lobe + 1]))
+    outside = 1.0 - carrier / band if band > 0 else 0.0
+    if outside >= PM_CARRIER_RATIO * expected:
+        return ''
+    return (f'the mesh-phase line at {f_v:.2f} Hz (beta_1 = {beta_1:.3g} rad) would leave '
+            f'{100 * expected:.0f} % of mesh harmonic {k}, the most prominent line, outside '
+            f'its carrier; the record has {100 * outside:.1f} %: the tracked harmonics are '
+            'buried under other content, the shafts do not fluctuate')
 
 
 #: Smallest excess of the record's non-synchronous power fraction over the model's, as a
@@ -849,3 +916,89 @@ def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: Fea
                       'z': float(e.z)})
         e = nonsynchronous_excess(x, model, spec)
     return x, lines, e
+
+
+#: A ``line`` or ``sb`` feature is not compared when the record's non-synchronous content
+#: beyond the model's moves it by more than this many of its noise units
+#: (:func:`line_view_contamination`): the gap the workflow calls at the noise of the
+#: features (2), so what is kept cannot by itself lift the gap beyond it. (The estimate is
+#: about as noisy as the feature: on the model's own output, other seeds and gains, at most
+#: 1 of the 24 features reads above 2 units at 1500 and 4500 rpm, tests/gear_model_gap/
+#: test_nonsynchronous.py.)
+CONTAMINATION_Z = 2.0
+
+
+def _nonsynchronous_psd(x: np.ndarray, spec: FeatureSpec, multiple: int
+                        ) -> tuple[np.ndarray, float]:
+    """Mean Hann-segment PSD of ``x - TSA(x)`` (unit^2 / Hz) and its bin width, Hz.
+
+    The synchronous average is over ``multiple`` hunting periods at the record's own mean
+    speed (:class:`_PeriodGrid`), the residual scaled by sqrt(k / (k - 1)) for the k periods
+    (unbiased), and its PSD estimated on segments of the features' length.
+    """
+    grid = _PeriodGrid(np.asarray(x, dtype=np.float64).ravel(), spec)
+    y = grid.grid(multiple)
+    k = y.shape[0]
+    residual = ((y - y.mean(axis=0)) * math.sqrt(k / (k - 1))).ravel()
+    fs_grid = spec.fs_hz * y.shape[1] / (multiple * grid.hunting)
+    seg_len = min(_segment_length(spec), residual.size)
+    _, psd = scipy.signal.welch(residual, fs=fs_grid, window='hann', nperseg=seg_len,
+                                noverlap=0, detrend='constant', scaling='density')
+    return psd, fs_grid / seg_len
+
+
+def line_view_contamination(record: np.ndarray, model: np.ndarray, spec: FeatureSpec,
+                            measured: FeatureSet, modelled: FeatureSet, multiple: int
+                            ) -> np.ndarray:
+    """How far the record's non-synchronous excess moves each ``line`` and ``sb`` feature, dB.
+
+    The line views measure power in the few bins at a mesh line or at a shaft sideband of it.
+    Content not locked to the shafts (the impulses of a bearing defect, whose harmonics and
+    jitter-smeared floor fall anywhere) adds its own power there, and no effect of the
+    library makes it. Each feature's power and reference are split into the synchronous
+    part and the non-synchronous residual x - TSA(x) (Braun 1975; McFadden 1987, over the
+    hunting period): the record's residual is replaced by the model's (mapped to the
+    record's scale by the power of all mesh lines), and the feature's power and reference
+    are recomputed. Returned is the largest change, in dB, of the feature, of its power or
+    of its reference (a feature whose power and reference both carry the residual measures
+    the residual, even where their ratio happens to stay); 0 for the other views.
+
+    Parameters
+    ----------
+    record, model : numpy.ndarray
+        The record (interference lines already removed) and the model's simulated record.
+    spec : FeatureSpec
+        Rig frequencies and segment length.
+    measured, modelled : FeatureSet
+        Their features (:func:`compute_features`).
+    multiple : int
+        Hunting periods per averaged period (:attr:`NonSynchronousExcess.multiple`).
+
+    Returns
+    -------
+    numpy.ndarray
+        One shift per feature of ``measured.names``, dB (>= 0).
+    """
+    df = float(measured.freq_hz[1])
+    rec = _line_view_terms(measured.psd, df, spec)
+    mod = _line_view_terms(modelled.psd, float(modelled.freq_hz[1]), spec)
+    rec_ns = _line_view_terms(*_nonsynchronous_psd(record, spec, multiple), spec)
+    mod_ns = _line_view_terms(*_nonsynchronous_psd(model, spec, multiple), spec)
+    scale = float(rec[1][0]) / max(float(mod[1][0]), 1e-300)  # all mesh lines
+
+    def shift(i: int) -> np.ndarray:
+        # dB by which the record's term drops when its non-synchronous part is replaced by
+        # the model's (at most 30: beyond, the term is the residual's anyway).
+        kept = np.maximum(rec[i] - rec_ns[i] + scale * mod_ns[i], 1e-3 * rec[i])
+        return 10.0 * np.log10(rec[i] / kept)
+
+    # A feature is a ratio: its power or its reference may each be taken over (a weak mesh
+    # line is, and then its sidebands' ratio to it measures the residual on both sides).
+    shifts = {view: np.maximum(np.abs(shift(i) - shift(i + 1)),
+                               np.maximum(np.abs(shift(i)), np.abs(shift(i + 1))))
+              for view, i in (('line', 0), ('sb', 2))}
+    out = np.zeros(len(measured.names))
+    for view, values in shifts.items():
+        idx = [i for i, n in enumerate(measured.names) if n.split('_')[0] == view]
+        out[idx] = values
+    return out

@@ -82,9 +82,9 @@ def write_report(result: GapResult, out_dir: str | Path, *, title: str = '') -> 
     pngs = _plots(result, out)
     lines = [f'# Model gap{": " + title if title else ""}', '',
              f'**Verdict:** {result.verdict}', '',
-             f'Gap {result.gap_initial:.2f} -> {result.gap_final:.2f} (sqrt of the mean '
-             'squared z over the features; z = model minus measured in units of the noise '
-             'of the features; about 1 = at the noise).', '',
+             f'Gap {result.gap_text()} (sqrt of the mean squared z over the compared '
+             'features; z = model minus measured in units of the noise of the features; '
+             'about 1 = at the noise).', '',
              '## Steps', '']
     if result.steps:
         lines += ['| # | effect | fitted values (+- 1 sigma) | gap before -> after | '
@@ -95,6 +95,8 @@ def write_report(result: GapResult, out_dir: str | Path, *, title: str = '') -> 
             name = s.effect + (f' ({s.variant})' if s.variant else '')
             lines.append(f'| {i} | {name} | {vals} | {s.gap_before:.2f} -> '
                          f'{s.gap_after:.2f} | {s.score:.1f} |')
+    elif result.features_compared == 0:
+        lines.append('No feature could be compared, so no effect was fitted.')
     else:
         lines.append('No effect of the library lowers the BIC by more than the evidence '
                      'threshold.')

@@ -23,11 +23,16 @@
    optimum, scaled by the reduced chi^2 when that exceeds 1.
    Two effects are candidates only where the record shows their signature: a speed
    fluctuation where a mesh-phase modulation line is read alike from every mesh harmonic
+   and the strongest line is as spread as that index makes it
    (:func:`~gear_model_gap.features.phase_modulation_line`), a noise floor where the
    record holds more non-synchronous content than the current model and that excess is
    Gaussian (:func:`~gear_model_gap.features.nonsynchronous_excess`), and only at a level
    that adds no more than :data:`NOISE_FLOOR_EXCESS_RATIO` times that excess: otherwise
    their smearing or broadband fill would stand in for causes outside the library.
+   When the record holds impulsive or tonal content not locked to the shafts (and no
+   speed line), only the line views are compared, less the features that content moves
+   beyond :data:`~gear_model_gap.features.CONTAMINATION_Z` noise units
+   (:func:`~gear_model_gap.features.line_view_contamination`).
 4. Features still off by more than :data:`UNEXPLAINED_Z` are reported as the unexplained
    residual with where they look (band, order, harmonic) and, for impulsive residuals, the
    part of the pinion revolution (the envelope profiles aligned by circular correlation);
@@ -47,10 +52,12 @@ import scipy.optimize
 from gear_model_gap.effects import EFFECTS, Effect, EffectContext, ParamSpec, spall_offset
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.features import (
+    CONTAMINATION_Z,
     FeatureSet,
     NonSynchronousExcess,
     compute_features,
     feature_spec,
+    line_view_contamination,
     nonsynchronous_excess,
     phase_modulation_line,
     remove_nonsynchronous_lines,
@@ -87,7 +94,8 @@ AFFINE_TOLERANCE = 1e-6
 #: Gap at or below which the model is at the noise of the features.
 GAP_AT_NOISE = 2.0
 #: Views compared when the record holds non-Gaussian content not locked to the shafts: the
-#: mesh lines and their shaft sidebands, which such content barely moves.
+#: mesh lines and their shaft sidebands, each where that content moves it by no more than
+#: ``CONTAMINATION_Z`` noise units (:func:`~gear_model_gap.features.line_view_contamination`).
 SYNCHRONOUS_VIEWS = ('line', 'sb')
 #: A fitted noise floor may add at most this many times the non-synchronous power that the
 #: record holds beyond the model. Additive noise is all non-synchronous, and the excess of a
@@ -170,6 +178,13 @@ class GapResult:
         Simulations run.
     revolution : dict
         Part of the pinion revolution of the largest envelope residual (when unexplained).
+    features_compared : int
+        Features the gap is over (fitted and scored; all are reported). 0 when content
+        not locked to the shafts takes over every line-view feature: nothing can then be
+        named, and the gaps are 0 over no feature.
+    moved_features : tuple of str
+        Line-view features left out because content not locked to the shafts moves them
+        beyond ``CONTAMINATION_Z`` noise units (empty unless that content was found).
     """
 
     gap_initial: float
@@ -186,19 +201,30 @@ class GapResult:
     simulations: int
     revolution: dict[str, float] = field(default_factory=dict)
     stage_features: tuple[FeatureSet, ...] = ()
+    features_compared: int = 0
+    moved_features: tuple[str, ...] = ()
 
     @property
     def found(self) -> tuple[str, ...]:
         """Effect ids in the order found."""
         return tuple(s.effect for s in self.steps)
 
+    def gap_text(self) -> str:
+        """'initial -> final over N features', or why there is no gap."""
+        if self.features_compared == 0:
+            return 'none (no feature compared)'
+        return (f'{self.gap_initial:.2f} -> {self.gap_final:.2f} over '
+                f'{self.features_compared} features')
+
     def to_dict(self) -> dict[str, object]:
         """The report object (``report.json``, ``--json``)."""
         return {
             'gap_initial': float(self.gap_initial), 'gap_final': float(self.gap_final),
-            'gap_definition': 'sqrt(mean over the features of z^2), z = (model - measured) '
-                              '/ sqrt(noise_measured^2 + noise_model^2 + resolution^2); '
-                              '~1 = at the noise of the features',
+            'gap_definition': 'sqrt(mean over the compared features of z^2), z = (model - '
+                              'measured) / sqrt(noise_measured^2 + noise_model^2 + '
+                              'resolution^2); ~1 = at the noise of the features',
+            'features_compared': int(self.features_compared),
+            'moved_features': list(self.moved_features),
             'steps': [s.to_dict() for s in self.steps],
             'unexplained': [dict(u) for u in self.unexplained],
             'verdict': self.verdict,
@@ -237,10 +263,19 @@ class _Evaluator:
         self.mask = np.ones(len(measured.names), dtype=bool)
         self.n = len(measured.names)
 
-    def compare_only(self, views: Sequence[str]) -> None:
-        """Fit and score only the features of these views (all are still reported)."""
+    def compare_only(self, views: Sequence[str], exclude: np.ndarray | None = None) -> None:
+        """Fit and score only the features of these views, less those ``exclude`` marks.
+
+        ``exclude``: a boolean per feature. All features are still reported.
+        """
         self.mask = np.array([n.split('_')[0] in views for n in self.measured.names])
+        if exclude is not None:
+            self.mask &= ~exclude
         self.n = int(np.count_nonzero(self.mask))
+
+    def noise_units(self, feats: FeatureSet) -> np.ndarray:
+        """The denominator of z for the model's ``feats``: each feature's noise unit."""
+        return np.sqrt(self.measured.errors ** 2 + feats.errors ** 2 + self._res2)
 
     def record(self, config: SimConfig) -> np.ndarray:
         if config not in self._sims:
@@ -306,8 +341,7 @@ class _Evaluator:
         if feats is None:
             return np.full(self.mask.size, 1e3)
         m = self.measured
-        d = feats.values - m.values
-        return d / np.sqrt(m.errors ** 2 + feats.errors ** 2 + self._res2)
+        return (feats.values - m.values) / self.noise_units(feats)
 
     def z(self, feats: FeatureSet | None) -> np.ndarray:
         """The z of the compared features (fitted and scored)."""
@@ -321,7 +355,8 @@ def _superpose(zero: np.ndarray, deltas: Sequence[np.ndarray], params: Sequence[
 
 
 def _gap(z: np.ndarray) -> float:
-    return float(np.sqrt(np.mean(z * z)))
+    """RMS of the compared z (0 when no feature is compared: nothing can be named)."""
+    return float(np.sqrt(np.mean(z * z))) if z.size else 0.0
 
 
 def _to_internal(specs, values) -> np.ndarray:
@@ -564,18 +599,26 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
             excess_by_steps[k] = nonsynchronous_excess(x, ev.signal(current), spec)
         return excess_by_steps[k]
 
-    pm_line = phase_modulation_line(x, spec)
-    # Other non-Gaussian content not locked to the shafts (the impulses of a bearing
-    # defect) moves every broadband view; only the views at the shaft-locked lines are then
-    # compared. Not with a speed fluctuation, whose smearing is itself non-synchronous.
-    outside = None
-    if not pm_line.speed_like and excess0.kind in ('impulsive', 'tonal'):
-        outside = excess0
-        ev.compare_only(SYNCHRONOUS_VIEWS)
-        say(f'compared the line views only: {excess0.where}')
     if removed_lines:
         measured = compute_features(x, spec)
         ev.measured = measured
+    pm_line = phase_modulation_line(x, spec)
+    # Other non-Gaussian content not locked to the shafts (the impulses of a bearing
+    # defect) moves every broadband view; only the views at the shaft-locked lines are then
+    # compared, and of them only the features that content does not move beyond their noise
+    # (its harmonics and floor reach the sidebands of a weak mesh line). Not with a speed
+    # fluctuation, whose smearing is itself non-synchronous.
+    outside = None
+    moved: list[str] = []
+    if not pm_line.speed_like and excess0.kind in ('impulsive', 'tonal'):
+        outside = excess0
+        shift = line_view_contamination(x, ev.signal(current), spec, measured, feats0,
+                                        excess0.multiple)
+        exclude = shift > CONTAMINATION_Z * ev.noise_units(feats0)
+        ev.compare_only(SYNCHRONOUS_VIEWS, exclude)
+        moved = [n for n, e in zip(measured.names, exclude, strict=True) if e]
+        say(f'compared the line views only, {ev.n} features of them ({len(moved)} moved by '
+            f'the non-synchronous content beyond their noise): {excess0.where}')
     ctx = EffectContext(fs_hz=float(fs_hz), pinion_hz=spec.pinion_hz, gear_hz=spec.gear_hz,
                         mesh_hz=spec.mesh_hz, base=cfg,
                         pm_peak_hz=pm_line.freq_hz if pm_line.speed_like else 0.0,
@@ -592,7 +635,9 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
     for _ in range(int(max_steps)):
         if _gap(z_cur) <= GAP_AT_NOISE:
             break  # at the noise of the features: nothing left to name
-        gap_meas = dict(zip(measured.names, measured.values - feats_cur.values, strict=True))
+        # The starting points read the compared features only.
+        gap_meas = {name: float(d) for name, d, m in zip(
+            measured.names, measured.values - feats_cur.values, ev.mask, strict=True) if m}
         scored = []
         excess = excess_now()
         for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess,
@@ -665,8 +710,10 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
     unexplained = _unexplained(measured, z_all)
     excess = outside if outside is not None else excess_now()
     if excess.kind in ('impulsive', 'tonal'):
-        where = excess.where + ('; only the line views were compared'
-                                if outside is not None else '')
+        where = excess.where + (
+            f'; only the line views were compared, {ev.n} of their features ({len(moved)} '
+            'moved by this content beyond their noise were not)' if outside is not None
+            else '')
         unexplained.insert(0, {'feature': 'nonsynchronous_residual', 'z': excess.z,
                                'where': where, 'view': 'residual',
                                'sense': 'model below measurement'})
@@ -680,12 +727,13 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
     revolution = {}
     if any(str(u['view']) in ('env', 'stat') for u in unexplained):
         revolution = _revolution_residual(measured, feats_cur)
-    verdict = _verdict(steps, unexplained, _gap(z_cur), revolution)
+    verdict = _verdict(steps, unexplained, _gap(z_cur), revolution, ev.n)
     return GapResult(gap_initial=_gap(z0), gap_final=_gap(z_cur), steps=tuple(steps),
                      unexplained=tuple(unexplained), verdict=verdict, measured=measured,
                      initial=feats0, final=feats_cur, z_initial=z_all0, z_final=z_all,
                      sources=rig.sources, simulations=ev.runs, revolution=revolution,
-                     stage_features=tuple(stages))
+                     stage_features=tuple(stages), features_compared=ev.n,
+                     moved_features=tuple(moved))
 
 
 def _evidence(chi2_before: float, chi2_after: float, k: int, k_on: int, n: int) -> float:
@@ -727,12 +775,15 @@ def _revolution_residual(measured: FeatureSet, model: FeatureSet) -> dict[str, f
 
 
 def _verdict(steps: Sequence[Step], unexplained: Sequence[dict[str, object]], gap: float,
-             revolution: dict[str, float]) -> str:
+             revolution: dict[str, float], compared: int) -> str:
     if not steps and gap <= GAP_AT_NOISE and not unexplained:
         return 'no missing effect found: the model explains the record to the noise of ' \
                'the features'
     parts = []
-    if steps:
+    if not compared:
+        parts.append('nothing could be compared: content not locked to the shafts moves '
+                     'every feature of the line views beyond its noise')
+    elif steps:
         names = ', '.join(s.effect + (f' ({s.variant})' if s.variant else '') for s in steps)
         parts.append(f'missing effects found: {names}')
     else:
