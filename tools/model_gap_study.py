@@ -11,6 +11,7 @@ Usage::
 
     python tools/model_gap_study.py                 # 210 cases -> docs/model_gap_study.md
     python tools/model_gap_study.py --quick 12 --out /tmp/study   # a smoke run
+    python tools/model_gap_study.py --outside 30 --seed 99 --out /tmp/outside  # a fresh draw
 """
 
 from __future__ import annotations
@@ -240,6 +241,9 @@ def summarise(rows: list[dict]) -> dict[str, object]:
         'confusion': {e: [confusion[e][lab] for lab in labels] for e in EFFECT_IDS},
         'per_effect': per_effect,
         'outside_named': dict(Counter(n for r in outside for n in r['found'])),
+        'outside_nothing_named_by_cause': {
+            cause: (sum(not r['found'] for r in outside if r['hidden'] == [cause]),
+                    sum(r['hidden'] == [cause] for r in outside)) for cause in OUTSIDE},
         'negative_named': dict(Counter(n for r in neg for n in r['found'])),
         'seconds': sum(r['seconds'] for r in rows),
     }
@@ -250,7 +254,8 @@ def _pct(pair: tuple[int, int]) -> str:
     return f'{k}/{n} ({100.0 * k / n:.0f} %)' if n else '0/0'
 
 
-def write_page(path: Path, summary: dict[str, object], rows: list[dict], command: str) -> None:
+def write_page(path: Path, summary: dict[str, object], rows: list[dict], command: str,
+               raw: str = 'docs/model_gap/study.json') -> None:
     """The study page: targets, rates, confusion matrix, failures."""
     s = summary
     lines = [
@@ -264,7 +269,7 @@ def write_page(path: Path, summary: dict[str, object], rows: list[dict], command
         'Table 1 pair at 1500/3000/4500 rpm, healthy or with a spall on tooth 0 known to the '
         'model, measurement noise known to the model (0, 1 % or 5 % of the RMS; another '
         'seed), a 2.2 s record (the model is simulated as long, with its own noise seed). '
-        'Raw results: `docs/model_gap/study.json`.',
+        f'Raw results: `{raw}`.',
         '',
         '| target | result | target met |',
         '|---|---|---|',
@@ -274,32 +279,38 @@ def write_page(path: Path, summary: dict[str, object], rows: list[dict], command
         k, n = pair
         return 'yes' if n and k / n >= frac else 'NO'
 
+    targets = [('right effect named first, single effects (>= 90 %)', 'single_first_right',
+                0.9),
+               ('both named, pairs (>= 75 %)', 'pair_both_named', 0.75),
+               ('nothing named, negative controls (all)', 'negative_nothing_named', 1.0),
+               ('gap_final < gap_initial / 3 whenever an effect was named (all)',
+                'gap_closed_3x_when_found', 1.0),
+               ('nothing named, causes outside the library (all)', 'outside_nothing_named',
+                1.0)]
+    lines += [f'| {text} | {_pct(s[key])} | {met(s[key], frac)} |'
+              for text, key, frac in targets if s[key][1]]  # kinds this draw has
     lines += [
-        f'| right effect named first, single effects (>= 90 %) | '
-        f'{_pct(s["single_first_right"])} | {met(s["single_first_right"], 0.9)} |',
-        f'| both named, pairs (>= 75 %) | {_pct(s["pair_both_named"])} | '
-        f'{met(s["pair_both_named"], 0.75)} |',
-        f'| nothing named, negative controls (all) | {_pct(s["negative_nothing_named"])} | '
-        f'{met(s["negative_nothing_named"], 1.0)} |',
-        f'| gap_final < gap_initial / 3 whenever an effect was named (all) | '
-        f'{_pct(s["gap_closed_3x_when_found"])} | {met(s["gap_closed_3x_when_found"], 1.0)} |',
         '',
         f'Eccentricity on the right shaft (of those named eccentricity first): '
         f'{_pct(s["eccentricity_shaft_right"])}. Causes outside the library: nothing named in '
-        f'{_pct(s["outside_nothing_named"])}, unexplained residual reported in '
+        f'{_pct(s["outside_nothing_named"])} ('
+        + ', '.join(f'{cause.replace("_", " ")} {_pct(v)}'
+                    for cause, v in s['outside_nothing_named_by_cause'].items())
+        + '), unexplained residual reported in '
         f'{_pct(s["outside_unexplained_reported"])}; named instead: '
         f'{s["outside_named"] or "nothing"}. Negative controls named: '
         f'{s["negative_named"] or "nothing"}.',
         '',
-        '## Confusion matrix (single effects: hidden -> first named)',
-        '',
-        '| hidden \\ named | ' + ' | '.join(s['labels']) + ' | right |',
-        '|---|' + '---|' * (len(s['labels']) + 1),
     ]
-    for e, counts in s['confusion'].items():
-        k, n = s['per_effect'][e]
-        lines.append(f'| {e} | ' + ' | '.join(str(c) for c in counts) + f' | {k}/{n} |')
-    lines += ['', '## Cases that missed', '',
+    if s['single_first_right'][1]:
+        lines += ['## Confusion matrix (single effects: hidden -> first named)', '',
+                  '| hidden \\ named | ' + ' | '.join(s['labels']) + ' | right |',
+                  '|---|' + '---|' * (len(s['labels']) + 1)]
+        for e, counts in s['confusion'].items():
+            k, n = s['per_effect'][e]
+            lines.append(f'| {e} | ' + ' | '.join(str(c) for c in counts) + f' | {k}/{n} |')
+        lines.append('')
+    lines += ['## Cases that missed', '',
               '| # | kind | rpm | spall | noise | hidden | named | gap before -> after |',
               '|---|---|---|---|---|---|---|---|']
     for r in rows:
@@ -324,8 +335,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--quick', type=int, default=0, help='run only N cases (a smoke test)')
     ap.add_argument('--out', default=None, help='directory for the page and JSON')
     ap.add_argument('--seed', type=int, default=2026)
+    ap.add_argument('--outside', type=int, default=0,
+                    help='run only N cases outside the library (a fresh draw with --seed; '
+                         'needs --out)')
     args = ap.parse_args(argv)
-    if args.quick:
+    if args.outside and not args.out:
+        ap.error('--outside needs --out (the default page is the 210-case study)')
+    if args.outside:
+        cases = make_cases(0, 0, 0, int(args.outside), args.seed)
+    elif args.quick:
         q = max(int(args.quick), 4)
         cases = make_cases(q // 2, q // 4, max(q // 8, 1), max(q - q // 2 - q // 4 - q // 8, 1),
                            args.seed)
@@ -345,9 +363,12 @@ def main(argv: list[str] | None = None) -> int:
     (out / 'model_gap' / 'study.json').write_text(
         json.dumps({'summary': summary, 'cases': rows}, indent=1, default=str) + '\n',
         encoding='utf-8')
-    command = 'python tools/model_gap_study.py' + (f' --quick {args.quick}' if args.quick
-                                                   else '')
-    write_page(out / 'model_gap_study.md', summary, rows, command)
+    command = 'python tools/model_gap_study.py' + (
+        f' --outside {args.outside} --seed {args.seed}' if args.outside
+        else f' --quick {args.quick}' if args.quick else '')
+    raw = out / 'model_gap' / 'study.json'
+    write_page(out / 'model_gap_study.md', summary, rows, command,
+               str(raw.relative_to(root)) if raw.is_relative_to(root) else str(raw))
     print(json.dumps({k: v for k, v in summary.items() if k not in ('confusion', 'labels')},
                      default=str))
     return 0
