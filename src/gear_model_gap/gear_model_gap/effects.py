@@ -166,6 +166,11 @@ def _band_centres(gap: dict[str, float], prefix: str) -> list[tuple[int, float]]
                    if k.startswith(prefix)), key=lambda kv: kv[0])
 
 
+def _tp_gain(lift_db: float, median_db: float) -> float:
+    """Starting gain of a mode from how far it lifts a level above the median one (dB)."""
+    return min(max(10.0 ** (max(lift_db - median_db, 1.0) / 20.0) - 1.0, 0.1), 100.0)
+
+
 def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
     # gap = measured - model: a mode lifts the bands around it above the others (levels are
     # re the mesh lines, which the mode lifts too, so the lift is taken re the median band).
@@ -174,15 +179,13 @@ def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, .
     bands = _band_centres(gap, 'bandmean_')
     if not bands:
         return _tp_line_starts(ctx, gap)
-    median = float(np.median([v for _, v in bands])) if bands else 0.0
-    best = sorted(bands, key=lambda kv: -kv[1])[:3]
+    median = float(np.median([v for _, v in bands]))
     out = []
-    for rank, (k, lift) in enumerate(best):
-        g = max(10.0 ** (max(lift - median, 1.0) / 20.0) - 1.0, 0.1)
+    for rank, (k, lift) in enumerate(sorted(bands, key=lambda kv: -kv[1])[:3]):
         # Across the most lifted band (bands are 27 % wide) five frequencies, else its centre.
         for u in (np.linspace(0.1, 0.9, 5) if rank == 0 else (0.5,)):
             fc = edges[k] * (edges[k + 1] / edges[k]) ** u
-            out.append((float(fc), 0.05, min(g, 100.0)))
+            out.append((float(fc), 0.05, _tp_gain(lift, median)))
     return out
 
 
@@ -193,16 +196,14 @@ def _tp_line_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[flo
     the 3 harmonics most lifted re the median line, and halfway to each neighbour of the
     first, the gain from the lift.
     """
-    lines = _band_centres({k.replace('line_h', 'line_'): v for k, v in gap.items()
-                           if k.startswith('line_h')}, 'line_')
+    lines = [(int(k[len('line_h'):]), v) for k, v in gap.items() if k.startswith('line_h')]
     if not lines:
         return []
     median = float(np.median([v for _, v in lines]))
     out = []
     for rank, (h, lift) in enumerate(sorted(lines, key=lambda kv: -kv[1])[:3]):
-        g = min(max(10.0 ** (max(lift - median, 1.0) / 20.0) - 1.0, 0.1), 100.0)
         for u in ((-0.5, 0.0, 0.5) if rank == 0 else (0.0,)):
-            out.append((float((h + u) * ctx.mesh_hz), 0.05, g))
+            out.append((float((h + u) * ctx.mesh_hz), 0.05, _tp_gain(lift, median)))
     return out
 
 

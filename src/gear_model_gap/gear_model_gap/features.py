@@ -638,15 +638,11 @@ def _carrier_disagreement(x: np.ndarray, spec: FeatureSpec, beta_1: float, f_v: 
     +-2.5 record bins of the line (the carrier, Hann main lobe) and within
     max((b + 2) f_v, 3/4 f_gear) (at most half the mesh spacing). '' when consistent.
     """
-    n_fft = scipy.fft.next_fast_len(4 * x.size)
-    power = np.abs(scipy.fft.rfft((x - x.mean()) * np.hanning(x.size), n_fft)) ** 2
-    df = spec.fs_hz / n_fft
-    ratio = mesh_harmonic_prominence(np.sqrt(power), spec.fs_hz, n_fft, spec.mesh_hz,
-                                     spec.gear_hz, max_frequency_hz=0.45 * spec.fs_hz)
-    k = int(np.argmax(ratio)) + 1
+    mag, df, k, gear_hz = _prominent_mesh_line(x, spec)
+    power = mag * mag
     b = k * beta_1
     expected = 1.0 - float(scipy.special.j0(b)) ** 2
-    centre = int(round(k * _teeth_gear(spec) * _mean_gear_hz(x, spec) / df))
+    centre = int(round(k * _teeth_gear(spec) * gear_hz / df))
     half = int(min(max((b + 2.0) * f_v, 0.75 * spec.gear_hz), 0.5 * spec.mesh_hz) / df)
     main_lobe = int(round(2.5 * spec.fs_hz / x.size / df))
     band = float(np.sum(power[max(centre - half, 0):centre + half + 1]))
@@ -751,11 +747,19 @@ def _peak_hz(mag: np.ndarray, df: float, lo_hz: float, hi_hz: float) -> float:
     return (i + (0.5 * (a - c) / (a - 2.0 * b + c) if a - 2.0 * b + c < 0 else 0.0)) * df
 
 
-def _mean_gear_hz(x: np.ndarray, spec: FeatureSpec) -> float:
-    """The record's mean gear rate, Hz, from the peak of its most prominent mesh line.
+def _prominent_mesh_line(x: np.ndarray, spec: FeatureSpec
+                         ) -> tuple[np.ndarray, float, int, float]:
+    """The record's most prominent mesh harmonic, and its mean gear rate from that line.
 
-    Zero-padded (4x) spectrum, the largest bin within a quarter of the gear rate of k f_m,
-    refined by a parabola through the log magnitudes of it and its neighbours.
+    Zero-padded (4x) Hann spectrum (:func:`_padded_spectrum`); the harmonic k with the
+    largest :func:`~gear_diag_node.dsp.angle.mesh_harmonic_prominence`; the largest bin
+    within a quarter of the gear rate of k f_m, refined by a parabola through the log
+    magnitudes of it and its neighbours, gives the gear rate (k f_m = k z_g f_g).
+
+    Returns
+    -------
+    tuple
+        ``(magnitude spectrum, its bin width in Hz, k, gear rate in Hz)``.
     """
     mag, n_fft = _padded_spectrum(x)
     df = spec.fs_hz / n_fft
@@ -764,7 +768,12 @@ def _mean_gear_hz(x: np.ndarray, spec: FeatureSpec) -> float:
     k = int(np.argmax(ratio)) + 1
     quarter = 0.25 * spec.gear_hz
     f = _peak_hz(mag, df, k * spec.mesh_hz - quarter, k * spec.mesh_hz + quarter)
-    return f / (k * _teeth_gear(spec))  # k f_m = k z_g f_g
+    return mag, df, k, f / (k * _teeth_gear(spec))
+
+
+def _mean_gear_hz(x: np.ndarray, spec: FeatureSpec) -> float:
+    """The record's mean gear rate, Hz, from the peak of its most prominent mesh line."""
+    return _prominent_mesh_line(x, spec)[3]
 
 
 #: Upsampling of the band-limited resampling to and from the period grid.
