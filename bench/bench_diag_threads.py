@@ -134,8 +134,10 @@ def main() -> None:
     args = parser.parse_args()
 
     import gear_diag_node  # noqa: F401 - one BLAS thread per process, as in the nodes
+    from gear_diag_node.dsp import fft
     from gear_msgs_py.allocator import retain_freed_memory
 
+    fft.use_scipy()  # as diag_node does at start-up
     retain_freed_memory()  # the nodes' allocator setting (gear_msgs_py.allocator)
     duration = WINDOW_S + HOP_S * (args.windows + 1)
     from bench_diag_window import simulated  # the bench beside this one (imports numpy)

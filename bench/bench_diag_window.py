@@ -476,6 +476,9 @@ TRUTH = {(): (False, 'healthy', None), (0,): (True, 'single_tooth', None),
 
 
 def main() -> None:
+    from gear_diag_node.dsp import fft
+
+    fft.use_scipy()  # as diag_node does at start-up
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--windows', type=int, default=12)
     parser.add_argument('--rpm', type=float, default=1500.0)

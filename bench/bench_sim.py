@@ -32,6 +32,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from gear_sim_node.model import SimConfig, Simulator, simulate
+from gear_sim_node.model.kernels import KERNELS
 
 
 def _rel(a: np.ndarray, b: np.ndarray) -> float:
@@ -62,10 +63,10 @@ def real_time_factors(configs: dict[str, SimConfig], seconds: float, repeats: in
 
 
 #: Parts of a run for the breakdown: compiled function names (module file, function).
-_STAGES = {'integrator kernel': ('integrator.py', '_kernel'),
+_STAGES = {'integrator kernel': ('_integrator_kernels.py', 'advance_steps'),
            'k_m per step': ('_stiffness_kernels.py', 'step_values'),
-           'excitation': ('excitation.py', '_harmonic'),
-           'anti-alias jumps': ('antialias.py', '_add_jumps')}
+           'excitation': ('_excitation_kernels.py', 'harmonic_recurrence'),
+           'anti-alias jumps': ('_antialias_kernels.py', 'add_jump_residuals')}
 
 
 def stage_times(cfg: SimConfig, seconds: float, repeats: int = 3) -> dict[str, float]:
@@ -83,8 +84,11 @@ def stage_times(cfg: SimConfig, seconds: float, repeats: int = 3) -> dict[str, f
         prof.disable()
         total = time.thread_time() - t0
         stats = pstats.Stats(prof).stats  # (file, line, name) -> (cc, nc, tottime, ...)
+        # numba's functions are profiled under their source file; the compiled module's
+        # (gear_msgs_py.compiled_kernels) as built-ins '<built-in method <module>.<name>>'.
         parts = {label: sum(v[2] for (f, _, name), v in stats.items()
-                            if f.endswith(file) and name == func)
+                            if (f.endswith(file) and name == func)
+                            or (f == '~' and name.endswith(f'_kernels_{KERNELS.key()}.{func}>')))
                  for label, (file, func) in _STAGES.items()}
         parts['glue'] = total - sum(parts.values())
         parts['total'] = total
@@ -149,6 +153,8 @@ def main() -> None:
     cfg = SimConfig(rpm=1500.0, spalled_teeth=(0, 2))
     print(f'1500 rpm, teeth 0 and 2 spalled, 65,536 Hz, pinned to CPU {cpu}')
     rtf = real_time_factors({'on': cfg, 'off': cfg.replace(anti_alias=False)}, 2.0)
+    print(f'kernels: {KERNELS.source} ({"ahead-of-time module" if KERNELS.source == "compiled" '
+          f'else "numba JIT"}; GEAR_KERNELS={os.environ.get("GEAR_KERNELS", "auto")})')
     for key, label in (('on', 'on (default)'), ('off', 'off')):
         print(f'real-time factor, full model, anti-alias filter {label}: {rtf[key][0]:.1f}x '
               f'wall clock, {rtf[key][1]:.1f}x CPU time')

@@ -12,13 +12,14 @@ beside the targets:
   <= 0.8 s;
 * ``gear-sim --help`` and ``gear-diag --help``: instant.
 
-Beside them, the floors that no command of the suite can go below, measured the same way:
-the interpreter with numpy imported, the same plus scipy.linalg (which numba itself imports
-when it installs its linear-algebra lowering), and the same plus numba calling one trivial
+Beside them, the floors, measured the same way: the interpreter with numpy imported (no
+command goes below it), the same plus scipy.fft, and the same plus numba calling one trivial
 ``@njit(cache=True)`` function whose compiled code is already in numba's cache (importing
 numba and building its CPU target context happen once per process, whatever the kernel).
-Every command that runs a compiled kernel (the simulator's integrator, the VMD) pays the
-last floor before its own work starts.
+The commands' kernels (the simulator's integrator, the kurtogram, the VMD) are compiled ahead
+of time into modules loaded without numba (:mod:`gear_msgs_py.compiled_kernels`; built by
+``make venv``); the synth and analyze runs are repeated with ``GEAR_KERNELS=jit``, the numba
+path that a process takes where those modules are not built, side by side.
 
 ``--blas-threads N`` adds the same synth run with ``OPENBLAS_NUM_THREADS=N`` (the processes
 default to one BLAS thread, :mod:`gear_msgs_py.blas_threads`), side by side in the same run.
@@ -90,7 +91,7 @@ def floor_cases(tmp: Path) -> list[Case]:
     one_thread = tuple((name, '1') for name in BLAS_THREAD_VARIABLES)  # as the commands run
     return [
         Case('floor: python + import numpy', (python, '-c', 'import numpy'), None, one_thread),
-        Case('floor: + import scipy.linalg', (python, '-c', 'import numpy, scipy.linalg'),
+        Case('floor: + import scipy.fft', (python, '-c', 'import numpy, scipy.fft'),
              None, one_thread),
         Case('floor: + numba, one cached @njit call', (python, '-c', call), None, one_thread),
     ]
@@ -110,6 +111,12 @@ def cases(tmp: Path, blas_threads: int | None) -> list[Case]:
         Case('gear-diag analyze <1-s .npy> --json',
              (diag, 'analyze', str(tmp / 'h1_npy' / 'a_py.npy'), '--fs', '65536', '--rpm',
               '1500', '--json'), 0.8),
+        # The same two commands with the kernels through numba's JIT (GEAR_KERNELS=jit): what
+        # the ahead-of-time modules (gear-sim / gear-diag build-kernels) save, side by side.
+        Case('gear-sim synth --duration 1 (bag), numba JIT',
+             (*synth, '--out', str(tmp / 'h1_jit')), None, (('GEAR_KERNELS', 'jit'),)),
+        Case('gear-diag analyze <1-s bag> --json, numba JIT',
+             (diag, 'analyze', str(tmp / 'h1'), '--json'), None, (('GEAR_KERNELS', 'jit'),)),
         Case('gear-sim --help', (sim, '--help'), None),
         Case('gear-diag --help', (diag, '--help'), None),
         *floor_cases(tmp),
@@ -130,6 +137,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     with tempfile.TemporaryDirectory(prefix='bench_startup_') as tmp_dir:
         tmp = Path(tmp_dir)
+        from gear_diag_node.dsp.kernels import KERNELS as DIAG
+        from gear_sim_node.model.kernels import KERNELS as SIM
+
+        for kernel_set in (SIM, DIAG):
+            print(f'{kernel_set.name} kernels: '
+                  f'{"compiled" if kernel_set.is_built() else "NOT BUILT (numba JIT)"}')
         todo = cases(tmp, args.blas_threads)
         for case in todo:  # warm-up: files for the analyze runs, numba caches, page cache
             run_once(case)
@@ -154,6 +167,11 @@ def main(argv: list[str] | None = None) -> int:
                                                      'NOT met')
         print(f'{case.name:58s} {med:9.3f} s {min(w):6.3f}-{max(w):6.3f} '
               f'{statistics.median(c):8.3f} s {target:>7s}  {verdict}')
+    for name in ('gear-sim synth --duration 1 (bag)', 'gear-diag analyze <1-s bag> --json'):
+        jit = statistics.median(walls[f'{name}, numba JIT'])
+        aot = statistics.median(walls[name])
+        print(f'{name}: compiled kernels / numba JIT = {aot:.3f} / {jit:.3f} s = '
+              f'{aot / jit:.2f} (wall medians, same runs)')
     return 0
 
 

@@ -3,13 +3,12 @@ import math
 import numpy as np
 import pytest
 
+from gear_diag_node.dsp._kurtogram_kernels import _accumulate_moments, _kurtosis_from_moments
 from gear_diag_node.dsp.errors import KurtogramError
 from gear_diag_node.dsp.kurtogram import (
     _BLOCK,
-    _accumulate_moments,
     _filters,
     _firwin_lowpass,
-    _kurtosis_from_moments,
     _Nodes,
     _split2,
     _split3,

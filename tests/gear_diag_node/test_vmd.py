@@ -601,7 +601,7 @@ def test_fixed_point_map_is_a_descent_step_of_the_reduced_objective() -> None:
 
 
 def test_coarse_bins_keep_the_power_and_its_first_moment() -> None:
-    from gear_diag_node.dsp._vmd_kernels import coarse_bins
+    from gear_diag_node.dsp.vmd import coarse_bins
 
     rng = np.random.default_rng(0)
     power = rng.random(1000) ** 4

@@ -147,3 +147,4 @@ def test_row_convolution_is_scipys_fftconvolve_bit_for_bit(rows, cols, taps):
     x, k = rng.standard_normal((rows, cols)), rng.standard_normal(taps)
     assert np.array_equal(_convolve_rows(x, k),
                           scipy.signal.fftconvolve(x, k[None, :], axes=1))
+

@@ -24,6 +24,7 @@ from typing import TextIO
 
 from gear_diag_node.dsp.errors import DiagnosisError, MissingSampleRateError
 from gear_msgs_py.allocator import retain_freed_memory
+from gear_msgs_py.compiled_kernels import add_build_kernels_parser
 
 __all__ = ['analyze', 'build_parser', 'main']
 
@@ -69,6 +70,7 @@ def build_parser() -> argparse.ArgumentParser:
                         'baseline for later recordings of the same machine, speed and load')
     a.add_argument('--json', action='store_true', help='print one JSON object')
     a.add_argument('--plot', default=None, metavar='DIR', help='write PNG figures into DIR')
+    add_build_kernels_parser(sub, 'gear_diag_node.dsp.kernels:KERNELS', prog='gear-diag')
     return parser
 
 
@@ -256,6 +258,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Console entry point: parse ``argv`` and exit with :func:`analyze`'s code."""
     args = build_parser().parse_args(argv)
     retain_freed_memory()
+    if args.command == 'build-kernels':
+        sys.exit(args.func(args))
     sys.exit(analyze(args))
 
 

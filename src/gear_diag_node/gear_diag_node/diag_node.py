@@ -683,4 +683,8 @@ def _summary(values: Mapping[str, object], raw: Level, level: Level) -> str:
 
 def main(args: list[str] | None = None) -> int:
     """Console script and ROS executable ``diag_node``; returns the exit code."""
+    # A node diagnoses window after window: scipy's complex FFTs are worth their import.
+    from gear_diag_node.dsp import fft
+
+    fft.use_scipy()
     return run_node('diag_node', DiagNode, args)

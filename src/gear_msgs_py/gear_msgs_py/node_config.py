@@ -84,9 +84,11 @@ def load_ros_parameters(path: str | Path, node_name: str | None = None) -> dict[
     """
     import yaml
 
+    from gear_msgs_py.yaml_io import safe_load
+
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text(encoding='utf-8'))
+        data = safe_load(path.read_text(encoding='utf-8'))
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as exc:
         msg = f'cannot read parameter file {str(path)!r}: {exc}'
         raise ConfigFileError(msg) from exc

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING
 
 from gear_msgs_py.allocator import retain_freed_memory
 from gear_msgs_py.cli_progress import progress_bar
+from gear_msgs_py.compiled_kernels import add_build_kernels_parser
 
 if TYPE_CHECKING:
     from gear_sim_node.model import SimConfig
@@ -216,6 +217,8 @@ def build_parser(*, with_import: bool = True) -> argparse.ArgumentParser:
     recover.add_argument('out', type=Path, help='bag directory to write')
     recover.add_argument('--overwrite', action='store_true', help='replace OUT if it exists')
     recover.set_defaults(func=recover_command)
+
+    add_build_kernels_parser(sub, 'gear_sim_node.model.kernels:KERNELS', prog='gear-sim')
 
     module = _import_cli() if with_import else None
     if module is not None:

@@ -599,27 +599,6 @@ def fixed_point_map(
     return phi
 
 
-def coarse_bins(power: np.ndarray, freq: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
-    """Aggregate ``width`` consecutive bins: power sums at their power-weighted mean frequencies.
-
-    :func:`fixed_point_map` weighs the power with functions of the frequency that vary on the
-    scale of the modes' bandwidth ``1 / sqrt(alpha)``; at the power-weighted mean frequency of a
-    group the first-order error of evaluating them once per group cancels.
-    """
-    m_c = power.shape[0] // width
-    p = power[: m_c * width].reshape(m_c, width)
-    fr = freq[: m_c * width].reshape(m_c, width)
-    pc = p.sum(axis=1)
-    mc = (p * fr).sum(axis=1)
-    frc = np.where(pc > 0.0, mc / np.where(pc > 0.0, pc, 1.0), fr.mean(axis=1))
-    if m_c * width < power.shape[0]:
-        tail_p = power[m_c * width:]
-        tail_f = freq[m_c * width:]
-        pc = np.append(pc, tail_p)
-        frc = np.append(frc, tail_f)
-    return np.ascontiguousarray(pc), np.ascontiguousarray(frc)
-
-
 @njit(cache=True, nogil=True, error_model='numpy')
 def anderson_fixed_point(
     power: np.ndarray,

@@ -25,8 +25,8 @@ import math
 import operator
 
 import numpy as np
-from scipy import fft as sp_fft
 
+from gear_diag_node.dsp import fft
 from gear_diag_node.dsp.errors import DiagnosisError
 
 __all__ = ['MESH_PHASE_EDGE_REVOLUTIONS', 'angle_from_mesh_phase', 'angle_from_pulses',
@@ -271,8 +271,8 @@ def angle_from_mesh_phase(
         msg = f'mesh frequency {mesh:g} Hz lies above max_frequency_hz={fmax:g}'
         raise DiagnosisError(msg)
     n = y.shape[0]
-    n_fft = sp_fft.next_fast_len(n)
-    spec = sp_fft.rfft(y - y.mean(), n_fft)
+    n_fft = fft.next_fast_len(n)
+    spec = fft.rfft(y - y.mean(), n_fft)
     k = (strongest_mesh_harmonic(np.abs(spec), fs, n_fft, mesh, f, max_frequency_hz=fmax)
          if harmonic is None else operator.index(harmonic))
     if k < 1 or (k * mesh + f / 2) >= fs / 2:
@@ -286,7 +286,7 @@ def angle_from_mesh_phase(
     gain[np.abs(freqs - centre) > 1.5 * half] = 0.0
     analytic_spec = np.zeros(n_fft, dtype=np.complex128)
     analytic_spec[: spec.shape[0]] = 2.0 * spec * gain
-    analytic = sp_fft.ifft(analytic_spec)[:n]
+    analytic = fft.ifft(analytic_spec)[:n]
     phase = np.unwrap(np.angle(analytic))
     revs = (phase - phase[0]) / (2.0 * np.pi * k * z)
     if revs[-1] <= 0 or np.any(np.diff(revs) < -0.25 / z):

@@ -325,8 +325,10 @@ def read_yaml_mapping(path: str | Path) -> dict[str, Any]:
     """
     import yaml
 
+    from gear_msgs_py.yaml_io import safe_load
+
     try:
-        data = yaml.safe_load(Path(path).read_text())
+        data = safe_load(Path(path).read_text())
     except (OSError, yaml.YAMLError) as exc:
         msg = f'{path}: cannot read the diagnosis configuration ({exc})'
         raise DiagnosisError(msg) from None

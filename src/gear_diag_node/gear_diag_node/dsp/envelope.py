@@ -14,8 +14,8 @@ from dataclasses import dataclass
 from functools import cached_property, lru_cache
 
 import numpy as np
-from scipy import fft as sp_fft
 
+from gear_diag_node.dsp import fft
 from gear_diag_node.dsp.errors import DiagnosisError
 
 __all__ = ['BandpassResult', 'EnvelopeSpectrum', 'band_edges', 'bandpass_analytic',
@@ -111,16 +111,16 @@ def bandpass_analytic(
         msg = f'transition={transition} must be in [0, 1]'
         raise DiagnosisError(msg)
     n = x.shape[0]
-    n_fft = sp_fft.next_fast_len(n)
+    n_fft = fft.next_fast_len(n)
     # The real signal's spectrum on the bins 0 .. n_fft/2 (all the analytic signal keeps).
-    spec = sp_fft.rfft(x - x.mean(), n_fft)
+    spec = fft.rfft(x - x.mean(), n_fft)
     f = np.arange(spec.shape[0]) * fs_hz / n_fft
     gain = _raised_cosine_band(f, f_lo_hz, f_hi_hz, transition * (f_hi_hz - f_lo_hz))
     analytic_spec = np.zeros(n_fft, dtype=np.complex128)
     analytic_spec[: f.shape[0]] = spec * gain
     # Doubling the positive half gives the analytic signal; DC and Nyquist are not doubled.
     analytic_spec[1 : (n_fft + 1) // 2] *= 2.0
-    analytic = sp_fft.ifft(analytic_spec)[:n]
+    analytic = fft.ifft(analytic_spec)[:n]
     return BandpassResult(
         filtered=analytic.real.copy(),
         envelope=np.abs(analytic),
@@ -180,7 +180,7 @@ def envelope_spectrum(
         raise DiagnosisError(msg)
     n_fft = n if n_fft is None else max(int(n_fft), n)
     window = hann(n)
-    spec = np.abs(sp_fft.rfft((e - e.mean()) * window, n_fft))
+    spec = np.abs(fft.rfft((e - e.mean()) * window, n_fft))
     # Hann coherent gain is 1/2: a line of amplitude A gives A * n / 4 before this scaling.
     amplitude = spec * (2.0 / window.sum())
     freqs = np.arange(amplitude.shape[0]) * fs_hz / n_fft

@@ -41,8 +41,8 @@ import math
 from collections.abc import Iterable
 
 import numpy as np
-from scipy import fft as sp_fft
 
+from gear_diag_node.dsp import fft
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.residual import mesh_residual
 
@@ -104,7 +104,7 @@ def cepstral_prewhiten(x: np.ndarray, *, floor_rel: float = 1e-12) -> np.ndarray
         msg = f'floor_rel={floor_rel!r} must be in [0, 1)'
         raise DiagnosisError(msg)
     y = y - y.mean()
-    spec = sp_fft.rfft(y)
+    spec = fft.rfft(y)
     mag = np.abs(spec)
     top = float(mag.max())
     if not top > 0:
@@ -114,7 +114,7 @@ def cepstral_prewhiten(x: np.ndarray, *, floor_rel: float = 1e-12) -> np.ndarray
     keep[0] = False  # the mean carries no phase
     white = np.zeros_like(spec)
     white[keep] = spec[keep] / mag[keep]
-    out = sp_fft.irfft(white, y.shape[0])
+    out = fft.irfft(white, y.shape[0])
     rms = float(np.sqrt(np.mean(out * out)))
     return out / rms if rms > 0 else out
 

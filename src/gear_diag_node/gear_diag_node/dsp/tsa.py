@@ -90,9 +90,9 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from scipy import fft as sp_fft
 from scipy import special
 
+from gear_diag_node.dsp import fft
 from gear_diag_node.dsp.angle import (
     angle_from_mesh_phase,
     constant_speed_angle,
@@ -1397,8 +1397,8 @@ class SynchronousIntegrator:
             pos -= p * np.floor(pos / p)
             resid = resid - np.interp(pos, np.arange(p + 1), np.append(regular, regular[0]))
         n = seg.shape[0]
-        n_fft = sp_fft.next_fast_len(n, real=True)
-        spec = sp_fft.rfft(resid, n_fft)
+        n_fft = fft.next_fast_len(n, real=True)
+        spec = fft.rfft(resid, n_fft)
         df = fs / n_fft
         shaft_hz = float(self._shaft_hz or 1.0)
         bins_per_rev = pinion.envelopes.n_bins
@@ -1422,11 +1422,11 @@ class SynchronousIntegrator:
             self._gains[n_fft] = spans
         need = max(max(k1 - k0 for k0, k1, _ in spans),
                    int(math.ceil(2.0 * bins_per_rev * shaft_hz * n / fs)))
-        m = sp_fft.next_fast_len(min(need, n_fft))
+        m = fft.next_fast_len(min(need, n_fft))
         base = np.zeros((len(spans), m), dtype=np.complex128)
         for k, (k0, k1, gain) in enumerate(spans):
             base[k, : k1 - k0] = spec[k0:k1] * gain
-        z = sp_fft.ifft(base, axis=1, overwrite_x=True)
+        z = fft.ifft(base, axis=1, overwrite_x=True)
         power = z.real ** 2 + z.imag ** 2
         step = n_fft / m
         first = int(math.ceil(lo / step))

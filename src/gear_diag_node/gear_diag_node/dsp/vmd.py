@@ -36,15 +36,10 @@ from functools import cached_property, lru_cache
 from typing import Literal
 
 import numpy as np
-import scipy.fft
 
-from gear_diag_node.dsp._vmd_kernels import (
-    admm_sweeps,
-    anderson_fixed_point,
-    coarse_bins,
-    fixed_point_modes,
-)
+from gear_diag_node.dsp import fft
 from gear_diag_node.dsp.errors import VMDParameterError, VMDSignalError
+from gear_diag_node.dsp.kernels import KERNELS
 from gear_msgs_py.validation import real_signal
 
 __all__ = [
@@ -200,7 +195,7 @@ class ModeSpectra:
         if summed:
             a, nyq = a.sum(axis=0, keepdims=True), nyq.sum(keepdims=True)
         inv_t = 1.0 / (2 * n)
-        out = scipy.fft.dct(a, type=3, axis=-1, workers=1)
+        out = fft.dct(a, type=3, axis=-1)
         out *= inv_t
         out += nyq[:, None] * (inv_t * _alternating(n))
         return out[0] if summed else out
@@ -248,7 +243,7 @@ def _alternating(n: int) -> np.ndarray:
 @lru_cache(maxsize=4)
 def _alternating_dct(n: int) -> np.ndarray:
     """DCT-II of :func:`_alternating` (read-only)."""
-    q = scipy.fft.dct(_alternating(n), type=2, workers=1)
+    q = fft.dct(_alternating(n), type=2)
     q.setflags(write=False)
     return q
 
@@ -602,6 +597,27 @@ def _nyquist_cos(m_bins: int, left: int, t_len: int) -> float:
     return math.cos(math.pi * turns / t_len)
 
 
+def coarse_bins(power: np.ndarray, freq: np.ndarray, width: int) -> tuple[np.ndarray, np.ndarray]:
+    """Aggregate ``width`` consecutive bins: power sums at their power-weighted mean frequencies.
+
+    :func:`fixed_point_map` weighs the power with functions of the frequency that vary on the
+    scale of the modes' bandwidth ``1 / sqrt(alpha)``; at the power-weighted mean frequency of a
+    group the first-order error of evaluating them once per group cancels.
+    """
+    m_c = power.shape[0] // width
+    p = power[: m_c * width].reshape(m_c, width)
+    fr = freq[: m_c * width].reshape(m_c, width)
+    pc = p.sum(axis=1)
+    mc = (p * fr).sum(axis=1)
+    frc = np.where(pc > 0.0, mc / np.where(pc > 0.0, pc, 1.0), fr.mean(axis=1))
+    if m_c * width < power.shape[0]:
+        tail_p = power[m_c * width:]
+        tail_f = freq[m_c * width:]
+        pc = np.append(pc, tail_p)
+        frc = np.append(frc, tail_f)
+    return np.ascontiguousarray(pc), np.ascontiguousarray(frc)
+
+
 def _vmd_native(
     x: np.ndarray,
     alpha: float,
@@ -625,7 +641,7 @@ def _vmd_native(
     # The mirror (_mirror) is the even extension [x, flip(x)] rotated by `left` samples, so its
     # DFT on bin j is the mirror phase (_mirror_phase) times the DCT-II of x: the kernels work
     # on those real amplitudes, and one length-N DCT replaces the length-2N FFT and the rotation.
-    f = scipy.fft.dct(x, type=2, workers=1)
+    f = fft.dct(x, type=2)
     with np.errstate(over='ignore', invalid='ignore'):
         energy = float(np.dot(f, f))
     if not math.isfinite(energy):
@@ -638,7 +654,7 @@ def _vmd_native(
     if warm_start is not None:
         omega = np.array(warm_start.center_freqs, dtype=np.float64)
         if warm_start.modes is not None:
-            u = scipy.fft.dct(warm_start.modes, type=2, axis=-1, workers=1)
+            u = fft.dct(warm_start.modes, type=2, axis=-1)
         else:
             u = np.zeros((k_modes, m_bins))
     else:
@@ -647,7 +663,7 @@ def _vmd_native(
     if dc:
         omega[0] = 0.0
     if fixed_point and (warm_start is None or warm_start.modes is None):
-        fixed_point_modes(f, omega, alpha, inv_t, u)
+        KERNELS.fixed_point_modes(f, omega, alpha, inv_t, u)
     # The accumulator enters the first sweep as the sum of modes 0..K-2 (see the kernel); for a
     # cold start that is exactly zero, like the references' scalar start.
     s = u[: k_modes - 1].sum(axis=0) if k_modes > 1 else np.zeros(m_bins)
@@ -662,14 +678,15 @@ def _vmd_native(
     if fixed_point and (warm_start is None or warm_start.modes is None):
         # The first sweep leaves modes at their fixed point unchanged (u_diff ~ eps) and only
         # then moves the centre frequencies: never stop on it.
-        n_iter, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0, 1, inv_t)
+        n_iter, u_diff = KERNELS.admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0, 1,
+                                             inv_t)
     # The products of K penalties a_k <= alpha / 4 in the fixed-point map must not overflow.
     accelerate = anderson and k_modes * math.log10(max(alpha / 4.0, 1.0)) < 250.0
     if accelerate:
         first = max(0, min(ANDERSON_FIRST_SWEEPS, max_iter - 1) - n_iter)
         if first:
-            more, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0, first,
-                                       inv_t)
+            more, u_diff = KERNELS.admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0,
+                                               first, inv_t)
             n_iter += more
         power = f * f
         freq = np.arange(m_bins) * inv_t  # exactly the sweeps' j / T
@@ -679,13 +696,13 @@ def _vmd_native(
         max_step = ANDERSON_MAX_STEP / math.sqrt(alpha)
         hist_dx = np.zeros((ANDERSON_DEPTH, k_modes))
         hist_dr = np.zeros((ANDERSON_DEPTH, k_modes))
-        n_coarse, _, n_hist = anderson_fixed_point(
+        n_coarse, _, n_hist = KERNELS.anderson_fixed_point(
             coarse_p, coarse_f, omega, alpha, dc, ANDERSON_OMEGA_TOL, max_iter, max_step,
             hist_dx, hist_dr, 0,
         )  # fmt: skip
         del coarse_p, coarse_f
         # On the exact bins, starting with the coarse run's secant history.
-        n_evals, _, _ = anderson_fixed_point(
+        n_evals, _, _ = KERNELS.anderson_fixed_point(
             power, freq, omega, alpha, dc, ANDERSON_OMEGA_TOL, max_iter, max_step,
             hist_dx, hist_dr, n_hist,
         )  # fmt: skip
@@ -693,13 +710,14 @@ def _vmd_native(
         del power, freq
         # The modes of that fixed point, and one ADMM sweep from them: the references' own
         # stopping test evaluated at the returned iterate.
-        fixed_point_modes(f, omega, alpha, inv_t, u)
+        KERNELS.fixed_point_modes(f, omega, alpha, inv_t, u)
         s = u[: k_modes - 1].sum(axis=0) if k_modes > 1 else np.zeros(m_bins)
-        more, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0, 1, inv_t)
+        more, u_diff = KERNELS.admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, -1.0, 1,
+                                           inv_t)
         n_iter += more
     elif n_iter < max_iter:
-        more, u_diff = admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, tol,
-                                   max_iter - n_iter, inv_t)
+        more, u_diff = KERNELS.admm_sweeps(f, g, u, s, lam, omega, alpha, tau, dc, tol,
+                                           max_iter - n_iter, inv_t)
         n_iter += more
     del g, s, lam
 

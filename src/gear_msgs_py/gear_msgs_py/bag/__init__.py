@@ -43,16 +43,6 @@ are :mod:`gear_msgs_py.metadata`'s.
 
 from __future__ import annotations
 
-from gear_msgs_py.bag.layout import (
-    BAG_FORMAT,
-    FRAMES_BAG_TOPIC,
-    METADATA_BAG_TOPIC,
-    METADATA_RECORD_NAME,
-)
-from gear_msgs_py.bag.reader import iter_frames, open_frames_bag, read_frames_bag
-from gear_msgs_py.bag.results import BagInfo, RecordedSignal
-from gear_msgs_py.bag.writer import write_frames_bag
-
 __all__ = [
     'BAG_FORMAT',
     'FRAMES_BAG_TOPIC',
@@ -65,3 +55,28 @@ __all__ = [
     'read_frames_bag',
     'write_frames_bag',
 ]
+
+# The names are loaded when first used (PEP 562): a process that writes a bag does not import
+# the reader, nor one that reads it the writer.
+_HOMES = {
+    'BAG_FORMAT': 'layout', 'FRAMES_BAG_TOPIC': 'layout', 'METADATA_BAG_TOPIC': 'layout',
+    'METADATA_RECORD_NAME': 'layout', 'BagInfo': 'results', 'RecordedSignal': 'results',
+    'iter_frames': 'reader', 'open_frames_bag': 'reader', 'read_frames_bag': 'reader',
+    'write_frames_bag': 'writer',
+}
+
+
+def __getattr__(name: str) -> object:
+    home = _HOMES.get(name)
+    if home is None:
+        msg = f'module {__name__!r} has no attribute {name!r}'
+        raise AttributeError(msg)
+    import importlib
+
+    value = getattr(importlib.import_module(f'{__name__}.{home}'), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

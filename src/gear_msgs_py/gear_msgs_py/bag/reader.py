@@ -22,6 +22,7 @@ from gear_msgs_py.bag.layout import (
 from gear_msgs_py.bag.results import BagInfo, RecordedSignal
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame, decode_frame
 from gear_msgs_py.errors import BagError, FrameError
+from gear_msgs_py.yaml_io import safe_load
 
 __all__ = ['iter_frames', 'open_frames_bag', 'read_frames_bag']
 
@@ -43,7 +44,7 @@ def _resolve_bag(path: str | os.PathLike[str]) -> tuple[Path, dict[str, Any]]:
         msg = f'{path} is not a rosbag2 bag: metadata.yaml is missing'
         raise BagError(msg)
     try:
-        doc = yaml.safe_load(meta_path.read_text(encoding='utf-8'))
+        doc = safe_load(meta_path.read_text(encoding='utf-8'))
     except (yaml.YAMLError, UnicodeDecodeError) as exc:
         msg = f'{meta_path} is corrupt: not valid YAML ({exc})'
         raise BagError(msg) from None
@@ -93,16 +94,31 @@ def _check_mcap_file(mcap_path: Path) -> None:
         raise BagError(msg)
 
 
-def _mcap_metadata(mcap_path: Path) -> dict[str, dict[str, str]]:
+def _mcap_metadata(mcap_path: Path) -> tuple[dict[str, dict[str, str]], dict[str, str] | None]:
+    """The MCAP metadata records, and the values of the first metadata message (or None).
+
+    Read with the ``mcap`` reader alone (its chunk index finds the message without reading the
+    frames); rosbags' reader, which parses ``metadata.yaml`` again, is opened only for the
+    frames (:func:`iter_frames`).
+    """
     from mcap.reader import make_reader
 
     try:
         with mcap_path.open('rb') as f:
             reader = make_reader(f)
-            return {rec.name: dict(rec.metadata) for rec in reader.iter_metadata()}
+            records = {rec.name: dict(rec.metadata) for rec in reader.iter_metadata()}
     except Exception as exc:  # noqa: BLE001 - decompressors raise their own types
         msg = f'{mcap_path} is corrupt: cannot read its metadata records ({exc})'
         raise BagError(msg) from None
+    try:
+        with mcap_path.open('rb') as f:
+            for _schema, _channel, message in make_reader(f).iter_messages(
+                    topics=[METADATA_BAG_TOPIC]):
+                return records, status_values(message.data)
+    except Exception as exc:  # noqa: BLE001 - mcap, zstd, lz4 and struct all raise their own
+        msg = f'{mcap_path.parent} is corrupt: {type(exc).__name__}: {exc}'
+        raise BagError(msg) from None
+    return records, None
 
 
 def open_frames_bag(path: str | os.PathLike[str]) -> BagInfo:
@@ -117,22 +133,10 @@ def open_frames_bag(path: str | os.PathLike[str]) -> BagInfo:
         Missing, corrupt, truncated or foreign bag, or inconsistent metadata; the message
         names the file and the problem.
     """
-    from rosbags.rosbag2 import Reader
-
     bag, info = _resolve_bag(path)
     mcap_path = bag / info['relative_file_paths'][0]
-    records = _mcap_metadata(mcap_path)
+    records, topic_meta = _mcap_metadata(mcap_path)
     record = records.get(METADATA_RECORD_NAME)
-    topic_meta: dict[str, str] | None = None
-    try:
-        with Reader(bag) as reader:
-            conns = [c for c in reader.connections if c.topic == METADATA_BAG_TOPIC]
-            for _conn, _t, raw in reader.messages(connections=conns):
-                topic_meta = status_values(raw)
-                break
-    except Exception as exc:  # noqa: BLE001 - rosbags, zstd, lz4 and struct all raise their own
-        msg = f'{bag} is corrupt: {type(exc).__name__}: {exc}'
-        raise BagError(msg) from None
     custom = info.get('custom_data') or None
     copies = {name: m for name, m in (
         (f'MCAP metadata record {METADATA_RECORD_NAME!r}', record),

@@ -36,10 +36,11 @@ import math
 from dataclasses import dataclass
 from functools import lru_cache
 
-import numba
 import numpy as np
-import scipy.fft
-import scipy.linalg
+
+from gear_msgs_py.fft_sizes import next_fast_len
+from gear_sim_node.model.kernels import KERNELS
+from gear_sim_node.model.matrix_exponential import expm
 
 __all__ = ['DEFAULT_SPAN_RATIO', 'HALF_WIDTH', 'AntiAliasKernel', 'BandLimitedStream',
            'JumpTables', 'anti_alias_kernel', 'jump_tables']
@@ -160,14 +161,14 @@ def _responses(a_x: np.ndarray, c_x: np.ndarray, t_max: int, q: int) -> np.ndarr
     d /= d.max()
     a_x = a_x * (1.0 / d)[:, None] * d[None, :]
     c_x = c_x * d
-    fine = scipy.linalg.expm(a_x / q)
+    fine = expm(a_x / q)
     rows = np.empty((q, n))
     row = c_x.copy()
     for k in range(q):
         rows[k] = row
         row = row @ fine
     out = np.empty((t_max * q + 1, n))
-    whole = scipy.linalg.expm(a_x)
+    whole = expm(a_x)
     power = np.eye(n)
     for j in range(t_max):
         out[j * q:(j + 1) * q] = rows @ power
@@ -179,15 +180,17 @@ def _responses(a_x: np.ndarray, c_x: np.ndarray, t_max: int, q: int) -> np.ndarr
 def _convolve_rows(rows: np.ndarray, kernel: np.ndarray) -> np.ndarray:
     """Full linear convolution of every row of ``rows`` with ``kernel``, by FFT.
 
-    The same transforms, padding (the next fast length) and order of operations as
-    ``scipy.signal.fftconvolve(rows, kernel[None, :], axes=1)``, hence the same numbers
-    bit for bit (tested), without importing ``scipy.signal`` (about 0.5 s of start-up).
+    The same transforms (numpy's and scipy's are both pocketfft), padding (the next fast
+    length) and order of operations as ``scipy.signal.fftconvolve(rows, kernel[None, :],
+    axes=1)``, hence the same numbers bit for bit (tested), without importing
+    ``scipy.signal`` or ``scipy.fft`` (about 0.5 and 0.2 s of start-up).
     """
     full = rows.shape[1] + kernel.shape[0] - 1
-    n_fft = scipy.fft.next_fast_len(full, True)
-    sp1 = scipy.fft.rfftn(rows, [n_fft], axes=[1])
-    sp2 = scipy.fft.rfftn(kernel[None, :], [n_fft], axes=[1])
-    return scipy.fft.irfftn(sp1 * sp2, [n_fft], axes=[1])[:, :full]
+    n_fft = next_fast_len(full, real=True)
+    sp1 = np.fft.rfft(rows, n_fft, axis=1)
+    sp2 = np.fft.rfft(kernel, n_fft)[None, :]
+    return np.fft.irfft(sp1 * sp2, n_fft, axis=1)[:, :full]
+
 
 
 def jump_tables(kernel: AntiAliasKernel, before: tuple[np.ndarray, np.ndarray],
@@ -220,52 +223,6 @@ def jump_tables(kernel: AntiAliasKernel, before: tuple[np.ndarray, np.ndarray],
     filtered.setflags(write=False)
     response.setflags(write=False)
     return JumpTables(filtered=filtered, response=response, half_width=w, oversample=q)
-
-
-@numba.njit(cache=True, fastmath={'contract', 'reassoc'})
-def _add_jumps(corr, tau, xs, f_pp, y_pp, half_width, q):  # pragma: no cover - compiled
-    # Jump at tau = n0 + phi: sample n0 + j (j = -W+1 .. W, m = j + W - 1) sits at
-    # x = j - phi = m + (1 - phi) - W on the filter's axis, i.e. at table point m q + rho with
-    # rho = (1 - phi) q: the same phase p = floor(rho) and weight w for every j, so the tables
-    # by phase (JumpTables.polyphase) are read contiguously over m (vectorised).
-    # The response Y (x >= 0) covers j >= 1 at m = W + (j - 1) with the same p and w.
-    n_comp = xs.shape[1]
-    n_m = 2 * half_width
-    acc = np.empty(n_m)
-    for i in range(tau.shape[0]):
-        n0 = int(math.floor(tau[i]))
-        phi = tau[i] - n0
-        rho = (1.0 - phi) * q
-        p = int(rho)
-        w = rho - p
-        if p >= q:  # phi == 0: point (m + 1) q, read as phase q of m
-            p = q - 1
-            w = 1.0
-        v = 1.0 - w
-        for m in range(n_m):
-            acc[m] = 0.0
-        for c in range(n_comp):
-            xc = xs[i, c]
-            lo = f_pp[p, c]
-            hi = f_pp[p + 1, c]
-            for m in range(n_m):
-                acc[m] += xc * (v * lo[m] + w * hi[m])
-            lo = y_pp[p, c]
-            hi = y_pp[p + 1, c]
-            for m in range(half_width):
-                acc[half_width + m] -= xc * (v * lo[m] + w * hi[m])
-        m_end = n_m
-        if phi == 0.0:
-            # The jump is at sample n0 itself (j = 0): it holds the value after the jump, so
-            # its u Y term is Y(0); x = W (the support's end) is left out.
-            for c in range(n_comp):
-                acc[half_width - 1] -= xs[i, c] * y_pp[0, c, 0]
-            m_end = n_m - 1
-        base = n0 - half_width + 1
-        for m in range(m_end):
-            idx = base + m
-            if 0 <= idx < corr.shape[0]:
-                corr[idx] += acc[m]
 
 
 class BandLimitedStream:
@@ -318,7 +275,7 @@ class BandLimitedStream:
         """
         if self.kernel is None or tau.shape[0] == 0:
             return
-        _add_jumps(self._corr, np.ascontiguousarray(tau, dtype=np.float64),
+        KERNELS.add_jump_residuals(self._corr, np.ascontiguousarray(tau, dtype=np.float64),
                    np.ascontiguousarray(states, dtype=np.float64), *tables.polyphase,
                    tables.half_width, tables.oversample)
 

@@ -59,9 +59,9 @@ from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
-import scipy.linalg
 
 from gear_sim_node.model.geometry import PairGeometry
+from gear_sim_node.model.matrix_exponential import expm
 from gear_sim_node.model.params import GearPairParams
 
 __all__ = ['N_PACKED', 'N_STATES', 'DiscreteTables', 'LinearGearModel', 'build_tables']
@@ -188,7 +188,9 @@ class LinearGearModel:
         sqrt(k_b / m) / (2 pi) per shaft, are not driven (module docstring) and not listed.
         """
         kk = np.diag(self.k_support) + k * np.outer(self.coupling, self.coupling)
-        w2 = scipy.linalg.eigh(kk, np.diag(self.masses), eigvals_only=True)
+        # K z = w^2 M z with M diagonal: the symmetric M^-1/2 K M^-1/2 has the same w^2.
+        m_half = 1.0 / np.sqrt(np.asarray(self.masses, dtype=float))
+        w2 = np.linalg.eigvalsh(kk * np.outer(m_half, m_half))
         return np.sqrt(np.clip(w2, 0.0, None)) / (2 * math.pi)
 
     def static_state(self, k: float, force_n: float, e_m: float = 0.0) -> np.ndarray:
@@ -289,10 +291,9 @@ def _tables_cached(pair: GearPairParams, step_s: float, k_lo: float, k_hi: float
     g1 = np.empty_like(g0)
     gf = np.empty_like(g0)
     # One matrix exponential for the shortest step h / 2^J, then e^{M 2t} = (e^{M t})^2 up to
-    # the full step: the squarings expm itself would do, and 11x fewer exponentials (each
-    # scipy expm of a stack runs LAPACK per matrix, slow when BLAS threads compete for cores).
+    # the full step: the squarings expm itself would do, and 11x fewer exponentials.
     aug = _augmented_matrices(model, ks)
-    ex = scipy.linalg.expm(aug * (step_s / 2**SPLIT_LEVELS))
+    ex = expm(aug * (step_s / 2**SPLIT_LEVELS))
     for j in range(SPLIT_LEVELS, -1, -1):
         phi[j], g0[j], g1[j], gf[j] = _step_maps(model, ks, step_s / 2**j, ex)
         if j:

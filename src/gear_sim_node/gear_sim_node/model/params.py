@@ -476,14 +476,14 @@ def load_config(path: str | Path, **overrides: Any) -> SimConfig:
     **overrides
         Top-level fields replacing those of the file.
     """
-    import yaml
+    from gear_msgs_py.yaml_io import safe_load
 
     try:
         text = Path(path).read_text(encoding='utf-8')
     except OSError as exc:
         msg = f'model config {str(path)!r} cannot be read: {exc}'
         raise ModelConfigError(msg) from exc
-    data = yaml.safe_load(text) or {}
+    data = safe_load(text) or {}
     if not isinstance(data, Mapping):
         msg = f'model config {str(path)!r} must hold a mapping at the top level'
         raise ModelConfigError(msg)

@@ -26,9 +26,9 @@ from functools import lru_cache
 
 import numpy as np
 
-from gear_sim_node.model._stiffness_kernels import evaluate_many, step_values
 from gear_sim_node.model.errors import ModelConfigError
 from gear_sim_node.model.geometry import PairGeometry, WheelGeometry
+from gear_sim_node.model.kernels import KERNELS
 from gear_sim_node.model.params import GearPairParams, SpallGeometry
 
 __all__ = [
@@ -318,7 +318,7 @@ class MeshStiffness:
         """
         theta = np.asarray(theta_rad, dtype=float)
         out = np.empty(theta.shape)
-        evaluate_many(self.curves, self.span_angle_rad, self.pitch_angle_rad,
+        KERNELS.evaluate_many(self.curves, self.span_angle_rad, self.pitch_angle_rad,
                        self.double_end_rad, np.ascontiguousarray(theta).reshape(-1),
                        bool(after_event), out.reshape(-1))
         return out
@@ -351,7 +351,7 @@ class MeshStiffness:
                             event_pos=np.empty(n, dtype=np.int64), event_frac=np.empty(n),
                             event_turns=np.empty(n))
         if n:
-            step_values(self.curves, self.span_angle_rad, self.pitch_angle_rad,
+            KERNELS.step_values(self.curves, self.span_angle_rad, self.pitch_angle_rad,
                          self.double_end_rad, turns_b, int(split_levels), res.k_start, res.k_a,
                          res.k_b, res.split, res.event_pos, res.event_frac, res.event_turns)
         return res
