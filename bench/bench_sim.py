@@ -153,8 +153,9 @@ def main() -> None:
     cfg = SimConfig(rpm=1500.0, spalled_teeth=(0, 2))
     print(f'1500 rpm, teeth 0 and 2 spalled, 65,536 Hz, pinned to CPU {cpu}')
     rtf = real_time_factors({'on': cfg, 'off': cfg.replace(anti_alias=False)}, 2.0)
-    print(f'kernels: {KERNELS.source} ({"ahead-of-time module" if KERNELS.source == "compiled" '
-          f'else "numba JIT"}; GEAR_KERNELS={os.environ.get("GEAR_KERNELS", "auto")})')
+    how = 'ahead-of-time module' if KERNELS.source == 'compiled' else 'numba JIT'
+    print(f'kernels: {KERNELS.source} ({how}; '
+          f'GEAR_KERNELS={os.environ.get("GEAR_KERNELS", "auto")})')
     for key, label in (('on', 'on (default)'), ('off', 'off')):
         print(f'real-time factor, full model, anti-alias filter {label}: {rtf[key][0]:.1f}x '
               f'wall clock, {rtf[key][1]:.1f}x CPU time')
