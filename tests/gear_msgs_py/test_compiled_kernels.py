@@ -58,11 +58,10 @@ for chain, solver in (('established', 'anderson'), ('paper', 'anderson'), ('pape
     cfg = DiagnosisConfig(fs_hz=65536.0, rpm=3000.0, teeth_pinion=16, teeth_gear=24,
                           chain=chain, vmd_solver=solver)
     d = diagnose(a, cfg).to_dict()
-    out[chain + '/' + solver] = {
-        k: (float(v) if isinstance(v, (int, float, np.floating)) and not isinstance(v, bool)
-            else str(v)) for k, v in d.items() if k != 'processing_time_s'}
+    d.pop('processing_time_s', None)
+    out[chain + '/' + solver] = d
 out['sources'] = [SIM.source, DIAG.source]
-print(json.dumps(out))
+print(json.dumps(out, default=lambda v: v.tolist() if hasattr(v, 'tolist') else str(v)))
 '''
 
 
@@ -83,15 +82,25 @@ def test_compiled_kernels_give_numbas_numbers(built, tmp_path):
     a_jit = np.load(tmp_path / 'jit.npy')
     # The same numba functions and options, for the same CPU: the same simulation.
     np.testing.assert_allclose(a_compiled, a_jit, rtol=1e-12, atol=1e-12 * np.abs(a_jit).max())
+    # The diagnoses: every decision and count the same, every number to rounding (the JIT
+    # and the ahead-of-time code generator may vectorise a fastmath sum differently).
     for chain, compiled in results['compiled'].items():
-        jit = results['jit'][chain]
-        assert compiled.keys() == jit.keys()
-        for key, value in compiled.items():
-            if isinstance(value, float) and isinstance(jit[key], float):
-                assert value == pytest.approx(jit[key], rel=1e-5, abs=1e-9, nan_ok=True), \
-                    (chain, key)
-            else:
-                assert value == jit[key], (chain, key)
+        _assert_same(compiled, results['jit'][chain], chain)
+
+
+def _assert_same(a, b, where: str) -> None:
+    if isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), where
+        for key in a:
+            _assert_same(a[key], b[key], f'{where}.{key}')
+    elif isinstance(a, list):
+        assert isinstance(b, list) and len(a) == len(b), where
+        for i, (x, y) in enumerate(zip(a, b, strict=True)):
+            _assert_same(x, y, f'{where}[{i}]')
+    elif isinstance(a, float) and not isinstance(a, bool):
+        assert b == pytest.approx(a, rel=1e-9, abs=1e-12, nan_ok=True), where
+    else:
+        assert a == b, where
 
 
 def test_the_compiled_kernels_release_the_gil(built):
