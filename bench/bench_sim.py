@@ -75,6 +75,7 @@ def stage_times(cfg: SimConfig, seconds: float, repeats: int = 3) -> dict[str, f
     Best of ``repeats`` profiled runs by total; 'glue' is the total less the parts.
     """
     simulate(cfg.replace(duration_s=0.01))
+    module = KERNELS.module_name()
     best: dict[str, float] | None = None
     for _ in range(repeats):
         prof = cProfile.Profile()
@@ -88,7 +89,7 @@ def stage_times(cfg: SimConfig, seconds: float, repeats: int = 3) -> dict[str, f
         # (gear_msgs_py.compiled_kernels) as built-ins '<built-in method <module>.<name>>'.
         parts = {label: sum(v[2] for (f, _, name), v in stats.items()
                             if (f.endswith(file) and name == func)
-                            or (f == '~' and name.endswith(f'_kernels_{KERNELS.key()}.{func}>')))
+                            or (f == '~' and name == f'<built-in method {module}.{func}>'))
                  for label, (file, func) in _STAGES.items()}
         parts['glue'] = total - sum(parts.values())
         parts['total'] = total

@@ -1,8 +1,8 @@
 """One BLAS thread per process unless the user asks for more.
 
 Every process of this suite handles one stream (a simulator, a diagnosis, one command) and
-its BLAS work is on tiny matrices: the 6-DOF model's 13 x 13 exponentials and products
-(``scipy.linalg.expm`` of a stack runs LAPACK and BLAS per matrix). A multi-threaded BLAS
+its BLAS work is on tiny matrices: the model's 10 x 10 exponentials and products (the
+matrix exponential of a stack runs LAPACK and BLAS per matrix). A multi-threaded BLAS
 splits each of those across cores and spins waiting for its threads; on a machine whose cores
 are shared with other processes (a monitoring box running eight gearboxes, or a loaded
 build host) that costs far more than it gains: ``gear-sim synth --duration 1`` took 5.7 s

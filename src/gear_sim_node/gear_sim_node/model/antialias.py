@@ -133,7 +133,7 @@ class JumpTables:
 
     @property
     def polyphase(self) -> tuple[np.ndarray, np.ndarray]:
-        """The tables by phase, as :func:`_add_jumps` reads them.
+        """The tables by phase, as the jump kernel (:mod:`._antialias_kernels`) reads them.
 
         F (q + 1, n_comp, 2 W) with [p, c, m] = point m q + p of ``filtered`` and Y
         (q + 1, n_comp, W) with [p, c, m] = point m q + p of ``response``.
