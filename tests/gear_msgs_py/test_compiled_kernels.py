@@ -82,8 +82,10 @@ def test_compiled_kernels_give_numbas_numbers(built, tmp_path):
     a_jit = np.load(tmp_path / 'jit.npy')
     # The same numba functions and options, for the same CPU: the same simulation.
     np.testing.assert_allclose(a_compiled, a_jit, rtol=1e-12, atol=1e-12 * np.abs(a_jit).max())
-    # The diagnoses: every decision and count the same, every number to rounding (the JIT
-    # and the ahead-of-time code generator may vectorise a fastmath sum differently).
+    # The diagnoses: every decision and count the same, every number to rounding. The JIT and
+    # the ahead-of-time code generator may vectorise a fastmath sum differently, and the
+    # kurtogram runs in float32: in a fresh clone the band kurtosis differed by 2e-9 and the
+    # IMF correlations by 1e-14, relative.
     for chain, compiled in results['compiled'].items():
         _assert_same(compiled, results['jit'][chain], chain)
 
@@ -98,7 +100,7 @@ def _assert_same(a, b, where: str) -> None:
         for i, (x, y) in enumerate(zip(a, b, strict=True)):
             _assert_same(x, y, f'{where}[{i}]')
     elif isinstance(a, float) and not isinstance(a, bool):
-        assert b == pytest.approx(a, rel=1e-9, abs=1e-12, nan_ok=True), where
+        assert b == pytest.approx(a, rel=1e-6, abs=1e-12, nan_ok=True), where
     else:
         assert a == b, where
 
