@@ -135,7 +135,8 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     vmd(gear_like_signal(1024), K=2)
     vmd(gear_like_signal(1024), K=2, solver='anderson')
-    print(f'first call (numba compile or cache load): {time.perf_counter() - t0:.2f} s')
+    print(f'first call (kernel module load, or numba compile or cache load): '
+          f'{time.perf_counter() - t0:.2f} s')
 
     sizes = [16384, 65536]
     ref_sizes = {16384} | ({65536} if args.full else set())
