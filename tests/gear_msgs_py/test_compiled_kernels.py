@@ -17,17 +17,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gear_msgs_py.compiled_kernels import CompiledKernelError, Export, KernelSet
+from gear_msgs_py.compiled_kernels import (
+    CompiledKernelError,
+    Export,
+    KernelSet,
+    load_kernel_set,
+)
 
 SETS = {'gear_sim': 'gear_sim_node.model.kernels:KERNELS',
         'gear_diag': 'gear_diag_node.dsp.kernels:KERNELS'}
-
-
-def _kernel_set(spec: str) -> KernelSet:
-    import importlib
-
-    module, attr = spec.split(':')
-    return getattr(importlib.import_module(module), attr)
 
 
 def _fresh(kernel_set: KernelSet) -> KernelSet:
@@ -40,7 +38,7 @@ def _fresh(kernel_set: KernelSet) -> KernelSet:
 @pytest.fixture(scope='module')
 def built() -> None:
     for spec in SETS.values():
-        _kernel_set(spec).build(spec, quiet=True)
+        load_kernel_set(spec).build(spec, quiet=True)
 
 
 _SIM_AND_DIAGNOSE = r'''
@@ -108,7 +106,7 @@ def _assert_same(a, b, where: str) -> None:
 def test_the_compiled_kernels_release_the_gil(built):
     # While a compiled VMD kernel runs in one thread, Python code keeps running in another:
     # diag_node's worker threads diagnose streams side by side (the kernels' nogil=True).
-    kernels = _kernel_set(SETS['gear_diag'])
+    kernels = load_kernel_set(SETS['gear_diag'])
     if kernels.source is None:
         kernels.admm_sweeps  # noqa: B018 - resolve
     if kernels.source != 'compiled':
@@ -153,7 +151,7 @@ def test_the_key_follows_the_sources_and_signatures(tmp_path):
 def test_without_a_compiled_module_the_kernels_are_numbas(monkeypatch, tmp_path):
     monkeypatch.setenv('GEAR_KERNEL_DIR', str(tmp_path))
     monkeypatch.setenv('GEAR_KERNELS', 'auto')
-    kernels = _fresh(_kernel_set(SETS['gear_sim']))
+    kernels = _fresh(load_kernel_set(SETS['gear_sim']))
     assert not kernels.is_built()
     x = np.linspace(0.0, 1.0, 257)
     e, de = np.empty_like(x), np.empty_like(x)
@@ -163,12 +161,12 @@ def test_without_a_compiled_module_the_kernels_are_numbas(monkeypatch, tmp_path)
 
     monkeypatch.setenv('GEAR_KERNELS', 'compiled')
     with pytest.raises(CompiledKernelError, match='build-kernels'):
-        _fresh(_kernel_set(SETS['gear_sim'])).harmonic_recurrence  # noqa: B018
+        _fresh(load_kernel_set(SETS['gear_sim'])).harmonic_recurrence  # noqa: B018
     monkeypatch.setenv('GEAR_KERNELS', 'fast')
     with pytest.raises(CompiledKernelError, match="GEAR_KERNELS='fast'.*auto, jit, compiled"):
-        _fresh(_kernel_set(SETS['gear_sim'])).harmonic_recurrence  # noqa: B018
+        _fresh(load_kernel_set(SETS['gear_sim'])).harmonic_recurrence  # noqa: B018
     with pytest.raises(AttributeError):
-        _fresh(_kernel_set(SETS['gear_sim'])).no_such_kernel  # noqa: B018
+        _fresh(load_kernel_set(SETS['gear_sim'])).no_such_kernel  # noqa: B018
 
 
 _COMMAND_MODULES = r'''

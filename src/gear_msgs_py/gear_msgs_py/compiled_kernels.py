@@ -49,9 +49,10 @@ from pathlib import Path
 from typing import Any
 
 from gear_msgs_py.errors import GearError
+from gear_msgs_py.numba_cache import cache_dir_candidates, can_write
 
 __all__ = ['MODES', 'CompiledKernelError', 'Export', 'KernelSet', 'add_build_kernels_parser',
-           'build_command', 'kernel_dir']
+           'build_command', 'kernel_dir', 'load_kernel_set']
 
 #: Accepted values of ``GEAR_KERNELS``.
 MODES = ('auto', 'jit', 'compiled')
@@ -97,20 +98,18 @@ def kernel_dir() -> Path:
     explicit = os.environ.get('GEAR_KERNEL_DIR')
     if explicit:
         return Path(explicit)
-    base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
-    home = Path(base) / 'gear-monitoring' / 'kernels'
-    if _writable_or_creatable(home) or home.is_dir():
-        return home
-    uid = os.getuid() if hasattr(os, 'getuid') else 'user'
-    return Path(tempfile.gettempdir()) / f'gear-monitoring-kernels-{uid}'
+    home, fallback = cache_dir_candidates('kernels')
+    return home if can_write(home) or home.is_dir() else fallback
 
 
-def _writable_or_creatable(path: Path) -> bool:
-    while not path.exists():
-        if path.parent == path:
-            return False
-        path = path.parent
-    return path.is_dir() and os.access(path, os.W_OK | os.X_OK)
+def _module_file(module_name: str) -> Path:
+    return kernel_dir() / (module_name + sysconfig.get_config_var('EXT_SUFFIX'))
+
+
+def load_kernel_set(spec: str) -> KernelSet:
+    """The set at ``spec``, ``'module:attribute'`` (``'gear_sim_node.model.kernels:KERNELS'``)."""
+    module_name, _, attr = spec.partition(':')
+    return getattr(importlib.import_module(module_name), attr)
 
 
 def _cpu_signature() -> str:
@@ -198,7 +197,7 @@ class KernelSet:
 
     def module_path(self) -> Path:
         """Where the compiled module is (or would be) for this machine."""
-        return kernel_dir() / (self.module_name() + sysconfig.get_config_var('EXT_SUFFIX'))
+        return _module_file(self.module_name())
 
     def is_built(self) -> bool:
         """Whether the compiled module for this machine and these sources exists."""
@@ -230,14 +229,14 @@ class KernelSet:
             self._source = 'jit'
 
     def _load_compiled(self, *, required: bool) -> Any:
-        path = self.module_path()
+        name = self.module_name()  # hashes the sources: once
+        path = _module_file(name)
         if not path.is_file():
             if required:
                 msg = (f'GEAR_KERNELS=compiled: no compiled {self.name} kernels at {path}; '
                        f'build them (gear-sim build-kernels / gear-diag build-kernels)')
                 raise CompiledKernelError(msg)
             return None
-        name = self.module_name()
         try:
             loader = importlib.machinery.ExtensionFileLoader(name, str(path))
             spec = importlib.util.spec_from_file_location(name, path, loader=loader)
@@ -334,10 +333,11 @@ class KernelSet:
                 self.release_gil = True
 
         pycc_compiler.Flags = _ReleaseGil
-        target = self.module_path()
+        name = self.module_name()
+        target = _module_file(name)
         target.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=target.parent, prefix='.build-') as tmp:
-            cc = CC(self.module_name())
+            cc = CC(name)
             cc.output_dir = tmp
             cc.target_cpu = 'host'
             cc.verbose = False
@@ -346,7 +346,7 @@ class KernelSet:
                     cc.export(attr, exp.signature)(
                         _call_through(attr, self.numba_function(attr), exp.signature))
                 cc.compile()
-            built = next(Path(tmp).glob(self.module_name() + '*'))
+            built = next(Path(tmp).glob(name + '*'))
             os.replace(built, target)
         return target
 
@@ -373,13 +373,12 @@ def build_command(spec: str, *, prog: str, force: bool = False, check: bool = Fa
     0: built (or up to date); 1: ``check`` found it missing, or the build failed (the message
     says why; the kernels then run through numba, correct but 0.5-0.7 s slower to start).
     """
-    module_name, attr = spec.split(':')
-    kernel_set = getattr(importlib.import_module(module_name), attr)
-    path = kernel_set.module_path()
+    kernel_set = load_kernel_set(spec)
     if check:
-        state = 'built' if path.is_file() else 'not built'
-        print(f'{kernel_set.name} kernels: {state} ({path})')
-        return 0 if path.is_file() else 1
+        built = kernel_set.is_built()
+        print(f'{kernel_set.name} kernels: {"built" if built else "not built"} '
+              f'({kernel_set.module_path()})')
+        return 0 if built else 1
     try:
         kernel_set.build(spec, force=force)
     except CompiledKernelError as exc:
@@ -389,17 +388,7 @@ def build_command(spec: str, *, prog: str, force: bool = False, check: bool = Fa
 
 
 def _numpy_major() -> str:
-    # numpy's version without importing numpy's heavy parts (the module may load before it).
-    numpy = sys.modules.get('numpy')
-    if numpy is not None:
-        return numpy.__version__.split('.')[0]
-    spec = importlib.util.find_spec('numpy')
-    version_file = Path(spec.origin).parent / 'version.py' if spec and spec.origin else None
-    if version_file is not None and version_file.is_file():
-        for line in version_file.read_text().splitlines():
-            if line.startswith(('version', '__version__')) and '=' in line:
-                return line.split('=', 1)[1].strip().strip('\'"').split('.')[0]
-    import numpy
+    import numpy  # loaded already by whatever calls a kernel
 
     return numpy.__version__.split('.')[0]
 
@@ -429,9 +418,7 @@ def _main(argv: list[str]) -> int:
         print('no C compiler (cc/gcc) on PATH: numba.pycc needs one to link the module',
               file=sys.stderr)
         return 1
-    module_name, attr = argv[0].split(':')
-    kernel_set = getattr(importlib.import_module(module_name), attr)
-    kernel_set._compile_here()  # noqa: SLF001 - this is the child process of build()
+    load_kernel_set(argv[0])._compile_here()  # noqa: SLF001 - this is the child process of build()
     return 0
 
 

@@ -16,10 +16,10 @@ import os
 import sys
 from pathlib import Path
 
-__all__ = ['ensure_numba_cache']
+__all__ = ['cache_dir_candidates', 'can_write', 'ensure_numba_cache']
 
 
-def _can_write(path: Path) -> bool:
+def can_write(path: Path) -> bool:
     """Whether files can be created in ``path``, or ``path`` can be created.
 
     access(2) answers for permissions and read-only mounts alike, without touching the disk.
@@ -33,7 +33,7 @@ def _can_write(path: Path) -> bool:
 
 def _writable_dir(path: Path) -> bool:
     """Create ``path`` if needed; whether files can be created in it."""
-    if not _can_write(path):
+    if not can_write(path):
         return False
     try:
         path.mkdir(parents=True, exist_ok=True)
@@ -46,12 +46,23 @@ def _source_dirs_writable(package_dir: Path) -> bool:
     # numba's in-tree locator writes <module dir>/__pycache__ for every compiled module.
     dirs = [package_dir] + [Path(root) / d for root, subdirs, _ in os.walk(package_dir)
                             for d in subdirs if d != '__pycache__']
-    return all(_can_write(d / '__pycache__') for d in dirs)
+    return all(can_write(d / '__pycache__') for d in dirs)
 
 
-def _user_cache_dir() -> Path:
+def cache_dir_candidates(kind: str) -> tuple[Path, Path]:
+    """The per-user cache directory for ``kind`` and its fallback, in order of preference.
+
+    ``$XDG_CACHE_HOME/gear-monitoring/<kind>`` (else ``~/.cache/...``), then
+    ``<system temp dir>/gear-monitoring-<kind>-<uid>`` for users without a writable home.
+    Shared by numba's cache (here) and the compiled kernels
+    (:func:`gear_msgs_py.compiled_kernels.kernel_dir`).
+    """
+    import tempfile
+
     base = os.environ.get('XDG_CACHE_HOME') or os.path.join(os.path.expanduser('~'), '.cache')
-    return Path(base) / 'gear-monitoring' / 'numba'
+    uid = os.getuid() if hasattr(os, 'getuid') else 'user'
+    return (Path(base) / 'gear-monitoring' / kind,
+            Path(tempfile.gettempdir()) / f'gear-monitoring-{kind}-{uid}')
 
 
 def ensure_numba_cache(package_dir: str | os.PathLike[str]) -> Path | None:
@@ -67,11 +78,7 @@ def ensure_numba_cache(package_dir: str | os.PathLike[str]) -> Path | None:
         return None
     if _source_dirs_writable(Path(package_dir)):
         return None
-    uid = os.getuid() if hasattr(os, 'getuid') else 'user'
-    import tempfile
-
-    for candidate in (_user_cache_dir(),
-                      Path(tempfile.gettempdir()) / f'gear-monitoring-numba-{uid}'):
+    for candidate in cache_dir_candidates('numba'):
         if _writable_dir(candidate):
             os.environ['NUMBA_CACHE_DIR'] = str(candidate)
             config = sys.modules.get('numba.core.config')

@@ -103,21 +103,19 @@ def _mcap_metadata(mcap_path: Path) -> tuple[dict[str, dict[str, str]], dict[str
     """
     from mcap.reader import make_reader
 
-    try:
-        with mcap_path.open('rb') as f:
+    with mcap_path.open('rb') as f:  # one reader: the summary is parsed once
+        try:
             reader = make_reader(f)
             records = {rec.name: dict(rec.metadata) for rec in reader.iter_metadata()}
-    except Exception as exc:  # noqa: BLE001 - decompressors raise their own types
-        msg = f'{mcap_path} is corrupt: cannot read its metadata records ({exc})'
-        raise BagError(msg) from None
-    try:
-        with mcap_path.open('rb') as f:
-            for _schema, _channel, message in make_reader(f).iter_messages(
-                    topics=[METADATA_BAG_TOPIC]):
+        except Exception as exc:  # noqa: BLE001 - decompressors raise their own types
+            msg = f'{mcap_path} is corrupt: cannot read its metadata records ({exc})'
+            raise BagError(msg) from None
+        try:
+            for _schema, _channel, message in reader.iter_messages(topics=[METADATA_BAG_TOPIC]):
                 return records, status_values(message.data)
-    except Exception as exc:  # noqa: BLE001 - mcap, zstd, lz4 and struct all raise their own
-        msg = f'{mcap_path.parent} is corrupt: {type(exc).__name__}: {exc}'
-        raise BagError(msg) from None
+        except Exception as exc:  # noqa: BLE001 - mcap, zstd, lz4 and struct all raise their own
+            msg = f'{mcap_path.parent} is corrupt: {type(exc).__name__}: {exc}'
+            raise BagError(msg) from None
     return records, None
 
 
