@@ -24,10 +24,14 @@ def _stream(monitor, pub, signal):
 
 
 def test_node_sees_h_in_30_s_at_minus_10_db_through_the_integrated_topics(
-        start_process, venv_bin, ros_monitor):
+        start_process, venv_bin, ros_monitor, tmp_path):
+    # With the shipped integration_level ('baseline') and a healthy baseline of the same
+    # machine (the model without spalls, other noise): the node loads it, tests against it
+    # and still sees H (classify_window's tests show the level such a result raises).
     from diagnostic_msgs.msg import DiagnosticStatus
     from std_msgs.msg import Float64
 
+    from gear_diag_node.dsp.tsa import record_baseline
     from gear_msgs_py.bridge import FramePublisher, wait_for_subscribers
     from gear_msgs_py.contract import RESULT_TOPICS
     from gear_msgs_py.qos import results_qos
@@ -36,11 +40,14 @@ def test_node_sees_h_in_30_s_at_minus_10_db_through_the_integrated_topics(
     clean = simulate(SimConfig(rpm=1500.0, spalled_teeth=(3, 5), duration_s=30.0)).a_py
     rng = np.random.default_rng(2024)
     signal = clean + rng.standard_normal(clean.size) * np.std(clean) / 10 ** 0.5  # -10 dB
+    healthy = simulate(SimConfig(rpm=1500.0, spalled_teeth=(), duration_s=10.0)).a_py
+    healthy = healthy + rng.standard_normal(healthy.size) * np.std(healthy) / 10  # 20 dB
+    baseline = record_baseline(healthy, 65536.0, 25.0).save(tmp_path / 'healthy.npz')
 
     node_proc = start_process([
         venv_bin / 'diag_node', '--ros-args', '-r', '__ns:=/box9', '--params-file',
         REPO / 'src/gear_diag_node/config/diag.yaml', '-p', 'rpm:=1500.0',
-        '-p', 'stale_timeout_s:=30.0', '-p', 'integration_level:=error'])
+        '-p', 'stale_timeout_s:=30.0', '-p', f'integration_baseline:={baseline}'])
     monitor = ros_monitor('diag_node_integrated_test', 'box9/diag_node')
     node, statuses, spin_until = monitor.node, monitor.statuses, monitor.spin_until
     seen: dict[str, list[float]] = {}
@@ -67,6 +74,7 @@ def test_node_sees_h_in_30_s_at_minus_10_db_through_the_integrated_topics(
         assert last['integrated_faulty_shaft'] == 'pinion'
         assert statuses[-1].level == DiagnosticStatus.ERROR, statuses[-1].message
         assert 'integrated over' in statuses[-1].message
+        assert 0.0 <= float(last['integrated_baseline_shift_rev']) < 1.0, last
         assert spin_until(lambda: seen['integrated_h_estimate']
                           and seen['integrated_h_estimate'][-1] == 1.0, 10)
         assert seen['integrated_fault_detected'][-1] == 1.0

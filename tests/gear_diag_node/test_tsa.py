@@ -7,6 +7,7 @@ teeth whose timing may jitter from one revolution to the next, white noise at a 
 
 from __future__ import annotations
 
+import dataclasses
 import sys
 from pathlib import Path
 
@@ -509,3 +510,53 @@ def test_angle_binner_rejects_a_single_bin():
 def test_integrator_rejects_a_bad_sample_rate():
     with pytest.raises(DiagnosisError, match='fs_hz=-1'):
         SynchronousIntegrator(-1.0)
+
+
+def test_an_order_above_the_raw_bins_nyquist_order_does_not_fold_into_the_raw_tsa():
+    # A raw-TSA bin is the mean of the samples whose angle falls in it: without a low-pass
+    # first, a line at order m above P / 2 shows up at order P - m (here 0.38 of its
+    # amplitude). 12.8 kHz, 32 teeth at 1785 rpm: P = 256 bins, order 199 = 5.9 kHz.
+    from gear_diag_node.dsp.tsa import feed_record, raw_points_per_rev
+
+    fs, zp, rpm = 12800.0, 32, 1785.0
+    f = rpm / 60.0
+    p = raw_points_per_rev(fs, zp * f, zp)
+    m = p // 2 + 2 * zp + 7
+    t = np.arange(int(20 * fs)) / fs
+    x = np.cos(2 * np.pi * m * f * t + 0.3) + np.cos(2 * np.pi * zp * f * t)
+    integration = feed_record(x, fs, f, config=IntegrationConfig(teeth_pinion=zp, teeth_gear=80))
+    tsa = integration.result().pinion.tsa
+    amplitude = np.abs(np.fft.rfft(tsa)) * 2 / p
+    assert p == 256 and amplitude[p - m] < 1e-3, amplitude[p - m]
+    # The mesh line below it stays as the bin average leaves it (about sinc(32 / 256)).
+    assert amplitude[zp] == pytest.approx(np.sinc(zp / p), rel=1e-2)
+
+
+def test_a_single_impulse_between_the_teeth_of_the_other_detectors_pair_is_that_pair():
+    # One detector's band merges two impulses into one ridge that the other resolves: the
+    # pair is the finer description of the same event, also across the wheel's zero.
+    from gear_diag_node.dsp.tsa import EnvelopeDetection, _the_resolved_view
+
+    def det(kind: str, teeth: tuple[float, ...], score: float) -> EnvelopeDetection:
+        return EnvelopeDetection(
+            detected=score > 1, kind=kind, h_estimate=1 if kind == 'double' else None,
+            h_raw=None, peak_angles_rev=tuple(t / 16 for t in teeth), tooth_positions=teeth,
+            excess=(1.0, 1.0), threshold=1.0, score=score, false_alarm=1e-6, revolutions=100,
+            ratio=np.zeros(4), teeth=16)
+
+    band_a, band_b = (0.0, 1.0), (1.0, 2.0)
+    pair = (det('double', (15.2, 1.1), 5.0), band_b)
+    for single_at, resolved in ((0.1, True), (15.0, True), (1.4, True), (3.0, False),
+                                (8.0, False)):
+        stronger = (det('single', (single_at,), 50.0), band_a)
+        chosen = _the_resolved_view(stronger, pair)
+        assert (chosen is pair) is resolved, single_at
+    # A pair below its threshold, or a single beside another single, changes nothing.
+    weak_pair = (det('double', (15.2, 1.1), 0.5), band_b)
+    stronger = (det('single', (0.1,), 50.0), band_a)
+    assert _the_resolved_view(stronger, weak_pair) is stronger
+    assert _the_resolved_view(stronger, (det('single', (0.3,), 5.0), band_b)) is stronger
+    # Nor an adjacent pair (H = 0): a single spall's ring-down raises the next tooth too.
+    adjacent = det('double', (0.0, 1.0), 5.0)
+    adjacent = (dataclasses.replace(adjacent, h_estimate=0), band_b)
+    assert _the_resolved_view((det('single', (0.1,), 50.0), band_a), adjacent)[0].kind == 'single'

@@ -49,11 +49,12 @@ def test_alignment_recovers_any_fractional_rotation(bins):
 
 def test_a_wheels_own_pattern_cancels_against_its_baseline_and_a_new_spall_does_not(baseline):
     # 5 % tooth-to-tooth variation at 30 dB over 60 s: the detectors alone call this healthy
-    # wheel faulty (score ~2e3 at the first offset). Against a baseline of the same wheels
-    # (other noise, other start angle: offsets are fractions of a bin) nothing is flagged;
-    # a double spall that appears later is found, with H.
+    # wheel faulty (score 3.0 at the first offset; ~2e3 before the raw TSA was anti-aliased,
+    # when this record's content above the bins' Nyquist order folded into it). Against a
+    # baseline of the same wheels (other noise, other start angle: offsets are fractions of
+    # a bin) nothing is flagged; a double spall that appears later is found, with H.
     alone = integrate_record(wheel_record(30.0, 0, 60.0, offset=1000), FS, SHAFT_HZ)
-    assert alone.fault_detected and alone.best.detection.score > 10
+    assert alone.fault_detected and alone.best.detection.score > 2
     for seed, offset in enumerate((1000, 1977, 2954, 40000)):
         healthy = integrate_record(wheel_record(30.0, seed, 60.0, offset=offset), FS,
                                    SHAFT_HZ, baseline=baseline)
@@ -205,3 +206,29 @@ def test_a_mesh_phase_angle_leaves_the_record_ends_out_and_matches_its_own_halve
     assert not r.fault_detected, r.best.detection.score
     whole = integrate_record(x, FS, SHAFT_HZ, config=cfg)
     assert whole.revolutions <= int(40.0 * SHAFT_HZ) - 6  # 3 revolutions off each end
+
+
+def test_content_above_the_raw_bins_nyquist_order_does_not_break_the_cancellation():
+    # A 12.8 kHz record of a 32-tooth pinion at 1785 rpm (SpectraQuest-like: 13.4 samples per
+    # pitch, so the raw TSA has 8 bins per pitch and its Nyquist order is 3.8 kHz) ringing a
+    # 4.8 kHz mode, wheels with 5 % tooth-to-tooth variation, mesh-phase angle. Content above
+    # the bins' Nyquist order folded into the raw TSA in a way set by the fraction of a bin
+    # at which each run starts, so the same healthy wheels scored 0.8-2.1 against their own
+    # baseline (flagged at one of these offsets). The raw TSA's anti-alias low-pass
+    # (tsa.raw_lowpass_gain) leaves 0.2-0.3.
+    fs, zp, zg, rpm = 12800.0, 32, 80, 1785.0
+    cfg = IntegrationConfig(teeth_pinion=zp, teeth_gear=zg, angle_source='mesh_phase')
+
+    def record(seed: int, offset: int) -> np.ndarray:
+        clean = gear_signal(fs_hz=fs, rpm=rpm, teeth_pinion=zp, teeth_gear=zg, noise_std=0.0,
+                            seed=7, duration_s=30.0 + offset / fs, tooth_variation=0.05,
+                            resonance_hz=4800.0)[offset:]
+        rng = np.random.default_rng([seed, 3])
+        return clean + rng.standard_normal(clean.size) * np.std(clean) / 10 ** 1.5
+
+    reference = record_baseline(record(100, 0), fs, rpm / 60.0, config=cfg)
+    for seed, offset in enumerate((3, 500, 1237, 4001)):
+        r = integrate_record(record(seed, offset), fs, rpm / 60.0, config=cfg,
+                             baseline=reference)
+        assert not r.fault_detected and r.best.detection.score < 0.6, (
+            offset, r.best.detection.method, r.best.detection.score)

@@ -64,13 +64,16 @@
     # is published 3 windows after the averages it was computed on. 0: every window, at once.
     integration_evaluate_s: 1.0
     # diag_node only: level an integrated detection raises: off (published on
-    # diagnosis/integrated/* and in /diagnostics only), warn or error, through the same
-    # hysteresis as the window's. Off by default, from measurements: the healthy model stays
-    # quiet for minutes at 900-4500 rpm (tests/gear_diag_node/test_integration_level.py),
-    # but wheels with a few per cent of tooth-to-tooth variation and the healthy SpectraQuest
-    # records (15 of 16) are flagged too (docs/accuracy.md); a window spall is an error
-    # whatever this says.
-    integration_level: "off"
+    # diagnosis/integrated/* and in /diagnostics only), warn, error, or baseline (error when
+    # the result was tested against integration_baseline, published only without one),
+    # through the same hysteresis as the window's. baseline by default, from measurements:
+    # the healthy model stays quiet for minutes at 900-4500 rpm
+    # (tests/gear_diag_node/test_integration_level.py), but without a reference wheels with a
+    # few per cent of tooth-to-tooth variation and the healthy SpectraQuest records (16 of 16)
+    # are flagged too; against the first half of the same record, 0 of 16 healthy second
+    # halves are and 9-11 of 16 broken records are (docs/accuracy.md, "Measured records").
+    # A window spall is an error whatever this says.
+    integration_level: "baseline"
     # diag_node only: .npz of the averages of the same machine, sensor, speed and load when
     # healthy (gear-diag analyze HEALTHY --save-baseline FILE.npz); the integrated detection
     # then tests what changed since, its own tooth-to-tooth pattern cancelled. '' : none. A

@@ -160,7 +160,8 @@ NODE_PARAMETERS: dict[str, tuple[str, object]] = {
     'integration_evaluate_s': ('re-run the integrated detection after this much new signal, '
                                's (0: every window)', _float_range(0.0, 3600.0)),
     'integration_level': ("level an integrated detection raises: 'off' (published only), "
-                          "'warn' or 'error'", None),
+                          "'warn', 'error', or 'baseline' (error when tested against "
+                          'integration_baseline, published only without one)', None),
     'integration_baseline': ('.npz of the same machine when healthy (gear-diag analyze '
                              '--save-baseline): the integrated detection tests what changed '
                              "since ('': none)", None),

@@ -472,7 +472,7 @@ class LevelHysteresis:
 
 
 #: What an integrated detection (``integrated_fault_detected``) does to the level.
-INTEGRATION_LEVELS = ('off', 'warn', 'error')
+INTEGRATION_LEVELS = ('off', 'warn', 'error', 'baseline')
 
 
 def classify_window(values: Mapping[str, object], *, kurtosis_warn: float = 0.0,
@@ -483,7 +483,9 @@ def classify_window(values: Mapping[str, object], *, kurtosis_warn: float = 0.0,
       family, order 1 of the pinion or gear rate, matched and the impulses stand out of the
       synchronous average), or the synchronous averages over many windows show a spall
       impulse (``integrated_fault_detected``, see :class:`WindowIntegration`) and
-      ``integration_level`` is ``'error'`` (``'warn'``: WARN; ``'off'``: published only).
+      ``integration_level`` is ``'error'`` (``'warn'``: WARN; ``'off'``: published only;
+      ``'baseline'``: ERROR when that result was tested against a healthy baseline,
+      i.e. ``integrated_baseline_shift_rev`` is a number, published only without one).
     * WARN: another configured family matched (``fault_kind == 'non_tooth'``, e.g. a bearing
       order such as ``BPFO=3.57@pinion``), or nothing matched but the window is impulsive
       (kurtosis above ``kurtosis_warn``, when that is > 0; Gaussian noise is 3).
@@ -498,8 +500,11 @@ def classify_window(values: Mapping[str, object], *, kurtosis_warn: float = 0.0,
         Kurtosis threshold of the WARN level; 0 (the default) switches it off: the raw
         kurtosis of a gearbox signal is set by its mesh (4-7 on the healthy SpectraQuest
         records, 9.9 for the healthy model at 1500 rpm), so no fixed value separates faults.
-    integration_level : {'error', 'warn', 'off'}
-        Level an integrated detection raises.
+    integration_level : {'error', 'warn', 'off', 'baseline'}
+        Level an integrated detection raises. ``'baseline'`` is the shipped setting: on the
+        measured SpectraQuest records a healthy gearbox's own pattern is flagged without a
+        reference (16 of 16 records), and against the first half of the same record it is
+        not (0 of 16, docs/accuracy.md "Measured records").
 
     Raises
     ------
@@ -510,6 +515,10 @@ def classify_window(values: Mapping[str, object], *, kurtosis_warn: float = 0.0,
         msg = (f'integration_level={integration_level!r} must be one of '
                f'{INTEGRATION_LEVELS}')
         raise StreamError(msg)
+    if integration_level == 'baseline':
+        shift = values.get('integrated_baseline_shift_rev')
+        against = isinstance(shift, int | float) and math.isfinite(shift)
+        integration_level = 'error' if against else 'off'
     integrated = {'error': Level.ERROR, 'warn': Level.WARN}.get(integration_level)
     if integrated is Level.ERROR and values.get('integrated_fault_detected') is True:
         return Level.ERROR

@@ -8,6 +8,8 @@ diagnosis; ``tests/gear_msgs_py/test_fft_sizes.py`` compares it with scipy's.
 
 from __future__ import annotations
 
+import functools
+
 __all__ = ['next_fast_len']
 
 _REAL_FACTORS = (2, 3, 5)
@@ -28,6 +30,13 @@ def next_fast_len(target: int, real: bool = False) -> int:
     if target < 1:
         msg = f'target={target}: expected a length >= 1'
         raise ValueError(msg)
+    return _smallest_fast_length(target, bool(real))
+
+
+@functools.lru_cache(maxsize=512)
+def _smallest_fast_length(target: int, real: bool) -> int:
+    # A stream asks for the same few lengths window after window, and the search below can
+    # step through hundreds of candidates (0.3 ms at some lengths): each is searched once.
     factors = _REAL_FACTORS if real else _COMPLEX_FACTORS
     n = target
     while True:

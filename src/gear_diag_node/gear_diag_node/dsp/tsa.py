@@ -8,7 +8,9 @@ the bin of its angle, so nothing is interpolated away and the cost is one ``binc
 
 * the **TSA** of the raw signal, on ``z 2^m`` bins per revolution (no more bins than samples
   per revolution), for the regular part, residual and difference signals and the gear
-  metrics of :mod:`.gear_metrics`;
+  metrics of :mod:`.gear_metrics`; the signal is low-passed below the bins' Nyquist order
+  before it is binned (:func:`raw_lowpass_gain`), or what lies above folds back into it
+  differently for every start angle;
 * the **envelope average**: the squared Hilbert envelope of the signal, band-passed in each of
   ``n_bands`` equal bands up to ``fs / 2.56`` after its tooth-periodic part is removed,
   averaged on ``16 z`` bins. A spall excites a resonance whose ringing does not repeat to the
@@ -46,7 +48,8 @@ averages away. Its null is exact for Gaussian noise: the band-passed TSA is comp
 with the variance measured from the revolutions' own spectra, and Rice's upcrossing rate
 sets the threshold of its squared envelope over the angle. Both detectors, every band and
 both shafts share the false-alarm budget (Bonferroni); the one with the larger score over
-its threshold reports the impulses. Before enveloping, the regular part of both shafts'
+its threshold reports the impulses (unless it sees one impulse where the other resolves a
+pair around it, :func:`_the_resolved_view`). Before enveloping, the regular part of both shafts'
 TSAs (shaft orders, mesh orders, first-order sidebands: a healthy gear with run-out) is
 subtracted from the signal in the angle domain, so that neither detector sees it.
 
@@ -116,11 +119,12 @@ from gear_diag_node.dsp.tsa_baseline import (
     rotate,
 )
 
-__all__ = ['BIN_EDGE_OFFSET', 'EVALUATION_STEPS', 'TOOTH_OUTLIER_ALPHA', 'AngleAverage',
-           'AngleBinner', 'EnvelopeDetection', 'IntegratedResult', 'IntegrationConfig',
-           'ShaftIntegration', 'SynchronousIntegrator', 'detect_coherent_pair',
-           'detect_impulse_pair', 'feed_record', 'integrate_record', 'raw_points_per_rev',
-           'record_baseline', 'smooth_modulation', 'tooth_outlier_scores']
+__all__ = ['BIN_EDGE_OFFSET', 'EVALUATION_STEPS', 'RAW_PASS_FRACTION', 'TOOTH_OUTLIER_ALPHA',
+           'AngleAverage', 'AngleBinner', 'EnvelopeDetection', 'IntegratedResult',
+           'IntegrationConfig', 'ShaftIntegration', 'SynchronousIntegrator',
+           'detect_coherent_pair', 'detect_impulse_pair', 'feed_record', 'integrate_record',
+           'raw_lowpass_gain', 'raw_points_per_rev', 'record_baseline', 'smooth_modulation',
+           'tooth_outlier_scores']
 
 ShaftName = Literal['pinion', 'gear']
 AngleSource = Literal['speed', 'mesh_phase']
@@ -818,25 +822,46 @@ def _regular_orders(p: int, z: int, shaft_orders: int) -> np.ndarray:
     return (orders <= shaft_orders) | (rem == 0) | (rem == 1) | (rem == z - 1)
 
 
-def _regular_gain(p: int, z: int, shaft_orders: int, *, mesh_orders: bool) -> np.ndarray:
+#: Orders where the anti-alias low-pass keeps less than this are not restored in the regular
+#: part (their division by the gain would raise noise, not restore a line).
+RAW_MIN_RESTORED_GAIN = 0.1
+
+
+def _regular_gain(p: int, z: int, shaft_orders: int, *, mesh_orders: bool,
+                  lowpass: np.ndarray | None = None) -> np.ndarray:
     """Per order of a ``p``-bin TSA, the gain that turns it into its regular part to subtract.
 
     1 on :func:`_regular_orders` except order 0 (and, with ``mesh_orders`` False, the mesh
     orders: the gear's mesh orders are the pinion's, removed once on the pinion), 0 elsewhere;
     divided by ``sinc^3(k / P)``, which undoes the bin average (a boxcar of 1/P rev, response
     sinc(k/P)) and pre-empts the linear interpolation between bin centres (sinc^2(k/P)), so
-    that the high mesh harmonics cancel.
+    that the high mesh harmonics cancel; and divided by the anti-alias low-pass's gain at each
+    order (``lowpass``, ``(p // 2 + 1,)``, :func:`raw_lowpass_gain`) where it keeps at least
+    :data:`RAW_MIN_RESTORED_GAIN`, because the regular part is subtracted from the signal
+    before that filter.
     """
     orders = np.arange(p // 2 + 1)
     keep = _regular_orders(p, z, shaft_orders) & (orders > 0)
     if not mesh_orders:
         keep &= orders % z != 0
-    return np.where(keep, 1.0 / np.sinc(orders / p) ** 3, 0.0)
+    gain = 1.0 / np.sinc(orders / p) ** 3
+    if lowpass is not None:
+        keep &= lowpass >= RAW_MIN_RESTORED_GAIN
+        gain = gain / np.maximum(lowpass, RAW_MIN_RESTORED_GAIN)
+    return np.where(keep, gain, 0.0)
 
 
 def _coherent_batch(average: AngleAverage, z: int, band_orders: list[tuple[float, float]],
-                    alpha: float, shaft_orders: int) -> tuple[np.ndarray, np.ndarray]:
-    """``|a|^2 / E|a|^2`` (B, P) and its threshold (B,) for ``B`` bands of one raw average."""
+                    alpha: float, shaft_orders: int, lowpass: np.ndarray | None = None
+                    ) -> tuple[np.ndarray, np.ndarray]:
+    """``|a|^2 / E|a|^2`` (B, P) and its threshold (B,) for ``B`` bands of one raw average.
+
+    ``lowpass`` (``(P // 2 + 1,)``): the anti-alias gain the average was binned through
+    (:func:`raw_lowpass_gain`); each order is divided by it where it keeps at least
+    :data:`RAW_MIN_RESTORED_GAIN` (and its variance by its square), so that a band reaching
+    into the filter's edge keeps its width, hence its time resolution; orders below that are
+    not tested.
+    """
     mean = np.asarray(average.mean, dtype=np.float64)
     var = np.asarray(average.order_variance, dtype=np.float64)
     p = mean.shape[0]
@@ -848,6 +873,11 @@ def _coherent_batch(average: AngleAverage, z: int, band_orders: list[tuple[float
     lo = np.array([max(o[0], 1.0) for o in band_orders])[:, np.newaxis]
     hi = np.array([min(o[1], p / 2 - 1) for o in band_orders])[:, np.newaxis]
     band = (orders >= lo) & (orders <= hi) & ~regular
+    if lowpass is not None:
+        kept = lowpass >= RAW_MIN_RESTORED_GAIN
+        band &= kept
+        g = np.where(kept, lowpass, 1.0)
+        spec, var = spec / g, var / (g * g)
     full = np.zeros((len(band_orders), p), dtype=np.complex128)
     full[:, : spec.shape[0]] = np.where(band, 2.0 * spec, 0.0)
     analytic = np.fft.ifft(full, axis=1)
@@ -903,6 +933,40 @@ def _envelope_threshold(shape: np.ndarray, base_shape: np.ndarray, bins: int,
     # A bin over the baseline is a ratio of two independent gamma means: F(2a, 2a_b).
     q = special.fdtri(2.0 * shape, 2.0 * base_shape, 1.0 - (alpha / tests)[:, np.newaxis])
     return q - 1.0
+
+
+RAW_PASS_FRACTION = 0.9
+"""The raw TSA's anti-alias low-pass is flat up to this fraction of the bins' Nyquist order."""
+
+
+def raw_lowpass_gain(f_hz: np.ndarray, pass_hz: float, stop_hz: float) -> np.ndarray:
+    """Gain of the raw TSA's anti-alias low-pass: 1 up to ``pass_hz``, 0 from ``stop_hz``.
+
+    A bin of the raw TSA is the mean of the samples whose angle falls in it: a box-car of
+    ``1/P`` rev sampled at ``P`` points per revolution, so every order above the bins'
+    Nyquist order ``P/2`` folds back onto ``P - k``. Which samples a bin holds moves with the
+    fraction of a bin at which the run's angle reference falls, so the folded part differs
+    from run to run and a healthy record no longer cancels against its own baseline (8 bins
+    per pitch at 13.4 samples per pitch on the SpectraQuest records: docs/accuracy.md). The
+    signal is low-passed before it is binned (the anti-alias filter of any resampling to the
+    angle domain: McFadden 1987; Bonnardot et al. 2005), with a raised-cosine edge from
+    ``pass_hz`` to ``stop_hz``.
+
+    Parameters
+    ----------
+    f_hz : numpy.ndarray
+        Frequencies, Hz.
+    pass_hz, stop_hz : float
+        Edges of the transition band, Hz (``0 < pass_hz < stop_hz``).
+
+    Returns
+    -------
+    numpy.ndarray
+        Gain in [0, 1] at ``f_hz``.
+    """
+    u = np.clip((np.abs(np.asarray(f_hz, dtype=np.float64)) - pass_hz) / (stop_hz - pass_hz),
+                0.0, 1.0)
+    return 0.5 + 0.5 * np.cos(np.pi * u)
 
 
 def raw_points_per_rev(fs_hz: float, mesh_hz: float, teeth: int) -> int:
@@ -1111,6 +1175,7 @@ class _Shaft:
     raw: AngleBinner
     envelopes: AngleBinner
     regular_gain: np.ndarray  # per raw-TSA order, see _regular_gain
+    raw_lowpass: np.ndarray  # per raw-TSA order, the anti-alias gain (raw_lowpass_gain)
     record: list[np.ndarray] = field(default_factory=list)
     record_sums: list[float] = field(default_factory=list)
     last_record: AverageParts | None = None
@@ -1215,6 +1280,14 @@ class SynchronousIntegrator:
                   self.fs_hz / 2)
         width = top / cfg.n_bands
         self._bands = [(i * width, (i + 1) * width) for i in range(cfg.n_bands)]
+        # The raw TSA's anti-alias low-pass (raw_lowpass_gain): both shafts' raw bins are
+        # z 2^m per revolution with the same m, so their Nyquist orders are one frequency,
+        # 2^(m-1) f_mesh. It stops a speed tolerance below it, so that the drift the
+        # averages allow folds nothing either.
+        nyquist_hz = 0.5 * raw_points_per_rev(self.fs_hz, mesh, zp) * shaft_hz
+        self._raw_band_hz = (RAW_PASS_FRACTION * nyquist_hz,
+                             nyquist_hz * (1.0 - cfg.speed_tolerance))
+        self._raw_gains: dict[int, np.ndarray] = {}
         shafts = []
         for name, z, ratio in (('pinion', zp, 1.0), ('gear', zg, zp / zg)):
             # No more bins than samples per revolution (rounded down to z 2^m, as the raw
@@ -1222,12 +1295,15 @@ class SynchronousIntegrator:
             # record of an 80-tooth wheel at 12 Hz has 13 samples per pitch).
             raw_bins = raw_points_per_rev(self.fs_hz, mesh, z)
             bins = z * min(int(cfg.points_per_tooth), raw_bins // z)
+            lowpass = raw_lowpass_gain(np.arange(raw_bins // 2 + 1) * (shaft_hz * ratio),
+                                       *self._raw_band_hz)
             shafts.append(_Shaft(
                 name=name, teeth=z, ratio=ratio,
                 raw=AngleBinner(raw_bins, orders=True),
                 envelopes=AngleBinner(bins, channels=len(self._bands)),
                 regular_gain=_regular_gain(raw_bins, z, int(cfg.shaft_orders),
-                                           mesh_orders=name == 'pinion')))
+                                           mesh_orders=name == 'pinion', lowpass=lowpass),
+                raw_lowpass=lowpass))
         if self.reference is not None:
             self.reference.check_matches(
                 self.fs_hz, shaft_hz, (zp, zg), self._bands,
@@ -1373,15 +1449,23 @@ class SynchronousIntegrator:
                     guard: int) -> None:
         fs = self.fs_hz
         pinion = self._shafts[0]
-        new = slice(lo, hi)
-        for shaft in self._shafts:
-            revs = shaft.raw.add(x[new], theta[new] * shaft.ratio)
-            self._records(shaft, revs)
-        # Only the new samples and a guard either side are band-passed: the guard keeps the
-        # circular wrap of the FFT and the band-pass ringing away from the samples used.
+        # Only the new samples and a guard either side are filtered: the guard keeps the
+        # circular wrap of the FFT and the filters' ringing away from the samples used.
         a, b = max(0, lo - guard), min(x.shape[0], hi + guard)
         seg, th_seg = x[a:b], theta[a:b]
         lo, hi = lo - a, hi - a
+        n = seg.shape[0]
+        n_fft = fft.next_fast_len(n, real=True)
+        # The raw TSA bins the anti-aliased signal (raw_lowpass_gain).
+        lowpass = self._raw_gains.get(n_fft)
+        if lowpass is None:
+            lowpass = raw_lowpass_gain(np.arange(n_fft // 2 + 1) * (fs / n_fft),
+                                       *self._raw_band_hz)
+            self._raw_gains[n_fft] = lowpass
+        raw_input = fft.irfft(fft.rfft(seg, n_fft) * lowpass, n_fft)[lo:hi]
+        for shaft in self._shafts:
+            revs = shaft.raw.add(raw_input, th_seg[lo:hi] * shaft.ratio)
+            self._records(shaft, revs)
         # The regular part (shaft orders, mesh orders and their first sidebands: what a healthy
         # pair does, run-out included) is removed before the envelope, so the bands carry what
         # differs from tooth to tooth. The gear's mesh orders are the pinion's: only its shaft
@@ -1396,8 +1480,6 @@ class SynchronousIntegrator:
             pos = th_seg * (shaft.ratio * p) - 0.5
             pos -= p * np.floor(pos / p)
             resid = resid - np.interp(pos, np.arange(p + 1), np.append(regular, regular[0]))
-        n = seg.shape[0]
-        n_fft = fft.next_fast_len(n, real=True)
         spec = fft.rfft(resid, n_fft)
         df = fs / n_fft
         shaft_hz = float(self._shaft_hz or 1.0)
@@ -1472,10 +1554,11 @@ class SynchronousIntegrator:
                     excess[k] + 1.0, 'envelope', outlier[k])
         return det, self._bands[k]
 
-    def _best_coherent(self, z: int, raw: AngleAverage,
+    def _best_coherent(self, shaft: _Shaft, raw: AngleAverage,
                        orders: list[tuple[float, float]], alpha: float
                        ) -> tuple[EnvelopeDetection, tuple[float, float]]:
         cfg = self.config
+        z = shaft.teeth
         p = raw.mean.shape[0]
         if raw.order_variance is None or raw.revolutions < 2:
             none = EnvelopeDetection(detected=False, kind='none', h_estimate=None, h_raw=None,
@@ -1484,7 +1567,8 @@ class SynchronousIntegrator:
                                      revolutions=raw.revolutions, ratio=np.zeros(p), teeth=z,
                                      method='coherent')
             return none, self._bands[0]
-        ratio, thr = _coherent_batch(raw, z, orders, alpha, int(cfg.shaft_orders))
+        ratio, thr = _coherent_batch(raw, z, orders, alpha, int(cfg.shaft_orders),
+                                     shaft.raw_lowpass)
         scores, outlier = _combined_scores(
             ratio, np.broadcast_to(thr[:, np.newaxis], ratio.shape), z)
         k = int(np.argmax(scores))
@@ -1524,9 +1608,10 @@ class SynchronousIntegrator:
                     own, self.reference.shaft(shaft.name), shaft.teeth, int(cfg.shaft_orders))
             env = self._best_envelope(shaft.teeth, envelopes, orders, alpha, envelope_ref)
             yield
-            coh = self._best_coherent(shaft.teeth, raw, orders, alpha)
+            coh = self._best_coherent(shaft, raw, orders, alpha)
             best_env, best_coh = env[0], coh[0]
-            best, band = (coh if coh[0].score > env[0].score else env)
+            best, band = _the_resolved_view(*((coh, env) if coh[0].score > env[0].score
+                                               else (env, coh)))
             metrics = None
             tsa = own.mean
             if raw.revolutions >= 1:
@@ -1587,6 +1672,37 @@ def _against_baseline(raw: AngleAverage, ref: ShaftBaseline, teeth: int, shaft_o
                     np.maximum(rotate(ref.envelope_rev_variance, env_shift), 0.0),
                     ref.envelope_revolutions)
     return diff, envelope_ref, shift / p
+
+
+def _the_resolved_view(
+    stronger: tuple[EnvelopeDetection, tuple[float, float]],
+    other: tuple[EnvelopeDetection, tuple[float, float]],
+) -> tuple[EnvelopeDetection, tuple[float, float]]:
+    """The shaft's detection: the higher score, unless it is the other's pair seen merged.
+
+    Two impulses a few pitches apart merge into one ridge in a band too narrow for their
+    spacing (its time resolution is about ``1 / bandwidth``), or one whose resonance rings
+    longer than the spacing. When the higher-scoring detector sees a single impulse where
+    the other detector, itself past its threshold, resolves a pair with at least one healthy
+    tooth between its two (H >= 1; the single lies on the arc between the pair's two teeth,
+    half a pitch either side), both see the same event and the pair is the finer description
+    of it: the pair is reported. An adjacent pair (H = 0) is not preferred: one impulse's
+    ring-down raises the next tooth too, and at high SNR the envelope average then shows a
+    pair one pitch apart where there is one spall (the integrated study read 11 single spalls
+    at 30 dB as H = 0 when this rule also took adjacent pairs).
+    """
+    top, low = stronger[0], other[0]
+    if not (top.detected and low.detected and top.kind == 'single' and low.kind == 'double'
+            and low.h_estimate is not None and low.h_estimate >= 1):
+        return stronger
+    z = float(top.teeth)
+
+    def arc(u: float, v: float) -> float:
+        d = abs(u - v) % z
+        return min(d, z - d)
+
+    s, (p1, p2) = top.tooth_positions[0], low.tooth_positions[:2]
+    return other if arc(s, p1) + arc(s, p2) <= arc(p1, p2) + 1.0 else stronger
 
 
 def _repetition(det: EnvelopeDetection, shift_rev: float) -> float:
