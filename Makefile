@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 PY := $(VENV)/bin/python
 SETUP_FILES := requirements.txt constraints.txt $(wildcard src/*/setup.py src/*/setup.cfg src/*/package.xml)
 
-.PHONY: venv demo test bench bags paper lint clean soak
+.PHONY: venv kernels demo test bench bags paper lint clean soak
 
 venv: $(STAMP)
 
@@ -16,10 +16,17 @@ $(STAMP): $(SETUP_FILES) tools/bootstrap.sh
 	PYTHON=$(PYTHON) bash tools/bootstrap.sh $(VENV)
 	touch $(STAMP)
 
-demo: $(STAMP)
+# The compiled kernels follow their sources (a hash in the module's name): after an edit of a
+# kernel they no longer match and the processes fall back to numba's JIT, correct but slower
+# to start. This rebuilds them then, and is a 0.3-s check per set while they are up to date.
+kernels: $(STAMP)
+	@for cli in gear-sim gear-diag; do $(VENV)/bin/$$cli build-kernels || echo \
+	    "[make] warning: $$cli build-kernels failed; its kernels run through numba" >&2; done
+
+demo: kernels
 	bash tools/ros_env.sh $(PY) tools/demo.py
 
-test: $(STAMP)
+test: kernels
 	bash tools/ros_env.sh $(PY) -m pytest
 
 bench: $(STAMP)

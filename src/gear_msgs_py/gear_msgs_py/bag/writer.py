@@ -12,8 +12,8 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 
 import numpy as np
-import yaml
 
+from gear_msgs_py import yaml_io
 from gear_msgs_py.bag.cdr import frame_to_cdr, metadata_to_cdr, typestore
 from gear_msgs_py.bag.layout import (
     BAG_FORMAT,
@@ -188,7 +188,7 @@ def write_frames_bag(
                 channel_ids[topic] = writer.register_channel(
                     topic=topic, message_encoding='cdr', schema_id=schema_id,
                     metadata={
-                        'offered_qos_profiles': yaml.safe_dump(
+                        'offered_qos_profiles': yaml_io.safe_dump(
                             OFFERED_QOS[topic], sort_keys=False, default_flow_style=False),
                         'topic_type_hash': types.store.hash_rihs01(typename),
                     })
@@ -208,10 +208,10 @@ def write_frames_bag(
                                      n_frames=n_frames, custom_data=full_meta)
             writer.add_metadata(METADATA_RECORD_NAME, full_meta)
             writer.add_metadata('rosbag2', {
-                'serialized_metadata': yaml.safe_dump(bag_info, sort_keys=False)})
+                'serialized_metadata': yaml_io.safe_dump(bag_info, sort_keys=False)})
             writer.finish()
         (tmp / 'metadata.yaml').write_text(
-            yaml.safe_dump({'rosbag2_bagfile_information': bag_info}, sort_keys=False),
+            yaml_io.safe_dump({'rosbag2_bagfile_information': bag_info}, sort_keys=False),
             encoding='utf-8')
         if path.exists():
             shutil.rmtree(path)
