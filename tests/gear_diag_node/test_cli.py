@@ -193,8 +193,29 @@ def test_window_only_keeps_the_single_window_report(long_h1_npy):
 def test_an_estimated_speed_is_followed_by_the_mesh_phase_and_the_text_names_h(long_h1_npy):
     code, out, err = run(['analyze', str(long_h1_npy), '--fs', str(FS), '--method', 'fk'])
     assert code == 0, err
-    assert 'INTEGRATED FAULT double spall on the pinion, H = 1' in out
+    # Without a baseline the impulses are reported but not called a fault: on measured data
+    # a healthy wheel's own pattern is flagged too (docs/accuracy.md, "Measured records").
+    assert 'impulses like a double spall on the pinion, H = 1' in out
+    assert 'no baseline, so not a verdict' in out and 'INTEGRATED FAULT' not in out
     assert 'pinion revolutions averaged' in out and 'FM4' in out
+
+
+def test_a_baseline_is_saved_and_a_later_spall_is_a_fault_against_it(long_h1_npy, tmp_path):
+    healthy = tmp_path / 'healthy.npy'
+    np.save(healthy, gear_signal(noise_std=3.0, seed=6, duration_s=6.0))
+    later = tmp_path / 'healthy_later.npy'
+    np.save(later, gear_signal(noise_std=3.0, seed=7, duration_s=6.0))
+    common = ['--fs', str(FS), '--rpm', '1500', '--method', 'fk']
+    baseline = tmp_path / 'box.npz'
+    code, _, err = run(['analyze', str(healthy), *common, '--save-baseline', str(baseline)])
+    assert code == 0 and baseline.is_file(), err
+    code, out, err = run(['analyze', str(long_h1_npy), *common, '--baseline', str(baseline)])
+    assert code == 0, err
+    assert 'INTEGRATED FAULT double spall on the pinion, H = 1' in out
+    assert 'against the baseline (turned by' in out
+    code, out, err = run(['analyze', str(later), *common, '--baseline', str(baseline)])
+    assert code == 0, err
+    assert 'integrated       no spall impulse' in out and 'against the baseline' in out
 
 
 def test_a_one_window_recording_has_no_integrated_result(h1_npy):

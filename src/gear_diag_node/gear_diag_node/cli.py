@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -118,16 +119,26 @@ def _integrated_report(values: dict[str, object]) -> str:
         v = values.get(key)
         return format(v, fmt) if isinstance(v, int | float) else '?'
 
+    shift = values.get('baseline_shift_rev')
+    against = isinstance(shift, int | float) and math.isfinite(shift)
     lines = [f"integrated       {num('integration_s', '.1f')} s, "
-             f"{values.get('revolutions')} pinion revolutions averaged"]
+             f"{values.get('revolutions')} pinion revolutions averaged"
+             + (f", against the baseline (turned by {shift:.4f} rev)" if against else '')]
     if values.get('fault_detected'):
         h = values.get('h_estimate')
-        lines.append(f"INTEGRATED FAULT {values.get('kind')} spall on the "
-                     f"{values.get('faulty_shaft')}"
-                     + (f', H = {h}' if h is not None else '')
-                     + f" (tooth positions {values.get('tooth_positions')} pitches from the "
-                       f"record start; {values.get('method')} average, band "
-                       f"{values.get('band_hz')} Hz, score {num('score', '.2f')})")
+        found = (f"{values.get('kind')} spall on the {values.get('faulty_shaft')}"
+                 + (f', H = {h}' if h is not None else '')
+                 + f" (tooth positions {values.get('tooth_positions')} pitches from the "
+                   f"record start; {values.get('method')} average, band "
+                   f"{values.get('band_hz')} Hz, score {num('score', '.2f')})")
+        if against:
+            lines.append(f'INTEGRATED FAULT {found}')
+        else:
+            # As diag_node's default integration_level 'baseline': without a healthy
+            # reference a real wheel's own pattern is flagged too (docs/accuracy.md).
+            lines.append(f'integrated       impulses like a {found}; no baseline, so not a '
+                         'verdict: a healthy gearbox is flagged too without one '
+                         '(record it with --save-baseline)')
     else:
         lines.append(f"integrated       no spall impulse (score {num('score', '.2f')} < 1)")
     lines.append(f"gear metrics     FM0 {num('fm0', '.3f')}, FM4 {num('fm4', '.2f')}, "
