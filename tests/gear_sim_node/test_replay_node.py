@@ -142,7 +142,14 @@ def test_loop_with_original_stamps_and_offset_stays_contiguous_across_the_seam(
     looped = np.tile(bag.samples[8 * 4096:], 3)[: 20 * 4096]
     assert np.array_equal(np.concatenate([f.samples for f in frames]), looped)
     assert listener.clock == sorted(listener.clock)
-    assert listener.clock[0] == frames[0].stamp_ns + round(4096 * 1e9 / FS)
+    # /clock is the end stamp of the last frame published, one frame period per tick. The
+    # node waits for the frames topic's subscribers only, so under load the listener's
+    # /clock reader can match a tick or two later (CI, 2026-12-24: the first tick seen was
+    # frame 1's end): the first tick seen is one of the first frames' ends, the rest follow.
+    period = round(4096 * 1e9 / FS)
+    ends = [f.stamp_ns + period for f in frames]
+    assert listener.clock[0] in ends[:4], (listener.clock[:3], ends[:4])
+    assert set(np.diff(listener.clock[:16]).tolist()) == {period}
 
 
 def test_bad_bag_path_and_bad_parameter_exit_non_zero_with_a_clear_message(
