@@ -20,8 +20,7 @@ $(STAMP): $(SETUP_FILES) tools/bootstrap.sh
 # kernel they no longer match and the processes fall back to numba's JIT, correct but slower
 # to start. This rebuilds them then, and is a 0.3-s check per set while they are up to date.
 kernels: $(STAMP)
-	@for cli in gear-sim gear-diag; do $(VENV)/bin/$$cli build-kernels || echo \
-	    "[make] warning: $$cli build-kernels failed; its kernels run through numba" >&2; done
+	@bash tools/build_kernels.sh $(VENV)
 
 demo: kernels
 	bash tools/ros_env.sh $(PY) tools/demo.py

@@ -26,12 +26,6 @@ done
 echo "[bootstrap] installing gear_msgs_py, gear_sim_node, gear_diag_node, gear_model_gap (editable)"
 "${pip[@]}" install --no-build-isolation --no-deps \
     -e src/gear_msgs_py -e src/gear_sim_node -e src/gear_diag_node -e src/gear_model_gap
-# The simulator's and the diagnosis' kernels, compiled ahead of time for this CPU into the
-# user's cache (gear_msgs_py.compiled_kernels; ~1 min once, skipped when up to date): the
-# commands and nodes then start without importing numba. A failed build is not fatal: the
-# kernels then run through numba's JIT, slower to start only.
-for cli in gear-sim gear-diag; do
-    "$venv/bin/$cli" build-kernels || echo "[bootstrap] warning: $cli build-kernels failed;" \
-        "its kernels will run through numba (correct, 0.5-0.7 s slower start-up)" >&2
-done
+# The compiled kernels (a failed build only warns; see tools/build_kernels.sh).
+bash "$here/tools/build_kernels.sh" "$venv"
 echo "[bootstrap] done"

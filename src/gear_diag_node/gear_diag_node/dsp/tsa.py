@@ -362,7 +362,8 @@ class EnvelopeDetection:
     method: DetectionMethod = 'envelope'
 
 
-def _circ_dist(i: np.ndarray | int, j: int, n: int) -> np.ndarray:
+def _circ_dist(i: np.ndarray | float, j: float, n: int) -> np.ndarray:
+    """Distance of ``i`` from ``j`` the shorter way round a circle of ``n`` (bins, teeth)."""
     d = np.abs(np.asarray(i) - j) % n
     return np.minimum(d, n - d)
 
@@ -823,8 +824,19 @@ def _regular_orders(p: int, z: int, shaft_orders: int) -> np.ndarray:
 
 
 #: Orders where the anti-alias low-pass keeps less than this are not restored in the regular
-#: part (their division by the gain would raise noise, not restore a line).
+#: part nor tested by the coherent detector (their division by the gain would raise noise,
+#: not restore a line).
 RAW_MIN_RESTORED_GAIN = 0.1
+
+
+def _restorable(lowpass: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The orders the anti-alias low-pass can be divided back out of, and the divisor.
+
+    ``(kept, gain)``: ``kept`` where ``lowpass >= RAW_MIN_RESTORED_GAIN``; ``gain`` the
+    low-pass's gain there and 1 elsewhere (those orders are dropped by the caller).
+    """
+    kept = lowpass >= RAW_MIN_RESTORED_GAIN
+    return kept, np.where(kept, lowpass, 1.0)
 
 
 def _regular_gain(p: int, z: int, shaft_orders: int, *, mesh_orders: bool,
@@ -846,8 +858,9 @@ def _regular_gain(p: int, z: int, shaft_orders: int, *, mesh_orders: bool,
         keep &= orders % z != 0
     gain = 1.0 / np.sinc(orders / p) ** 3
     if lowpass is not None:
-        keep &= lowpass >= RAW_MIN_RESTORED_GAIN
-        gain = gain / np.maximum(lowpass, RAW_MIN_RESTORED_GAIN)
+        kept, divisor = _restorable(lowpass)
+        keep &= kept
+        gain = gain / divisor
     return np.where(keep, gain, 0.0)
 
 
@@ -874,10 +887,9 @@ def _coherent_batch(average: AngleAverage, z: int, band_orders: list[tuple[float
     hi = np.array([min(o[1], p / 2 - 1) for o in band_orders])[:, np.newaxis]
     band = (orders >= lo) & (orders <= hi) & ~regular
     if lowpass is not None:
-        kept = lowpass >= RAW_MIN_RESTORED_GAIN
+        kept, divisor = _restorable(lowpass)
         band &= kept
-        g = np.where(kept, lowpass, 1.0)
-        spec, var = spec / g, var / (g * g)
+        spec, var = spec / divisor, var / (divisor * divisor)
     full = np.zeros((len(band_orders), p), dtype=np.complex128)
     full[:, : spec.shape[0]] = np.where(band, 2.0 * spec, 0.0)
     analytic = np.fft.ifft(full, axis=1)
@@ -1695,14 +1707,10 @@ def _the_resolved_view(
     if not (top.detected and low.detected and top.kind == 'single' and low.kind == 'double'
             and low.h_estimate is not None and low.h_estimate >= 1):
         return stronger
-    z = float(top.teeth)
-
-    def arc(u: float, v: float) -> float:
-        d = abs(u - v) % z
-        return min(d, z - d)
-
+    z = top.teeth
     s, (p1, p2) = top.tooth_positions[0], low.tooth_positions[:2]
-    return other if arc(s, p1) + arc(s, p2) <= arc(p1, p2) + 1.0 else stronger
+    between = _circ_dist(s, p1, z) + _circ_dist(s, p2, z) <= _circ_dist(p1, p2, z) + 1.0
+    return other if between else stronger
 
 
 def _repetition(det: EnvelopeDetection, shift_rev: float) -> float:
