@@ -8,7 +8,7 @@ STAMP := $(VENV)/.installed
 PY := $(VENV)/bin/python
 SETUP_FILES := requirements.txt constraints.txt $(wildcard src/*/setup.py src/*/setup.cfg src/*/package.xml)
 
-.PHONY: venv kernels demo test bench bags paper lint clean soak
+.PHONY: venv kernels bytecode demo test bench bags paper lint clean soak
 
 venv: $(STAMP)
 
@@ -22,10 +22,15 @@ $(STAMP): $(SETUP_FILES) tools/bootstrap.sh
 kernels: $(STAMP)
 	@bash tools/build_kernels.sh $(VENV)
 
-demo: kernels
+# The packages' byte-code, kept up to date with their sources (tools/compile_bytecode.sh): the
+# commands then start without compiling ~100 modules, also where PYTHONDONTWRITEBYTECODE is set.
+bytecode: $(STAMP)
+	@bash tools/compile_bytecode.sh $(VENV)
+
+demo: kernels bytecode
 	bash tools/ros_env.sh $(PY) tools/demo.py
 
-test: kernels
+test: kernels bytecode
 	bash tools/ros_env.sh $(PY) -m pytest
 
 bench: $(STAMP)

@@ -21,6 +21,12 @@ of time into modules loaded without numba (:mod:`gear_msgs_py.compiled_kernels`;
 ``make venv``); the synth and analyze runs are repeated with ``GEAR_KERNELS=jit``, the numba
 path that a process takes where those modules are not built, side by side.
 
+The same two commands run once more from a copy of the four packages' sources without their
+byte-code, with ``PYTHONDONTWRITEBYTECODE=1``: a process that compiles every module of the
+suite it imports at each start, which is what the editable install does where that variable
+is set and ``tools/compile_bytecode.sh`` (``make venv``, ``make test``) has not written the
+byte-code ahead; side by side, with the ratio.
+
 ``--blas-threads N`` adds the same synth run with ``OPENBLAS_NUM_THREADS=N`` (the processes
 default to one BLAS thread, :mod:`gear_msgs_py.blas_threads`), side by side in the same run.
 The load average of the machine is printed with the results: on a shared machine the wall
@@ -97,11 +103,56 @@ def floor_cases(tmp: Path) -> list[Case]:
     ]
 
 
+#: The suite's packages, whose sources the commands import.
+PACKAGES = ('gear_msgs_py', 'gear_sim_node', 'gear_diag_node', 'gear_model_gap')
+
+
+def source_copy_without_bytecode(tmp: Path) -> str:
+    """Copy the packages' project folders (sources, config) without byte-code; PYTHONPATH.
+
+    The copies come first on ``sys.path``, ahead of the editable install's finders, so a
+    process with this PYTHONPATH imports the same code from files that have no ``.pyc``.
+    """
+    import importlib.util
+    import shutil
+
+    paths = []
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            continue
+        project = Path(spec.origin).resolve().parent.parent  # src/<pkg>/<pkg>/__init__.py
+        dest = tmp / 'no_bytecode' / name
+        shutil.copytree(project, dest, ignore=shutil.ignore_patterns('__pycache__', '*.pyc',
+                                                                     'build', '*.egg-info'))
+        paths.append(str(dest))
+    return os.pathsep.join(paths)
+
+
+def stale_bytecode() -> tuple[int, int]:
+    """(modules of the packages whose byte-code is missing or older than the source, all)."""
+    import importlib.util
+
+    stale = total = 0
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is None or spec.origin is None:
+            continue
+        for source in Path(spec.origin).parent.rglob('*.py'):
+            total += 1
+            cached = Path(importlib.util.cache_from_source(str(source)))
+            if not cached.is_file() or cached.stat().st_mtime < source.stat().st_mtime:
+                stale += 1
+    return stale, total
+
+
 def cases(tmp: Path, blas_threads: int | None) -> list[Case]:
     """The commands measured; the synth runs write the files the analyze runs read."""
     sim, diag = str(BIN / 'gear-sim'), str(BIN / 'gear-diag')
     synth = (sim, 'synth', '--rpm', '1500', '--spalled-teeth', '0,2', '--duration', '1',
              '--overwrite', '--quiet')
+    no_bytecode = (('PYTHONPATH', source_copy_without_bytecode(tmp)),
+                   ('PYTHONDONTWRITEBYTECODE', '1'))
     out = [
         Case('gear-sim synth --duration 1 (bag)', (*synth, '--out', str(tmp / 'h1')), 0.6),
         Case('gear-sim synth --duration 1 --format npy',
@@ -117,6 +168,11 @@ def cases(tmp: Path, blas_threads: int | None) -> list[Case]:
              (*synth, '--out', str(tmp / 'h1_jit')), None, (('GEAR_KERNELS', 'jit'),)),
         Case('gear-diag analyze <1-s bag> --json, numba JIT',
              (diag, 'analyze', str(tmp / 'h1'), '--json'), None, (('GEAR_KERNELS', 'jit'),)),
+        # Every module of the suite compiled at each start (no byte-code written ahead).
+        Case('gear-sim synth --duration 1 (bag), sources compiled',
+             (*synth, '--out', str(tmp / 'h1_src')), None, no_bytecode),
+        Case('gear-diag analyze <1-s bag> --json, sources compiled',
+             (diag, 'analyze', str(tmp / 'h1'), '--json'), None, no_bytecode),
         Case('gear-sim --help', (sim, '--help'), None),
         Case('gear-diag --help', (diag, '--help'), None),
         *floor_cases(tmp),
@@ -143,6 +199,9 @@ def main(argv: list[str] | None = None) -> int:
         for kernel_set in (SIM, DIAG):
             print(f'{kernel_set.name} kernels: '
                   f'{"compiled" if kernel_set.is_built() else "NOT BUILT (numba JIT)"}')
+        stale, total = stale_bytecode()
+        print(f'byte-code of the packages: {total - stale} of {total} modules up to date'
+              + ('' if not stale else ' (run tools/compile_bytecode.sh or make bytecode)'))
         todo = cases(tmp, args.blas_threads)
         for case in todo:  # warm-up: files for the analyze runs, numba caches, page cache
             run_once(case)
@@ -168,10 +227,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f'{case.name:58s} {med:9.3f} s {min(w):6.3f}-{max(w):6.3f} '
               f'{statistics.median(c):8.3f} s {target:>7s}  {verdict}')
     for name in ('gear-sim synth --duration 1 (bag)', 'gear-diag analyze <1-s bag> --json'):
-        jit = statistics.median(walls[f'{name}, numba JIT'])
         aot = statistics.median(walls[name])
-        print(f'{name}: compiled kernels / numba JIT = {aot:.3f} / {jit:.3f} s = '
-              f'{aot / jit:.2f} (wall medians, same runs)')
+        for arm, label in ((f'{name}, numba JIT', 'compiled kernels / numba JIT'),
+                           (f'{name}, sources compiled',
+                            'byte-code written ahead / sources compiled at start')):
+            other = statistics.median(walls[arm])
+            print(f'{name}: {label} = {aot:.3f} / {other:.3f} s = {aot / other:.2f} '
+                  '(wall medians, same runs)')
     return 0
 
 

@@ -28,4 +28,6 @@ echo "[bootstrap] installing gear_msgs_py, gear_sim_node, gear_diag_node, gear_m
     -e src/gear_msgs_py -e src/gear_sim_node -e src/gear_diag_node -e src/gear_model_gap
 # The compiled kernels (a failed build only warns; see tools/build_kernels.sh).
 bash "$here/tools/build_kernels.sh" "$venv"
+# The packages' byte-code (see tools/compile_bytecode.sh).
+bash "$here/tools/compile_bytecode.sh" "$venv"
 echo "[bootstrap] done"

@@ -36,15 +36,16 @@ import math
 import re
 from dataclasses import dataclass
 from fractions import Fraction
-from typing import Final
+from typing import TYPE_CHECKING, Final
 
 import numpy as np
-from builtin_interfaces.msg import Time
-from sensor_msgs.msg import LaserScan
 
 from gear_msgs_py.contract import DEFAULT_CHANNEL, UNIT
 from gear_msgs_py.errors import FrameError, ParameterError
 from gear_msgs_py.validation import real_signal
+
+if TYPE_CHECKING:
+    from sensor_msgs.msg import LaserScan
 
 #: The ``kind`` of every :class:`FrameError` the codec raises (what a node counts by).
 FRAME_ERROR_KINDS = ('not_a_frame', 'malformed', 'frame_id', 'unit', 'channel', 'sample_rate',
@@ -269,6 +270,10 @@ def encode_frame(frame: Frame) -> LaserScan:
 
     The samples are copied once into the message buffer; no per-sample Python code runs.
     """
+    # The ROS message classes only here: a bag or a file needs none (about 15 ms to import).
+    from builtin_interfaces.msg import Time
+    from sensor_msgs.msg import LaserScan
+
     f = laser_scan_fields(frame)
     msg = LaserScan()
     msg.header.stamp = Time(sec=f.sec, nanosec=f.nanosec)

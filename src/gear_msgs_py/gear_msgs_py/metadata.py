@@ -26,12 +26,14 @@ import math
 import numbers
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 
 from gear_msgs_py.errors import MetadataError
+
+if TYPE_CHECKING:
+    from diagnostic_msgs.msg import DiagnosticStatus
 
 __all__ = [
     'CHANNEL', 'FS_HZ', 'H', 'KEYS', 'METADATA_STATUS_NAME', 'NOMINAL_RPM', 'SOURCE',
@@ -314,6 +316,9 @@ def metadata_to_status(metadata: Mapping[str, object], *, hardware_id: str = '',
     MetadataError
         As :func:`metadata_text`.
     """
+    # The ROS message classes only here: a bag or a file needs none (about 10 ms to import).
+    from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+
     status = DiagnosticStatus()
     status.level = DiagnosticStatus.OK
     status.name = METADATA_STATUS_NAME

@@ -1,4 +1,14 @@
-"""CDR of the two message types a bag holds, through the rosbags typestore (no rclpy).
+"""CDR of the two message types a bag holds: written by hand, read through rosbags (no rclpy).
+
+Writing needs no typestore: :func:`frame_to_cdr` and :func:`metadata_to_cdr` pack the
+little-endian CDR (XCDR1, the encapsulation ``rmw_fastrtps`` and rosbag2 use) of the two
+fixed layouts directly, and :data:`SCHEMAS` holds their ``ros2msg`` schema texts and RIHS01
+type hashes. Parsing the definitions into a rosbags typestore takes about 50 ms of every
+process (the rosbags import and the store), more than the rest of writing a one-second bag.
+``tests/gear_msgs_py/test_cdr.py`` checks every byte against the rosbags typestore's
+serialisation, ``generate_msgdef`` and ``hash_rihs01`` (and rclpy's, in test_bag.py).
+Reading goes through the typestore of :data:`JAZZY_MSG_DEFINITIONS` (:func:`typestore`),
+which also decodes messages a bag of another writer holds.
 
 The frames are serialised from :func:`gear_msgs_py.codec.laser_scan_fields`, the same field
 mapping as the live :func:`~gear_msgs_py.codec.encode_frame`, so a bag's bytes are what rclpy
@@ -7,6 +17,7 @@ would publish.
 
 from __future__ import annotations
 
+import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any, Final
@@ -17,8 +28,8 @@ from gear_msgs_py.bag.layout import FRAMES_TYPE, METADATA_TYPE
 from gear_msgs_py.codec import Frame, laser_scan_fields
 from gear_msgs_py.metadata import METADATA_STATUS_NAME
 
-__all__ = ['JAZZY_MSG_DEFINITIONS', 'Types', 'frame_to_cdr', 'metadata_to_cdr', 'status_values',
-           'typestore']
+__all__ = ['JAZZY_MSG_DEFINITIONS', 'SCHEMAS', 'Schema', 'Types', 'frame_to_cdr',
+           'metadata_to_cdr', 'status_values', 'typestore']
 
 
 @dataclass(frozen=True)
@@ -57,6 +68,85 @@ JAZZY_MSG_DEFINITIONS: Final[Mapping[str, str]] = {
 }
 
 
+@dataclass(frozen=True)
+class Schema:
+    """What a bag records of a message type besides its messages.
+
+    Attributes
+    ----------
+    msgdef : str
+        The ``ros2msg`` schema text: the type's definition, then each type it contains after
+        a line of 80 ``=`` and ``MSG: <type>`` (rosbag2's, and rosbags' ``generate_msgdef``).
+    rihs01 : str
+        The type's RIHS01 hash (REP 2011), ``topic_type_hash`` / ``type_description_hash``.
+    """
+
+    msgdef: str
+    rihs01: str
+
+
+_RULE = '=' * 80
+#: Schema text and type hash of the two types of a bag, from :data:`JAZZY_MSG_DEFINITIONS`
+#: (equal to the rosbags typestore's: tests/gear_msgs_py/test_cdr.py).
+SCHEMAS: Final[Mapping[str, Schema]] = {
+    FRAMES_TYPE: Schema(
+        msgdef=(f'{JAZZY_MSG_DEFINITIONS[FRAMES_TYPE]}{_RULE}\nMSG: std_msgs/Header\n'
+                f'{JAZZY_MSG_DEFINITIONS["std_msgs/msg/Header"]}{_RULE}\n'
+                f'MSG: builtin_interfaces/Time\n'
+                f'{JAZZY_MSG_DEFINITIONS["builtin_interfaces/msg/Time"]}'),
+        rihs01='RIHS01_64c191398013af96509d518dac71d5164f9382553fce5c1f8cca5be7924bd828'),
+    METADATA_TYPE: Schema(
+        msgdef=(f'{JAZZY_MSG_DEFINITIONS[METADATA_TYPE]}{_RULE}\nMSG: diagnostic_msgs/KeyValue\n'
+                f'{JAZZY_MSG_DEFINITIONS["diagnostic_msgs/msg/KeyValue"]}'),
+        rihs01='RIHS01_b0e3e692ea2d54a8af2f4ef1930e81556a2db55216b771f8a7d2724ed47bf0e4'),
+}
+
+#: CDR encapsulation header: little-endian plain CDR (XCDR1), options 0.
+_CDR_LE: Final = b'\x00\x01\x00\x00'
+#: ``diagnostic_msgs/DiagnosticStatus.OK``.
+_STATUS_OK: Final = 0
+
+
+class _CdrWriter:
+    """Little-endian CDR body: each primitive aligned to its size from the body's start."""
+
+    def __init__(self) -> None:
+        self.parts: list[bytes] = [_CDR_LE]
+        self.size = 0  # bytes of the body (after the encapsulation header)
+
+    def _put(self, data: bytes, align: int) -> None:
+        pad = -self.size % align
+        if pad:
+            self.parts.append(bytes(pad))
+        self.parts.append(data)
+        self.size += pad + len(data)
+
+    def u8(self, value: int) -> None:
+        self._put(struct.pack('<B', value), 1)
+
+    def i32_u32(self, signed: int, unsigned: int) -> None:
+        self._put(struct.pack('<iI', signed, unsigned), 4)
+
+    def u32(self, value: int) -> None:
+        self._put(struct.pack('<I', value), 4)
+
+    def string(self, text: str) -> None:
+        data = text.encode('utf-8')
+        self._put(struct.pack('<I', len(data) + 1) + data + b'\x00', 4)
+
+    def float32s(self, values: np.ndarray) -> None:
+        """A fixed run of float32 fields (``<f4`` bytes), no length."""
+        self._put(values.astype('<f4', copy=False).tobytes(), 4)
+
+    def float32_sequence(self, values: np.ndarray) -> None:
+        self._put(struct.pack('<I', values.shape[0]) + values.astype('<f4', copy=False).tobytes(),
+                  4)
+
+    def getvalue(self) -> bytes:
+        """The message: encapsulation header and body."""
+        return b''.join(self.parts)
+
+
 def typestore() -> Types:
     """The process's one typestore, from :data:`JAZZY_MSG_DEFINITIONS` on first use."""
     global _TYPES  # noqa: PLW0603 - one typestore per process, built lazily
@@ -74,26 +164,38 @@ def typestore() -> Types:
 
 
 def frame_to_cdr(frame: Frame) -> bytes:
-    """Serialise a frame as the LaserScan of :func:`gear_msgs_py.codec.encode_frame`."""
-    t = typestore()
+    """Serialise a frame as the LaserScan of :func:`gear_msgs_py.codec.encode_frame` (CDR).
+
+    Fields in ``sensor_msgs/msg/LaserScan`` order: ``header`` (stamp sec int32, nanosec
+    uint32, frame_id string), the seven float32 fields, ``ranges`` (the samples) and an empty
+    ``intensities``.
+    """
     f = laser_scan_fields(frame)
-    msg = t.laser_scan(
-        header=t.header(stamp=t.time(sec=f.sec, nanosec=f.nanosec), frame_id=f.frame_id),
-        angle_min=f.angle_min, angle_max=f.angle_max, angle_increment=f.angle_increment,
-        time_increment=f.time_increment, scan_time=f.scan_time,
-        range_min=f.range_min, range_max=f.range_max, ranges=f.ranges,
-        intensities=np.empty(0, dtype=np.float32),
-    )
-    return bytes(t.store.serialize_cdr(msg, FRAMES_TYPE))
+    out = _CdrWriter()
+    out.i32_u32(f.sec, f.nanosec)
+    out.string(f.frame_id)
+    out.float32s(np.array([f.angle_min, f.angle_max, f.angle_increment, f.time_increment,
+                           f.scan_time, f.range_min, f.range_max]))
+    out.float32_sequence(f.ranges)
+    out.u32(0)  # intensities: none
+    return out.getvalue()
 
 
 def metadata_to_cdr(metadata: Mapping[str, str], summary: str, hardware_id: str) -> bytes:
-    """Serialise the metadata text as the latched ``DiagnosticStatus`` of the bag."""
-    t = typestore()
-    msg = t.status(level=t.status.OK, name=METADATA_STATUS_NAME, message=summary,
-                   hardware_id=hardware_id,
-                   values=[t.key_value(key=k, value=v) for k, v in metadata.items()])
-    return bytes(t.store.serialize_cdr(msg, METADATA_TYPE))
+    """Serialise the metadata text as the latched ``DiagnosticStatus`` of the bag (CDR).
+
+    Level OK, name :data:`~gear_msgs_py.metadata.METADATA_STATUS_NAME`, message ``summary``,
+    ``hardware_id``, one ``KeyValue`` per item, in the mapping's order.
+    """
+    out = _CdrWriter()
+    out.u8(_STATUS_OK)
+    for text in (METADATA_STATUS_NAME, summary, hardware_id):
+        out.string(text)
+    out.u32(len(metadata))
+    for key, value in metadata.items():
+        out.string(key)
+        out.string(value)
+    return out.getvalue()
 
 
 def status_values(raw: bytes | memoryview) -> dict[str, str]:

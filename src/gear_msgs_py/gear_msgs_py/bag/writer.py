@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from gear_msgs_py import yaml_io
-from gear_msgs_py.bag.cdr import frame_to_cdr, metadata_to_cdr, typestore
+from gear_msgs_py.bag.cdr import SCHEMAS, frame_to_cdr, metadata_to_cdr
 from gear_msgs_py.bag.layout import (
     BAG_FORMAT,
     CHUNK_SIZE,
@@ -174,7 +174,6 @@ def write_frames_bag(
     tmp.mkdir()
     mcap_name = f'{bag_name}_0.mcap'
     try:
-        types = typestore()
         stamps: list[int] = []
         with (tmp / mcap_name).open('wb') as stream:
             writer = Writer(stream, chunk_size=CHUNK_SIZE, compression=CompressionType.ZSTD)
@@ -182,15 +181,14 @@ def write_frames_bag(
             channel_ids = {}
             for topic, typename in ((METADATA_BAG_TOPIC, METADATA_TYPE),
                                     (FRAMES_BAG_TOPIC, FRAMES_TYPE)):
-                msgdef, _ = types.store.generate_msgdef(typename, ros_version=2)
                 schema_id = writer.register_schema(name=typename, encoding='ros2msg',
-                                                   data=msgdef.encode())
+                                                   data=SCHEMAS[typename].msgdef.encode())
                 channel_ids[topic] = writer.register_channel(
                     topic=topic, message_encoding='cdr', schema_id=schema_id,
                     metadata={
                         'offered_qos_profiles': yaml_io.safe_dump(
                             OFFERED_QOS[topic], sort_keys=False, default_flow_style=False),
-                        'topic_type_hash': types.store.hash_rihs01(typename),
+                        'topic_type_hash': SCHEMAS[typename].rihs01,
                     })
             writer.add_message(channel_ids[METADATA_BAG_TOPIC], log_time=start_ns,
                                data=metadata_to_cdr(full_meta, summary, channel),
@@ -225,7 +223,6 @@ def write_frames_bag(
 def rosbag2_info(mcap_name: str, *, start_ns: int, last_ns: int, n_frames: int,
                   custom_data: Mapping[str, str]) -> dict[str, object]:
     """The ``rosbag2_bagfile_information`` mapping, fields in rosbag2's order."""
-    types = typestore()
     duration = last_ns - start_ns
     topics = []
     for topic, typename, count in ((METADATA_BAG_TOPIC, METADATA_TYPE, 1),
@@ -236,7 +233,7 @@ def rosbag2_info(mcap_name: str, *, start_ns: int, last_ns: int, n_frames: int,
                 'type': typename,
                 'serialization_format': 'cdr',
                 'offered_qos_profiles': OFFERED_QOS[topic],
-                'type_description_hash': types.store.hash_rihs01(typename),
+                'type_description_hash': SCHEMAS[typename].rihs01,
             },
             'message_count': count,
         })
