@@ -1,11 +1,14 @@
-"""The hand-written CDR of the bag writer against the rosbags typestore and rclpy, byte for byte.
+"""The hand-written CDR of the bags against the rosbags typestore and rclpy, byte for byte.
 
-:mod:`gear_msgs_py.bag.cdr` writes LaserScan frames and the metadata DiagnosticStatus without
-a typestore (start-up, issue 12 target 4). These tests draw the fields that move the layout
-(string lengths around every alignment, sample counts 0..n, non-ASCII text, +-inf full
-scales, float32 rounding, stamps near the int32 / uint32 limits) and require the same bytes as
-rosbags' ``serialize_cdr``, the same schema text and hash as its ``generate_msgdef`` and
-``hash_rihs01``, and, for frames, rclpy's ``serialize_message`` of the live codec.
+:mod:`gear_msgs_py.bag.cdr` writes and reads LaserScan frames and the metadata
+DiagnosticStatus without a typestore (start-up, issue 12 target 4). These tests draw the
+fields that move the layout (string lengths around every alignment, 1 to 5000 samples,
+non-ASCII text, +-inf full scales, float32 rounding, stamps near the int32 limit) and
+require the same bytes as rosbags' ``serialize_cdr``, the same schema text and hash as its
+``generate_msgdef`` and ``hash_rihs01``, and, for frames, rclpy's ``serialize_message`` of
+the live codec but for its padding bytes (Fast CDR does not clear them); read back, the
+fields equal rosbags' ``deserialize_cdr`` in either byte order, and every truncation is a
+clear error.
 """
 
 from __future__ import annotations
@@ -117,21 +120,84 @@ def test_the_schemas_are_the_typestores():
         assert encoding  # rosbags' md5 of the text: not recorded by rosbag2 in MCAP
 
 
-def test_a_bag_is_written_without_rosbags_or_the_ros_message_classes(tmp_path):
+def test_a_bag_is_written_and_read_without_rosbags_or_the_ros_message_classes(tmp_path):
     import json
     import subprocess
     import sys
 
     code = ('import numpy as np\n'
-            'from gear_msgs_py.bag import write_frames_bag\n'
-            f'write_frames_bag({str(tmp_path / "b")!r}, np.zeros(4096, np.float32), '
+            'from gear_msgs_py.bag import read_frames_bag, write_frames_bag\n'
+            f'path = write_frames_bag({str(tmp_path / "b")!r}, np.arange(4096, dtype=np.float32), '
             'fs_hz=65536.0, start_ns=0, channel="a_py", frame_size=1024, metadata={})\n'
+            'assert (read_frames_bag(path).samples == np.arange(4096)).all()\n'
             'import json, sys\nprint(json.dumps(sorted(sys.modules)))')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
                          check=True).stdout
-    loaded = set(json.loads(out.splitlines()[-1]))
-    assert not loaded & {'rosbags', 'sensor_msgs', 'diagnostic_msgs', 'builtin_interfaces',
-                         'rclpy'}, sorted(loaded & {'rosbags', 'sensor_msgs'})
-    from gear_msgs_py.bag import read_frames_bag
+    loaded = {name.split('.')[0] for name in json.loads(out.splitlines()[-1])}
+    heavy = {'rosbags', 'sensor_msgs', 'diagnostic_msgs', 'builtin_interfaces', 'rclpy'}
+    assert not loaded & heavy, sorted(loaded & heavy)
 
-    assert read_frames_bag(tmp_path / 'b').samples.shape == (4096,)
+
+# ------------------------------------------------------------------------------- reading
+
+
+@pytest.mark.parametrize('seed', range(20))
+@pytest.mark.parametrize('little_endian', [True, False])
+def test_frames_read_back_as_rosbags_reads_them(seed, little_endian):
+    from gear_msgs_py.bag.cdr import laser_scan_from_cdr
+
+    frame = _random_frame(np.random.default_rng(2000 + seed))
+    t = typestore()
+    raw = frame_to_cdr(frame)
+    if not little_endian:  # what a big-endian writer would send: rosbags writes it
+        raw = bytes(t.store.serialize_cdr(t.store.deserialize_cdr(raw, FRAMES_TYPE),
+                                          FRAMES_TYPE, little_endian=False))
+    ours, ref = laser_scan_from_cdr(raw), t.store.deserialize_cdr(raw, FRAMES_TYPE)
+    assert (ours.header.stamp.sec, ours.header.stamp.nanosec, ours.header.frame_id) == \
+        (ref.header.stamp.sec, ref.header.stamp.nanosec, ref.header.frame_id)
+    for name in ('angle_min', 'angle_max', 'angle_increment', 'time_increment', 'scan_time',
+                 'range_min', 'range_max'):
+        a, b = getattr(ours, name), getattr(ref, name)
+        assert a == b or (math.isnan(a) and math.isnan(b)), name
+    np.testing.assert_array_equal(ours.ranges, ref.ranges)
+    assert ours.intensities.shape == (0,)
+    back = decode_frame(ours)
+    assert back.stamp_ns == frame.stamp_ns
+    # The period travels as float32: integer rates come back exactly, others to its precision.
+    assert back.fs_hz == frame.fs_hz if frame.fs_hz.is_integer() else \
+        math.isclose(back.fs_hz, frame.fs_hz, rel_tol=1e-7)
+    np.testing.assert_array_equal(back.samples, frame.samples)
+
+
+def test_rclpy_bytes_with_their_padding_read_back():
+    from rclpy.serialization import serialize_message
+
+    from gear_msgs_py.bag.cdr import laser_scan_from_cdr
+
+    for seed in range(10):
+        frame = _random_frame(np.random.default_rng(3000 + seed))
+        back = decode_frame(laser_scan_from_cdr(serialize_message(encode_frame(frame))))
+        assert back.channel == frame.channel and back.stamp_ns == frame.stamp_ns
+        np.testing.assert_array_equal(back.samples, frame.samples)
+
+
+def test_every_cut_and_a_foreign_header_are_clear_errors():
+    from gear_msgs_py.bag.cdr import laser_scan_from_cdr
+    from gear_msgs_py.errors import FrameError
+
+    frame = Frame(samples=np.arange(5, dtype=np.float32), stamp_ns=7, fs_hz=65536.0,
+                  channel='a_py')
+    raw = frame_to_cdr(frame)
+    meta = metadata_to_cdr({'fs_hz': '65536', 'é': 'µ'}, 'summary', 'hw')
+    for decode, data in ((laser_scan_from_cdr, raw), (status_values, meta)):
+        for cut in range(len(data)):
+            with pytest.raises(FrameError, match='malformed') as info:
+                decode(data[:cut])
+            assert info.value.kind == 'malformed'
+        with pytest.raises(FrameError, match='encapsulation header'):
+            decode(b'\x00\x07\x00\x00' + data[4:])  # XCDR2: not what ROS 2 Jazzy sends
+    # A length past the end (a hostile publisher): an error, not a huge allocation.
+    hostile = bytearray(raw)
+    hostile[16 + 12 + 28:16 + 12 + 32] = (2**31).to_bytes(4, 'little')
+    with pytest.raises(FrameError, match='run past its end'):
+        laser_scan_from_cdr(bytes(hostile))

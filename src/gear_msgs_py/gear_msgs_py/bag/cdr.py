@@ -1,14 +1,15 @@
-"""CDR of the two message types a bag holds: written by hand, read through rosbags (no rclpy).
+"""CDR of the two message types a bag holds, written and read by hand (no rosbags, no rclpy).
 
-Writing needs no typestore: :func:`frame_to_cdr` and :func:`metadata_to_cdr` pack the
-little-endian CDR (XCDR1, the encapsulation ``rmw_fastrtps`` and rosbag2 use) of the two
-fixed layouts directly, and :data:`SCHEMAS` holds their ``ros2msg`` schema texts and RIHS01
-type hashes. Parsing the definitions into a rosbags typestore takes about 50 ms of every
-process (the rosbags import and the store), more than the rest of writing a one-second bag.
-``tests/gear_msgs_py/test_cdr.py`` checks every byte against the rosbags typestore's
-serialisation, ``generate_msgdef`` and ``hash_rihs01`` (and rclpy's, in test_bag.py).
-Reading goes through the typestore of :data:`JAZZY_MSG_DEFINITIONS` (:func:`typestore`),
-which also decodes messages a bag of another writer holds.
+:func:`frame_to_cdr` and :func:`metadata_to_cdr` pack the little-endian CDR (XCDR1, the
+encapsulation ``rmw_fastrtps`` and rosbag2 use) of the two fixed layouts directly;
+:func:`laser_scan_from_cdr` and :func:`status_values` read them back (either byte order,
+padding skipped, every length checked against the buffer), and :data:`SCHEMAS` holds their
+``ros2msg`` schema texts and RIHS01 type hashes. Importing rosbags and parsing the
+definitions into its typestore took about 50 ms of every process that wrote or read a bag,
+more than the rest of writing a one-second bag. ``tests/gear_msgs_py/test_cdr.py`` checks
+the bytes, the decoded fields, the schemas and the hashes against the rosbags typestore of
+:data:`JAZZY_MSG_DEFINITIONS` (:func:`typestore`, kept as that reference and for decoding
+these types with rosbags) and rclpy.
 
 The frames are serialised from :func:`gear_msgs_py.codec.laser_scan_fields`, the same field
 mapping as the live :func:`~gear_msgs_py.codec.encode_frame`, so a bag's bytes are what rclpy
@@ -20,16 +21,18 @@ from __future__ import annotations
 import struct
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any, Final
+from typing import Any, Final, NoReturn
 
 import numpy as np
 
 from gear_msgs_py.bag.layout import FRAMES_TYPE, METADATA_TYPE
 from gear_msgs_py.codec import Frame, laser_scan_fields
+from gear_msgs_py.errors import FrameError
 from gear_msgs_py.metadata import METADATA_STATUS_NAME
 
-__all__ = ['JAZZY_MSG_DEFINITIONS', 'SCHEMAS', 'Schema', 'Types', 'frame_to_cdr',
-           'metadata_to_cdr', 'status_values', 'typestore']
+__all__ = ['JAZZY_MSG_DEFINITIONS', 'SCHEMAS', 'LaserScanMessage', 'Schema', 'Types',
+           'frame_to_cdr', 'laser_scan_from_cdr', 'metadata_to_cdr', 'status_values',
+           'typestore']
 
 
 @dataclass(frozen=True)
@@ -198,7 +201,129 @@ def metadata_to_cdr(metadata: Mapping[str, str], summary: str, hardware_id: str)
     return out.getvalue()
 
 
+class _CdrReader:
+    """A CDR message's body, read field by field with bounds checks.
+
+    The encapsulation header chooses the byte order: ``00 01`` little-endian (what ROS 2
+    publishes on x86 and ARM), ``00 00`` big-endian; padding bytes are skipped unread (Fast
+    CDR leaves them as they were).
+    """
+
+    def __init__(self, raw: bytes | memoryview, what: str) -> None:
+        self.raw = memoryview(raw).cast('B')
+        self.what = what
+        head = bytes(self.raw[:4])
+        if len(head) < 4 or head[:2] not in (b'\x00\x01', b'\x00\x00'):
+            self.fail(f'encapsulation header {head.hex(" ")!r}, expected 00 01 00 00 '
+                      f'(little-endian CDR) or 00 00 00 00 (big-endian)')
+        self.order = '<' if head[1] == 1 else '>'
+        self.pos = 0  # offset in the body (after the header), from which alignment counts
+
+    def fail(self, detail: str) -> NoReturn:
+        raise FrameError(f'malformed {self.what} CDR: {detail}', kind='malformed')
+
+    def _take(self, size: int, align: int) -> int:
+        self.pos += -self.pos % align
+        start = 4 + self.pos
+        if size < 0 or start + size > len(self.raw):
+            self.fail(f'{size} bytes at body offset {self.pos} run past its end '
+                      f'({len(self.raw) - 4} bytes)')
+        self.pos += size
+        return start
+
+    def unpack(self, fmt: str, align: int) -> tuple[Any, ...]:
+        fmt = self.order + fmt
+        return struct.unpack_from(fmt, self.raw, self._take(struct.calcsize(fmt), align))
+
+    def u32(self) -> int:
+        return int(self.unpack('I', 4)[0])
+
+    def string(self) -> str:
+        n = self.u32()
+        if n == 0:
+            return ''  # some writers send an empty string as length 0
+        start = self._take(n, 1)
+        data = bytes(self.raw[start:start + n])
+        if data[-1] != 0:
+            self.fail(f'a string of {n} bytes at body offset {self.pos - n} does not end '
+                      'with NUL')
+        try:
+            return data[:-1].decode('utf-8')
+        except UnicodeDecodeError as exc:
+            self.fail(f'a string is not UTF-8 ({exc})')
+
+    def float32_sequence(self) -> np.ndarray:
+        n = self.u32()
+        start = self._take(4 * n, 4)
+        values = np.frombuffer(self.raw, dtype=f'{self.order}f4', count=n, offset=start)
+        return values.astype('<f4', copy=False)
+
+
+@dataclass(frozen=True)
+class _Stamp:
+    sec: int
+    nanosec: int
+
+
+@dataclass(frozen=True)
+class _Header:
+    stamp: _Stamp
+    frame_id: str
+
+
+@dataclass(frozen=True)
+class LaserScanMessage:
+    """The fields of a ``sensor_msgs/msg/LaserScan`` read from CDR (:func:`laser_scan_from_cdr`).
+
+    Attribute names are the message's, so :func:`gear_msgs_py.codec.decode_frame` reads it as
+    it reads an rclpy or rosbags message; ``ranges`` and ``intensities`` are little-endian
+    float32 arrays (views of the buffer where it is little-endian).
+    """
+
+    header: _Header
+    angle_min: float
+    angle_max: float
+    angle_increment: float
+    time_increment: float
+    scan_time: float
+    range_min: float
+    range_max: float
+    ranges: np.ndarray
+    intensities: np.ndarray
+
+
+def laser_scan_from_cdr(raw: bytes | memoryview) -> LaserScanMessage:
+    """Read a serialised ``sensor_msgs/msg/LaserScan`` (any writer's: padding is not read).
+
+    Raises
+    ------
+    FrameError
+        ``kind='malformed'``: an unknown encapsulation, or a length that runs past the end.
+    """
+    r = _CdrReader(raw, 'LaserScan')
+    sec, nanosec = r.unpack('iI', 4)
+    frame_id = r.string()
+    floats = r.unpack('7f', 4)
+    ranges = r.float32_sequence()
+    intensities = r.float32_sequence()
+    return LaserScanMessage(_Header(_Stamp(sec, nanosec), frame_id), *floats, ranges=ranges,
+                            intensities=intensities)
+
+
 def status_values(raw: bytes | memoryview) -> dict[str, str]:
-    """The key/values of a serialised metadata ``DiagnosticStatus``."""
-    msg = typestore().store.deserialize_cdr(raw, METADATA_TYPE)
-    return {kv.key: kv.value for kv in msg.values}
+    """The key/values of a serialised ``diagnostic_msgs/msg/DiagnosticStatus``.
+
+    Raises
+    ------
+    FrameError
+        ``kind='malformed'``: an unknown encapsulation, or a length that runs past the end.
+    """
+    r = _CdrReader(raw, 'DiagnosticStatus')
+    r.unpack('B', 1)  # level
+    for _ in range(3):  # name, message, hardware_id
+        r.string()
+    values = {}
+    for _ in range(r.u32()):
+        key = r.string()
+        values[key] = r.string()
+    return values

@@ -11,7 +11,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from gear_msgs_py.bag.cdr import status_values, typestore
+from gear_msgs_py.bag.cdr import laser_scan_from_cdr, status_values
 from gear_msgs_py.bag.layout import (
     FRAMES_BAG_TOPIC,
     FRAMES_TYPE,
@@ -97,9 +97,8 @@ def _check_mcap_file(mcap_path: Path) -> None:
 def _mcap_metadata(mcap_path: Path) -> tuple[dict[str, dict[str, str]], dict[str, str] | None]:
     """The MCAP metadata records, and the values of the first metadata message (or None).
 
-    Read with the ``mcap`` reader alone (its chunk index finds the message without reading the
-    frames); rosbags' reader, which parses ``metadata.yaml`` again, is opened only for the
-    frames (:func:`iter_frames`).
+    Read with the ``mcap`` reader (its chunk index finds the message without reading the
+    frames).
     """
     from mcap.reader import make_reader
 
@@ -184,17 +183,17 @@ def iter_frames(info: BagInfo, *, start_ns: int | None = None) -> Iterator[Frame
     BagError
         A message cannot be read or decoded (the message names the frame index).
     """
-    from rosbags.rosbag2 import Reader
+    from mcap.reader import make_reader
 
-    store = typestore().store
     k = -1
     try:
-        with Reader(info.path) as reader:
-            conns = [c for c in reader.connections if c.topic == FRAMES_BAG_TOPIC]
-            for k, (_conn, _t, raw) in enumerate(reader.messages(connections=conns,
-                                                                 start=start_ns)):
+        with info.mcap_path.open('rb') as stream:
+            reader = make_reader(stream)
+            messages = reader.iter_messages(topics=[FRAMES_BAG_TOPIC], start_time=start_ns,
+                                            log_time_order=True)
+            for k, (_schema, _channel, message) in enumerate(messages):
                 try:
-                    frame = decode_frame(store.deserialize_cdr(raw, FRAMES_TYPE),
+                    frame = decode_frame(laser_scan_from_cdr(message.data),
                                          expected_fs_hz=info.fs_hz,
                                          expected_channel=info.channel)
                 except FrameError as exc:
@@ -203,7 +202,7 @@ def iter_frames(info: BagInfo, *, start_ns: int | None = None) -> Iterator[Frame
                 yield frame
     except BagError:
         raise
-    except Exception as exc:  # noqa: BLE001 - rosbags, zstd, lz4 and struct all raise their own
+    except Exception as exc:  # noqa: BLE001 - mcap, zstd, lz4 and struct all raise their own
         msg = (f'{info.path} is corrupt: reading frame {k + 1} failed '
                f'({type(exc).__name__}: {exc})')
         raise BagError(msg) from None

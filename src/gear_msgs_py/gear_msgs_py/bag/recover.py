@@ -18,8 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from gear_msgs_py.bag.cdr import status_values, typestore
-from gear_msgs_py.bag.layout import FRAMES_BAG_TOPIC, FRAMES_TYPE, METADATA_BAG_TOPIC
+from gear_msgs_py.bag.cdr import laser_scan_from_cdr, status_values
+from gear_msgs_py.bag.layout import FRAMES_BAG_TOPIC, METADATA_BAG_TOPIC
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame, decode_frame
 from gear_msgs_py.errors import BagError, FrameError
 from gear_msgs_py.metadata import WRITER_KEYS
@@ -36,7 +36,6 @@ def _salvage(mcap_path: Path) -> tuple[dict[str, str], list[Frame]]:
     from mcap.records import Channel, Message, Schema
     from mcap.stream_reader import StreamReader
 
-    store = typestore().store
     channels: dict[int, str] = {}
     metadata: dict[str, str] | None = None
     frames: list[Frame] = []
@@ -54,7 +53,7 @@ def _salvage(mcap_path: Path) -> tuple[dict[str, str], list[Frame]]:
                     if topic == METADATA_BAG_TOPIC and metadata is None:
                         metadata = status_values(record.data)
                     elif topic == FRAMES_BAG_TOPIC:
-                        frame = decode_frame(store.deserialize_cdr(record.data, FRAMES_TYPE))
+                        frame = decode_frame(laser_scan_from_cdr(record.data))
                         if checker.check(frame) not in (Continuity.FIRST,
                                                         Continuity.CONTIGUOUS):
                             break  # keep the contiguous run from the first frame

@@ -52,8 +52,9 @@ def _library_string() -> str:
         except importlib.metadata.PackageNotFoundError:
             return 'unknown'
 
-    return f'gear_msgs_py {ver("gear_msgs_py")}; mcap-python {ver("mcap")}; ' \
-           f'rosbags {ver("rosbags")}'
+    # The MCAP header names the writer: this package and the mcap library (the CDR is this
+    # package's own, gear_msgs_py.bag.cdr).
+    return f'gear_msgs_py {ver("gear_msgs_py")}; mcap-python {ver("mcap")}'
 
 
 def write_frames_bag(
