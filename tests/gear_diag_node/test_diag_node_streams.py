@@ -233,3 +233,94 @@ def test_a_bad_streams_entry_stops_the_node_with_one_line_naming_it(value, expec
     assert len(lines) == 1, proc.stderr
     assert expected in lines[0], lines[0]
     assert 'Traceback' not in proc.stderr + proc.stdout
+
+
+def _call_trigger(monitor, name):
+    from std_srvs.srv import Trigger
+
+    client = monitor.node.create_client(Trigger, name)
+    assert monitor.spin_until(lambda: client.service_is_ready(), 30), name
+    future = client.call_async(Trigger.Request())
+    assert monitor.spin_until(future.done, 30), name
+    return future.result()
+
+
+def test_a_fleet_is_commissioned_from_the_running_node_one_baseline_per_gearbox(
+        start_process, venv_bin, ros_monitor, tmp_path):
+    """~/save_integration_baseline: refused before any averages; after 6 s of healthy signal
+    it writes /a's and /b's averages to their own files and points integration_baseline at
+    them; then a new double spall on /a is an integrated detection against /a's own baseline
+    while /b, still healthy, is tested against its own and stays quiet."""
+    from diagnostic_msgs.msg import DiagnosticStatus
+
+    from gear_diag_node.streaming import BaselineFiles
+    from gear_msgs_py.bridge import FramePublisher, wait_for_subscribers
+    from gear_sim_node.model import SimConfig, simulate
+
+    def sim(teeth, seconds, seed):
+        x = simulate(SimConfig(rpm=1500.0, spalled_teeth=teeth, duration_s=seconds)).a_py
+        rng = np.random.default_rng(seed)
+        return (x + rng.standard_normal(x.size) * np.std(x) / 10).astype(np.float32)  # 20 dB
+
+    template = str(tmp_path / 'site' / '{stream}.npz')
+    node_proc = _start_node(start_process, venv_bin, '-p', 'stale_timeout_s:=30.0',
+                            '-p', f'integration_baseline_save_path:={template}')
+    monitor = ros_monitor('diag_commissioning_test', '(collected below)')
+    statuses = _all_statuses(monitor)
+    start = {'a': 10**18, 'b': 2 * 10**18}
+    pubs = {name: FramePublisher(monitor.node, fs_hz=FS, channel='a_py', start_ns=start[name],
+                                 topic=f'/{name}/vibration/frames') for name in start}
+
+    def reached(stream, stamp_ns):
+        return _last(statuses, stream).get('window_stamp_ns') == str(stamp_ns)
+
+    service = '/fleet/diag_node/save_integration_baseline'
+    try:
+        refused = _call_trigger(monitor, service)
+        assert not refused.success and 'nothing written' in refused.message, refused.message
+        assert 'no synchronous averages yet' in refused.message, refused.message
+        for pub in pubs.values():
+            assert wait_for_subscribers(pub.publisher, 1, timeout_s=30), node_proc.output()
+        time.sleep(0.5)
+        _stream_together(monitor, [(pubs['a'], sim((), 6.0, 1)), (pubs['b'], sim((), 6.0, 2))])
+        assert monitor.spin_until(lambda: reached('a', start['a'] + 5 * 10**9)
+                                  and reached('b', start['b'] + 5 * 10**9), 60), \
+            node_proc.output()
+        saved = _call_trigger(monitor, service)
+        assert saved.success, saved.message
+        files = {name: tmp_path / 'site' / f'{name}.npz' for name in start}
+        for name, path in files.items():
+            assert f'/{name}: {path}' in saved.message, saved.message
+            assert BaselineFiles().get(str(path)).pinion.raw_revolutions > 100
+        assert 'integration_baseline set' in saved.message, saved.message
+
+        _stream_together(monitor, [(pubs['a'], sim((0, 2), 10.0, 3)),
+                                   (pubs['b'], sim((), 10.0, 4))])
+        assert monitor.spin_until(lambda: reached('a', start['a'] + 15 * 10**9)
+                                  and reached('b', start['b'] + 15 * 10**9), 60), \
+            node_proc.output()
+        a, b = _of(statuses, 'a')[-1], _of(statuses, 'b')[-1]
+        va, vb = _values(a), _values(b)
+        # Both tested against their own file (a shift was found), each restarted on it.
+        assert math.isfinite(float(va['integrated_baseline_shift_rev'])), va
+        assert math.isfinite(float(vb['integrated_baseline_shift_rev'])), vb
+        assert va['integrated_fault_detected'] == 'true', va
+        assert va['integrated_kind'] == 'double' and va['integrated_h_estimate'] == '1', va
+        assert a.level == DiagnosticStatus.ERROR, a.message
+        assert vb['integrated_fault_detected'] == 'false', vb
+        assert vb['failed_integrations'] == '0' and va['failed_integrations'] == '0'
+        assert b.level == DiagnosticStatus.OK, b.message
+    finally:
+        monitor.close()
+    assert node_proc.interrupt() == 0, node_proc.output()
+    assert 'save_integration_baseline: /a:' in node_proc.output()
+
+
+def test_a_save_path_that_cannot_name_each_gearbox_stops_the_node_naming_it(ros_env, venv_bin):
+    proc = subprocess.run([str(venv_bin / 'diag_node'), '--ros-args', '-p',
+                           "streams:=['/a', '/b']", '-p',
+                           'integration_baseline_save_path:=/tmp/one.npz'],
+                          env=ros_env, capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2, proc.stderr
+    lines = [ln for ln in proc.stderr.splitlines() if ln.startswith('diag_node: error:')]
+    assert len(lines) == 1 and 'must hold {stream}' in lines[0], proc.stderr

@@ -76,10 +76,17 @@
     integration_level: "baseline"
     # diag_node only: .npz of the averages of the same machine, sensor, speed and load when
     # healthy (gear-diag analyze HEALTHY --save-baseline FILE.npz); the integrated detection
-    # then tests what changed since, its own tooth-to-tooth pattern cancelled. '' : none. A
+    # then tests what changed since, its own tooth-to-tooth pattern cancelled. '' : none.
+    # {stream} in the path names each stream's own file (a node with several streams). A
     # file that cannot be used (missing, another machine or speed) is logged and no
     # integrated result is published until it is fixed.
     integration_baseline: ""
+    # diag_node only: where the service ~/save_integration_baseline (std_srvs/srv/Trigger)
+    # writes the averages of every stream, of a machine known healthy, as baselines, and
+    # then points integration_baseline at (commissioning from the running node). {stream}
+    # in the path names each stream's own file (its namespace, '/' as '-'); needed when the
+    # node diagnoses several streams. '' : the service refuses.
+    integration_baseline_save_path: ""
     # Pinion speed, rev/min; -1: from the tachometer topic if it publishes, else estimated
     # from the mesh frequency and the tooth counts.
     rpm: -1.0

@@ -46,6 +46,16 @@ counted as before, per stream. The log gets at most one line per kind and stream
 ``log_throttle_s``, with the count since the previous line (prefixed with the stream's
 namespace when the node has ``streams``).
 
+Commissioning a baseline: the service ``~/save_integration_baseline``
+(``std_srvs/srv/Trigger``) writes every stream's synchronous averages so far, of a machine
+known to be healthy, to ``integration_baseline_save_path`` (``{stream}`` in it names each
+stream's file, :func:`~gear_diag_node.streaming.stream_label`) and sets
+``integration_baseline`` to that path: from the next window on, each stream's integrated
+detection tests what changed since (its averages restart against the new reference). When
+a stream has too few revolutions averaged, nothing is written (a fleet is commissioned
+together); each file is written whole or not at all. The response says, per stream, the
+file and the revolutions it holds, or why nothing (or what) was written.
+
 Shutdown: SIGINT or SIGTERM ends the node with exit code 0 while frames flow and while a
 window is being processed (the workers finish or drop their windows and publish nothing
 once the context is gone).
@@ -70,8 +80,10 @@ from rcl_interfaces.msg import (
 from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.exceptions import ParameterUninitializedException
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from sensor_msgs.msg import LaserScan
 from std_msgs.msg import Float64
+from std_srvs.srv import Trigger
 
 from gear_diag_node.dsp.config import DiagnosisConfig
 from gear_diag_node.dsp.errors import DiagnosisError
@@ -92,8 +104,11 @@ from gear_diag_node.streaming import (
     LevelHysteresis,
     SlidingWindow,
     WindowIntegration,
+    baseline_path,
+    check_baseline_template,
     classify_window,
     integrated_values,
+    save_baseline_file,
     stream_namespaces,
 )
 from gear_msgs_py.codec import Continuity, decode_frame
@@ -163,8 +178,13 @@ NODE_PARAMETERS: dict[str, tuple[str, object]] = {
                           "'warn', 'error', or 'baseline' (error when tested against "
                           'integration_baseline, published only without one)', None),
     'integration_baseline': ('.npz of the same machine when healthy (gear-diag analyze '
-                             '--save-baseline): the integrated detection tests what changed '
-                             "since ('': none)", None),
+                             '--save-baseline, or ~/save_integration_baseline): the '
+                             'integrated detection tests what changed since; {stream} in '
+                             "the path names each stream's own file ('': none)", None),
+    'integration_baseline_save_path': ('where ~/save_integration_baseline writes the '
+                                       "streams' averages as baselines (.npz; {stream} names "
+                                       "each stream's file, needed with several streams; "
+                                       "'': the service refuses)", None),
 }
 
 
@@ -283,6 +303,9 @@ class _Stream:
         self._failed_windows = 0
         self._failed_integrations = 0
         self._integration = WindowIntegration()
+        # The worker updates the averages while the executor thread may copy them out for a
+        # baseline (save_integration_baseline): this keeps the copy whole.
+        self._integration_lock = threading.Lock()
         self._last_values: dict[str, object] = {}
         self._last_message = 'waiting for frames'
         self._queue: FairWindowQueue | None = None
@@ -479,9 +502,11 @@ class _Stream:
                 false_alarm=self._p('integration_false_alarm'),
                 speed_tolerance=self._p('integration_speed_tolerance'),
                 evaluate_every_s=self._p('integration_evaluate_s'))
-            baseline = self._node.baselines.get(self._p('integration_baseline'))
-            result = self._integration.update(window, shaft_hz, settings, epoch=epoch,
-                                              baseline=baseline)
+            baseline = self._node.baselines.get(
+                baseline_path(self._p('integration_baseline'), self.namespace))
+            with self._integration_lock:
+                result = self._integration.update(window, shaft_hz, settings, epoch=epoch,
+                                                  baseline=baseline)
         except (GearError, ValueError) as exc:
             self._failed_integrations += 1
             self._integration.reset()
@@ -491,6 +516,17 @@ class _Stream:
         out = integrated_values(result)
         out['integration_time_s'] = time.perf_counter() - t0
         return out
+
+    def integration_baseline(self):
+        """The stream's synchronous averages so far as a baseline (a copy).
+
+        Raises
+        ------
+        DiagnosisError
+            No averages yet, or too few revolutions (the message says how much was averaged).
+        """
+        with self._integration_lock:
+            return self._integration.baseline()
 
     def _counters(self) -> dict[str, object]:
         c = self.window.counters
@@ -570,7 +606,9 @@ class DiagNode(Node):
         for stream in self._streams:  # invalid YAML values stop the node here, with the reason
             stream.config(65536.0)
         _check_integration_level(self._p('integration_level'))
+        self._check_baseline_paths({})
         self.add_on_set_parameters_callback(self._on_set_parameters)
+        self.create_service(Trigger, '~/save_integration_baseline', self._save_baseline)
         self._closing = threading.Event()
         self._queue = FairWindowQueue(self._streams, self._p('window_backlog'))
         for stream in self._streams:
@@ -623,6 +661,7 @@ class DiagNode(Node):
                 stream.config(65536.0, overrides=new)
             _check_integration_level(new.get('integration_level',
                                              self._p('integration_level')))
+            self._check_baseline_paths(new)
         except (GearError, ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         for stream in self._streams:
@@ -632,6 +671,52 @@ class DiagNode(Node):
                 stream.set_hysteresis(new.get('raise_after', self._p('raise_after')),
                                       new.get('clear_after', self._p('clear_after')))
         return SetParametersResult(successful=True)
+
+    def _check_baseline_paths(self, new: Mapping[str, object]) -> None:
+        for name, streams in (('integration_baseline', 0),
+                              ('integration_baseline_save_path', len(self._streams))):
+            check_baseline_template(name, str(new.get(name, self._p(name))), streams=streams)
+
+    def _save_baseline(self, request: Trigger.Request, response: Trigger.Response
+                       ) -> Trigger.Response:
+        """``~/save_integration_baseline``: every stream's averages as its baseline, or none."""
+        del request
+        template = self._p('integration_baseline_save_path')
+        if not template:
+            response.success = False
+            response.message = ('integration_baseline_save_path is empty: set it to the file '
+                                'to write, e.g. /var/lib/gear/{stream}.npz')
+            return response
+        baselines, problems = [], []
+        for stream in self._streams:
+            try:
+                baselines.append((stream, stream.integration_baseline()))
+            except GearError as exc:
+                problems.append(f'{stream.namespace}: {exc}')
+        if problems:  # all or none: a fleet is commissioned together
+            response.success = False
+            response.message = 'nothing written: ' + '; '.join(problems)
+            return response
+        written = []
+        try:
+            for stream, baseline in baselines:
+                path = save_baseline_file(baseline, baseline_path(template, stream.namespace))
+                written.append(f'{stream.namespace}: {path} ({baseline.pinion.raw_revolutions} '
+                               f'rev, {baseline.integration_s:.1f} s)')
+        except (OSError, ValueError, GearError) as exc:  # a running node answers, never dies
+            response.success = False
+            where = getattr(exc, 'filename', None) or 'a baseline'
+            response.message = (f'writing {where} failed ({exc}); integration_baseline left '
+                                f'as it was; written before it: {"; ".join(written) or "none"}')
+            self.get_logger().error(f'save_integration_baseline: {response.message}')
+            return response
+        result = self.set_parameters([Parameter('integration_baseline', value=template)])[0]
+        response.success = bool(result.successful)
+        response.message = '; '.join(written) + (
+            '; integration_baseline set: the averages restart against it' if result.successful
+            else f'; integration_baseline not set: {result.reason}')
+        self.get_logger().info(f'save_integration_baseline: {response.message}')
+        return response
 
     # -- workers ----------------------------------------------------------------------
     def _work(self) -> None:

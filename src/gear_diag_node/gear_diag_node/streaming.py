@@ -14,6 +14,10 @@ The diagnosis node is a thin shell around these pieces:
   :func:`stream_namespaces` checks the list of streams a node is given.
 * :class:`LevelHysteresis` turns the per-window verdicts into the published level, so that
   one noisy window does not flip the state.
+* :class:`WindowIntegration` keeps a stream's synchronous averages across windows;
+  :class:`BaselineFiles` reads the healthy references they are tested against, and
+  :func:`baseline_path` / :func:`save_baseline_file` name and write one per stream (a
+  ``{stream}`` in the path: :func:`stream_label`).
 """
 
 from __future__ import annotations
@@ -39,9 +43,10 @@ from gear_diag_node.dsp.tsa_baseline import load as load_baseline
 from gear_msgs_py.codec import Continuity, ContinuityChecker, Frame
 from gear_msgs_py.contract import NAMESPACE_FORM, is_namespace
 
-__all__ = ['BaselineFiles', 'FairWindowQueue', 'Level', 'LevelHysteresis', 'SlidingWindow',
-           'StreamCounters', 'Window', 'WindowIntegration', 'classify_window',
-           'integrated_values', 'stream_namespaces']
+__all__ = ['STREAM_PLACEHOLDER', 'BaselineFiles', 'FairWindowQueue', 'Level', 'LevelHysteresis',
+           'SlidingWindow', 'StreamCounters', 'Window', 'WindowIntegration', 'baseline_path',
+           'check_baseline_template', 'classify_window', 'integrated_values',
+           'save_baseline_file', 'stream_label', 'stream_namespaces']
 
 
 
@@ -554,6 +559,78 @@ def integrated_values(result: IntegratedResult | None) -> dict[str, object]:
     return {f'integrated_{k}': v for k, v in d.items()}
 
 
+#: Stands for the stream in a baseline path (``/var/lib/gear/{stream}.npz``): one file per
+#: gearbox of a node that diagnoses several (:func:`stream_label`).
+STREAM_PLACEHOLDER = '{stream}'
+
+
+def stream_label(namespace: str) -> str:
+    """A stream's namespace as one file-name component: ``/plant/box_3`` -> ``plant-box_3``.
+
+    ROS names hold letters, digits, ``_`` and ``/``, so ``-`` for ``/`` cannot make two
+    namespaces one name; the root namespace is ``root``.
+    """
+    label = namespace.strip('/')
+    return label.replace('/', '-') if label else 'root'
+
+
+def baseline_path(template: str, namespace: str) -> str:
+    """The baseline file of the stream in ``namespace``: ``{stream}`` replaced ('' stays '')."""
+    return template.replace(STREAM_PLACEHOLDER, stream_label(namespace))
+
+
+def check_baseline_template(name: str, template: str, *, streams: int) -> None:
+    """Refuse a baseline path parameter that cannot name the file of every stream.
+
+    Parameters
+    ----------
+    name : str
+        The parameter (named in the error).
+    template : str
+        Its value: '' (none), or a path ending in ``.npz`` that holds :data:`STREAM_PLACEHOLDER`
+        when ``streams`` > 1 and the files are to be written.
+    streams : int
+        Streams of the node; 0 when the path is only read (several streams may then share
+        one reference, as identical gearboxes can).
+
+    Raises
+    ------
+    DiagnosisError
+        Naming the parameter, the value and what is expected.
+    """
+    if not template:
+        return
+    if not template.endswith('.npz'):
+        msg = f'{name}={template!r} must be a path ending in .npz (or empty)'
+        raise DiagnosisError(msg)
+    if streams > 1 and STREAM_PLACEHOLDER not in template:
+        msg = (f'{name}={template!r} must hold {STREAM_PLACEHOLDER} when the node diagnoses '
+               f'{streams} streams (one file per gearbox, e.g. /var/lib/gear/'
+               f'{STREAM_PLACEHOLDER}.npz)')
+        raise DiagnosisError(msg)
+
+
+def save_baseline_file(baseline: SynchronousBaseline, path: str | os.PathLike[str]) -> str:
+    """Write ``baseline`` to ``path`` (``.npz``) whole or not at all; return the path.
+
+    Written beside the target and renamed over it, so a node that reads the path
+    (:class:`BaselineFiles`) never sees a half-written file, and an old baseline stays until
+    the new one is complete.
+    """
+    final = os.fspath(path)
+    directory = os.path.dirname(final) or '.'
+    os.makedirs(directory, exist_ok=True)
+    partial = os.path.join(directory, f'.{os.path.basename(final)}.partial-{os.getpid()}.npz')
+    try:
+        baseline.save(partial)
+        os.replace(partial, final)
+    except BaseException:
+        if os.path.exists(partial):
+            os.remove(partial)
+        raise
+    return final
+
+
 class BaselineFiles:
     """The healthy references named by a parameter, each read once (again when it changes).
 
@@ -606,6 +683,19 @@ class WindowIntegration:
         """Drop the averages."""
         self._integrator = None
         self._key = None
+
+    def baseline(self) -> SynchronousBaseline:
+        """The averages so far as a healthy reference (commissioning a machine known healthy).
+
+        Raises
+        ------
+        DiagnosisError
+            No averages yet (no speed, or restarted), or fewer than two revolutions of a shaft.
+        """
+        if self._integrator is None:
+            msg = 'no synchronous averages yet (no window with a known speed since the start)'
+            raise DiagnosisError(msg)
+        return self._integrator.baseline()
 
     def update(self, window: Window, shaft_hz: float | None, config: IntegrationConfig, *,
                epoch: int = 0, baseline: SynchronousBaseline | None = None
