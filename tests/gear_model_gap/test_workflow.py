@@ -61,6 +61,24 @@ def test_a_hidden_gear_eccentricity_names_the_gear_shaft(clean):
     assert res.gap_final < res.gap_initial / 3.0
 
 
+@pytest.mark.parametrize('pm_index', [0.06, 0.12])
+def test_an_eccentricity_that_also_shifts_the_mesh_timing_is_fitted_with_its_phase_part(
+        pm_index):
+    # The sideband features hold the phase-modulation index through its power: a fit started
+    # at index 0 has a zero derivative there and stayed (3000 rpm: index 0, a noise floor
+    # named first at 0.06, gap left at 10-40; model-gap study cases 99 and 107).
+    rpm = 3000.0
+    clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=1.7)).a_py
+    data = hidden.eccentric_wheel(clean, FS, rpm / 60.0, rpm / 60.0 * 16, 0.3, 0.7, pm_index)
+    rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, seed=1), sources=('test',))
+    res = run_model_gap(data, FS, rig, effects=['transfer_path', 'noise_floor',
+                                                'eccentricity', 'speed_fluctuation'])
+    assert res.found == ('eccentricity',) and res.steps[0].variant == 'pinion'
+    assert res.steps[0].params['pm_index_rad'] == pytest.approx(pm_index, rel=0.2)
+    assert res.steps[0].params['depth'] == pytest.approx(0.3, rel=0.1)
+    assert res.gap_final < res.gap_initial / 10.0
+
+
 def test_an_unknown_effect_id_is_refused_naming_the_library(clean):
     with pytest.raises(ModelGapError, match=r"effects=\['runout'\] are not in the library"):
         run_model_gap(clean, FS, _rig(), effects=['runout'])

@@ -233,6 +233,8 @@ def _noise_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float
 #: Largest mesh phase-modulation index of an eccentricity, rad (a tangential run-out of 8 %
 #: of the base pitch).
 ECC_MAX_PM_RAD = 0.5
+#: Starting mesh phase-modulation indices of an eccentricity fit, rad.
+ECC_START_PM_RAD = (0.0, 0.05, 0.12, 0.25)
 
 
 def _ecc_params(ctx: EffectContext) -> list[ParamSpec]:
@@ -289,8 +291,10 @@ def _ecc_starts(shaft: str) -> Starts:
         m_lift = min(0.03 * 10.0 ** (lift / 40.0), 0.9)
         phases = (0.0, 0.5 * math.pi, math.pi, -0.5 * math.pi) if ctx.base.spalled_teeth \
             else (None,)
-        pairs = [(m, 0.0) for m in (0.03, 0.3, m_lift)]
-        pairs += [(m_lift, b) for b in (0.03, 0.15)]
+        # The features see the phase modulation through its sidebands' power, even in the
+        # index (both senses alike): at beta = 0 their derivative in beta is zero, so a fit
+        # started there never leaves it. The starts cover the index's range instead.
+        pairs = [(m, b) for m in (0.03, 0.3, m_lift) for b in ECC_START_PM_RAD]
         return [pair if ph is None else (*pair, ph) for pair in pairs for ph in phases]
     return starts
 
