@@ -241,7 +241,7 @@ class _CdrReader:
     def string(self) -> str:
         n = self.u32()
         if n == 0:
-            return ''  # some writers send an empty string as length 0
+            return ''  # a length of 0 (no NUL, not what CDR writes) is taken as empty
         start = self._take(n, 1)
         data = bytes(self.raw[start:start + n])
         if data[-1] != 0:
