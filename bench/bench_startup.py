@@ -107,24 +107,31 @@ def floor_cases(tmp: Path) -> list[Case]:
 PACKAGES = ('gear_msgs_py', 'gear_sim_node', 'gear_diag_node', 'gear_model_gap')
 
 
+def package_dirs() -> list[Path]:
+    """The installed packages' own folders (``src/<pkg>/<pkg>`` for the editable install)."""
+    import importlib.util
+
+    dirs = []
+    for name in PACKAGES:
+        spec = importlib.util.find_spec(name)
+        if spec is not None and spec.origin is not None:
+            dirs.append(Path(spec.origin).resolve().parent)
+    return dirs
+
+
 def source_copy_without_bytecode(tmp: Path) -> str:
     """Copy the packages' project folders (sources, config) without byte-code; PYTHONPATH.
 
     The copies come first on ``sys.path``, ahead of the editable install's finders, so a
     process with this PYTHONPATH imports the same code from files that have no ``.pyc``.
     """
-    import importlib.util
     import shutil
 
     paths = []
-    for name in PACKAGES:
-        spec = importlib.util.find_spec(name)
-        if spec is None or spec.origin is None:
-            continue
-        project = Path(spec.origin).resolve().parent.parent  # src/<pkg>/<pkg>/__init__.py
-        dest = tmp / 'no_bytecode' / name
-        shutil.copytree(project, dest, ignore=shutil.ignore_patterns('__pycache__', '*.pyc',
-                                                                     'build', '*.egg-info'))
+    for package in package_dirs():
+        dest = tmp / 'no_bytecode' / package.name
+        shutil.copytree(package.parent, dest, ignore=shutil.ignore_patterns(
+            '__pycache__', '*.pyc', 'build', '*.egg-info'))
         paths.append(str(dest))
     return os.pathsep.join(paths)
 
@@ -134,11 +141,8 @@ def stale_bytecode() -> tuple[int, int]:
     import importlib.util
 
     stale = total = 0
-    for name in PACKAGES:
-        spec = importlib.util.find_spec(name)
-        if spec is None or spec.origin is None:
-            continue
-        for source in Path(spec.origin).parent.rglob('*.py'):
+    for package in package_dirs():
+        for source in package.rglob('*.py'):
             total += 1
             cached = Path(importlib.util.cache_from_source(str(source)))
             if not cached.is_file() or cached.stat().st_mtime < source.stat().st_mtime:

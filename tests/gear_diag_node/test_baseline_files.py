@@ -15,7 +15,6 @@ from gear_diag_node.streaming import (
     WindowIntegration,
     baseline_path,
     check_baseline_template,
-    save_baseline_file,
     stream_label,
 )
 from gear_sim_node.model import SimConfig, simulate
@@ -77,7 +76,7 @@ def test_the_running_averages_become_the_baseline_an_offline_record_gives(tmp_pa
     assert c > 0.999, c
 
     path = tmp_path / 'site' / 'box.npz'
-    assert save_baseline_file(live, path) == str(path)
+    assert live.save(path) == path
     assert sorted(os.listdir(path.parent)) == ['box.npz']  # no partial file left behind
     files = BaselineFiles()
     loaded = files.get(str(path))
@@ -87,7 +86,7 @@ def test_the_running_averages_become_the_baseline_an_offline_record_gives(tmp_pa
     for window in _windows(x[int(FS):], 9):
         later.update(window, 25.0, cfg)
     os.utime(path, (1, 1))  # the rewrite below must change the mtime the cache keys on
-    save_baseline_file(later.baseline(), path)
+    later.baseline().save(path)
     assert files.get(str(path)).pinion.raw_revolutions == later.baseline().pinion.raw_revolutions
 
 
@@ -98,7 +97,7 @@ def test_a_failed_write_leaves_the_old_baseline_and_no_partial_file(tmp_path, mo
         integration.update(window, 25.0, IntegrationConfig())
     base = integration.baseline()
     path = tmp_path / 'box.npz'
-    save_baseline_file(base, path)
+    base.save(path)
     before = path.read_bytes()
 
     def broken_savez(*args, **kwargs):
@@ -106,6 +105,6 @@ def test_a_failed_write_leaves_the_old_baseline_and_no_partial_file(tmp_path, mo
 
     monkeypatch.setattr(np, 'savez_compressed', broken_savez)
     with pytest.raises(OSError, match='No space left'):
-        save_baseline_file(base, path)
+        base.save(path)
     assert path.read_bytes() == before
     assert sorted(os.listdir(tmp_path)) == ['box.npz']

@@ -108,7 +108,6 @@ from gear_diag_node.streaming import (
     check_baseline_template,
     classify_window,
     integrated_values,
-    save_baseline_file,
     stream_namespaces,
 )
 from gear_msgs_py.codec import Continuity, decode_frame
@@ -700,7 +699,7 @@ class DiagNode(Node):
         written = []
         try:
             for stream, baseline in baselines:
-                path = save_baseline_file(baseline, baseline_path(template, stream.namespace))
+                path = baseline.save(baseline_path(template, stream.namespace))
                 written.append(f'{stream.namespace}: {path} ({baseline.pinion.raw_revolutions} '
                                f'rev, {baseline.integration_s:.1f} s)')
         except (OSError, ValueError, GearError) as exc:  # a running node answers, never dies

@@ -16,8 +16,8 @@ The diagnosis node is a thin shell around these pieces:
   one noisy window does not flip the state.
 * :class:`WindowIntegration` keeps a stream's synchronous averages across windows;
   :class:`BaselineFiles` reads the healthy references they are tested against, and
-  :func:`baseline_path` / :func:`save_baseline_file` name and write one per stream (a
-  ``{stream}`` in the path: :func:`stream_label`).
+  :func:`baseline_path` names one per stream (a ``{stream}`` in the path:
+  :func:`stream_label`).
 """
 
 from __future__ import annotations
@@ -45,8 +45,8 @@ from gear_msgs_py.contract import NAMESPACE_FORM, is_namespace
 
 __all__ = ['STREAM_PLACEHOLDER', 'BaselineFiles', 'FairWindowQueue', 'Level', 'LevelHysteresis',
            'SlidingWindow', 'StreamCounters', 'Window', 'WindowIntegration', 'baseline_path',
-           'check_baseline_template', 'classify_window', 'integrated_values',
-           'save_baseline_file', 'stream_label', 'stream_namespaces']
+           'check_baseline_template', 'classify_window', 'integrated_values', 'stream_label',
+           'stream_namespaces']
 
 
 
@@ -608,27 +608,6 @@ def check_baseline_template(name: str, template: str, *, streams: int) -> None:
                f'{streams} streams (one file per gearbox, e.g. /var/lib/gear/'
                f'{STREAM_PLACEHOLDER}.npz)')
         raise DiagnosisError(msg)
-
-
-def save_baseline_file(baseline: SynchronousBaseline, path: str | os.PathLike[str]) -> str:
-    """Write ``baseline`` to ``path`` (``.npz``) whole or not at all; return the path.
-
-    Written beside the target and renamed over it, so a node that reads the path
-    (:class:`BaselineFiles`) never sees a half-written file, and an old baseline stays until
-    the new one is complete.
-    """
-    final = os.fspath(path)
-    directory = os.path.dirname(final) or '.'
-    os.makedirs(directory, exist_ok=True)
-    partial = os.path.join(directory, f'.{os.path.basename(final)}.partial-{os.getpid()}.npz')
-    try:
-        baseline.save(partial)
-        os.replace(partial, final)
-    except BaseException:
-        if os.path.exists(partial):
-            os.remove(partial)
-        raise
-    return final
 
 
 class BaselineFiles:

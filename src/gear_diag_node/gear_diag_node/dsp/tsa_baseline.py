@@ -23,6 +23,7 @@ best over the orders the detectors test (:func:`align_shift`, :func:`rotate`).
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -136,7 +137,12 @@ class SynchronousBaseline:
                           (b.raw_mean.shape[0], b.envelope_mean.shape[1]), (p, q))
 
     def save(self, path: str | Path) -> Path:
-        """Write the baseline as ``.npz`` (the suffix is added if missing); return the path."""
+        """Write the baseline as ``.npz`` (the suffix is added if missing); return the path.
+
+        The file is written whole or not at all: beside the target, then renamed over it, so
+        a node that reads the path (:class:`gear_diag_node.streaming.BaselineFiles`) never
+        sees a half-written file, and an old baseline stays until the new one is complete.
+        """
         out = Path(path)
         if out.suffix != '.npz':
             out = out.with_name(out.name + '.npz')
@@ -156,8 +162,14 @@ class SynchronousBaseline:
                 f'{name}_envelope_rev_variance': b.envelope_rev_variance,
                 f'{name}_envelope_revolutions': np.array(b.envelope_revolutions)})
         out.parent.mkdir(parents=True, exist_ok=True)
-        with out.open('wb') as f:
-            np.savez_compressed(f, **arrays)
+        partial = out.with_name(f'.{out.name}.partial-{os.getpid()}')
+        try:
+            with partial.open('wb') as f:
+                np.savez_compressed(f, **arrays)
+            partial.replace(out)
+        except BaseException:
+            partial.unlink(missing_ok=True)
+            raise
         return out
 
 
