@@ -1,11 +1,17 @@
 """Features of gear_model_gap: scale-free, shift-free, with their noise; errors named."""
 
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from gear_model_gap.errors import ModelGapError
-from gear_model_gap.features import compute_features, feature_spec
+from gear_model_gap.features import compute_features, feature_spec, shaft_modulation
 from gear_sim_node.model import SimConfig, simulate
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / 'tools'))
+import model_gap_hidden as hidden  # noqa: E402
 
 FS = 65536.0
 RPM = 4500.0
@@ -80,3 +86,46 @@ def test_a_rig_that_cannot_be_analysed_is_refused_naming_the_value(kwargs, match
     with pytest.raises(ModelGapError, match=match):
         feature_spec(args['fs_hz'], args['pinion_hz'], args['teeth_pinion'],
                      args['teeth_gear'])
+
+
+@pytest.mark.parametrize(('rpm', 'spalled', 'shaft', 'depth', 'beta'), [
+    (1500.0, (), 'gear', 0.2, 0.18), (3000.0, (0,), 'pinion', 0.4, 0.06),
+    (4500.0, (), 'pinion', 0.1, 0.12), (4500.0, (0,), 'gear', 0.3, 0.0)])
+def test_shaft_modulation_reads_an_eccentric_wheels_depth_and_index(rpm, spalled, shaft,
+                                                                    depth, beta):
+    # The wheel made by the independent generator (tools/model_gap_hidden.py); the reading
+    # is the record's minus the plain model's (a spall modulates at the pinion rate too), and
+    # holds under a gain change, a shift of the record and 5 % noise.
+    fp = rpm / 60.0
+    f_shaft = fp if shaft == 'pinion' else fp * 16 / 24
+    spec = feature_spec(FS, fp, 16, 24)
+    clean = simulate(SimConfig(rpm=rpm, duration_s=1.5, spalled_teeth=spalled)).a_py
+    x = hidden.eccentric_wheel(clean, FS, f_shaft, 16 * fp, depth, 0.7, beta)
+    x = x + 0.05 * np.std(x) * np.random.default_rng(5).standard_normal(x.size)
+    own = shaft_modulation(clean, spec)
+    other = 'gear' if shaft == 'pinion' else 'pinion'
+    for y in (x, 8.0 * x, x[777:]):
+        read = shaft_modulation(y, spec)
+        assert read.harmonic >= 1
+        assert read.pm_rad[shaft] == pytest.approx(beta, abs=0.01)
+        assert read.pm_rad[other] == pytest.approx(own.pm_rad[other], abs=0.01)
+        if not spalled:
+            assert read.am_depth[shaft] == pytest.approx(depth, rel=0.05)
+            assert read.significant('am', shaft) and not read.significant('am', other)
+            assert not read.significant('pm', other)
+        assert read.significant('pm', shaft) == (beta > 0)
+
+
+@pytest.mark.parametrize('rpm', [1500.0, 3000.0, 4500.0])
+def test_the_models_own_output_reads_no_significant_shaft_modulation(rpm):
+    # The negative control: another seed and noise level, a gain; what the reading gives
+    # must stay in its noise at both shafts, or it would start an eccentricity fit there.
+    spec = feature_spec(FS, rpm / 60.0, 16, 24)
+    for seed, noise in ((3, 0.0), (4, 0.05)):
+        clean = simulate(SimConfig(rpm=rpm, duration_s=1.5, seed=seed)).a_py
+        x = 2.5 * (clean + noise * np.std(clean)
+                   * np.random.default_rng(seed).standard_normal(clean.size))
+        read = shaft_modulation(x, spec)
+        for shaft in ('pinion', 'gear'):
+            assert not read.significant('pm', shaft)
+            assert not read.significant('am', shaft)

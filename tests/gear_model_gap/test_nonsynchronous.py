@@ -20,6 +20,7 @@ from gear_model_gap.features import (
     feature_spec,
     line_view_contamination,
     nonsynchronous_excess,
+    remove_nonsynchronous_lines,
 )
 from gear_model_gap.rig import RigModel
 from gear_model_gap.workflow import RESOLUTION, run_model_gap
@@ -176,3 +177,38 @@ def test_an_eccentricity_under_a_bearing_defect_is_never_put_on_the_wrong_shaft(
         assert set(named) <= {shaft}, res.steps
         if shaft == 'pinion':
             assert named == ['pinion'], res.steps
+
+
+@pytest.mark.parametrize(('rpm', 'f_line', 'level', 'noise_rel', 'gain'), [
+    (3000.0, 521.587, 0.23, 0.0, 1.0), (1500.0, 713.3, 0.3, 0.0, 40.0),
+    (4500.0, 2417.9, 0.1, 0.01, 1.0), (3000.0, 1307.3, 0.5, 0.05, 0.2)])
+def test_a_removed_line_leaves_nothing_beside_the_machines_own_lines(rpm, f_line, level,
+                                                                     noise_rel, gain):
+    # The removal fits the line with its frequency by least squares weighted by a Hann
+    # window: unweighted, the leakage of the machine's lines a few tens of bins away biased
+    # it, and on a noise-free record the rest (7e-3 of a line at 0.23 of the RMS) was three
+    # times the machine's content in its band, where a transfer path was then fitted
+    # (model-gap study case 195). Each line is off every grid the test of synchronism
+    # averages on (multiples of a half and of a third of the hunting rate) by > 1 Hz.
+    machine = gain * _sim(rpm, 4, noise_rel)
+    x = hidden.interference_lines(machine, FS, f_line, level)
+    spec = feature_spec(FS, rpm / 60.0, 16, 24)
+    cleaned, lines, _ = remove_nonsynchronous_lines(x, _sim(rpm, 1, noise_rel), spec)
+    assert len(lines) == 2  # the line and its second harmonic
+    assert lines[0]['freq_hz'] == pytest.approx(f_line, abs=1e-3)  # bins are 0.45 Hz
+    assert lines[1]['freq_hz'] == pytest.approx(2 * f_line, abs=2e-3)
+    line_rms = float(np.std(x - machine))
+    # Without noise nothing is left; with it, what the noise under the two lines makes of
+    # their four fitted amplitudes (Hann-weighted: variance 1.94 sigma^2 / N each), 4x.
+    sigma = noise_rel * float(np.std(machine))
+    floor = 4.0 * sigma * np.sqrt(4.0 * 1.94 / x.size / 2.0)
+    assert float(np.std(cleaned - machine)) < max(1e-6 * line_rms, floor)
+
+
+def test_a_line_removed_from_a_noise_free_record_names_no_effect():
+    rpm = 3000.0
+    x = hidden.interference_lines(_sim(rpm, 4, 0.0), FS, 521.587, 0.23)
+    rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, seed=1), sources=('test',))
+    res = run_model_gap(x, FS, rig)
+    assert res.found == ()
+    assert res.unexplained[0]['feature'] == 'nonsynchronous_line'

@@ -102,3 +102,55 @@ def test_evidence_shrinks_by_the_overdispersion_of_a_fit_that_stays_far_off():
     n = 70
     # chi^2 680 over 68 degrees of freedom: c-hat = 10, so a drop of 100 counts as 10.
     assert _evidence(780.0, 680.0, 2, 0, n) == pytest.approx(10.0 - 2 * np.log(n))
+
+
+def test_a_pair_fitted_one_after_the_other_is_refitted_together():
+    # Forward selection fits the first effect without the second: a gear eccentricity fitted
+    # before the transmission error the record also lacks settled at a compromise (study
+    # case 152: depth 0.17 and mesh-timing index 0.25 for 0.22 and 0.18, the TE scale 1.56
+    # for 2.42, gap 41 -> 18; on this record the TE was not named at all). The index now
+    # also starts where the record's demodulated mesh harmonic reads it, and the backfit
+    # refits the eccentricity once the TE is in. The study's conditions: 2.2 s, 1 % noise.
+    rms = float(np.std(simulate(SimConfig(rpm=RPM, fs_hz=FS, duration_s=2.2)).a_py))
+    base = SimConfig(rpm=RPM, fs_hz=FS, duration_s=2.2, noise_std_ms2=0.01 * rms, seed=3)
+    a1 = base.pair.te_amplitude_m
+    changed = hidden.simulate_changed(base, **{'pair.te_amplitude_m': 2.4 * a1,
+                                               'extensions.te_harmonics_m': (0.4 * a1,
+                                                                             0.4 * a1)})
+    data = hidden.eccentric_wheel(changed, FS, RPM / 60.0 * 16 / 24, RPM / 60.0 * 16,
+                                  0.22, 0.95, 0.18)
+    res = run_model_gap(data, FS, _rig(0.01 * rms),
+                        effects=['transfer_path', 'noise_floor', 'eccentricity',
+                                 'transmission_error'])
+    assert res.found == ('eccentricity', 'transmission_error')
+    ecc, te = res.steps
+    assert ecc.variant == 'gear'
+    assert ecc.params['depth'] == pytest.approx(0.22, rel=0.1)
+    assert ecc.params['pm_index_rad'] == pytest.approx(0.18, rel=0.1)
+    assert te.params['te_scale'] == pytest.approx(2.4, rel=0.1)
+    assert te.refitted == ('eccentricity:gear',)
+    assert te.gap_fitted is not None and te.gap_after < te.gap_fitted
+    assert res.gap_final < res.gap_initial / 10.0
+    reported = res.to_dict()['steps']
+    assert reported[0]['gap_fitted'] is None and reported[0]['refitted'] == []
+    assert reported[1]['refitted'] == ['eccentricity:gear']
+    assert reported[1]['gap_fitted'] > reported[1]['gap_after'] == res.gap_final
+
+
+def test_a_mode_behind_a_spall_the_model_lacks_starts_where_it_lifts_the_mesh_lines():
+    # A spall the model does not have lifts the band levels around 4.8 kHz too; started only
+    # from the bands, the mode (5.7 kHz, the 7th mesh harmonic at 3000 rpm) was fitted there
+    # (study case 150: 4.8 kHz, gain 0.9 for 2.4, gap 10.4 -> 6.1 after the spall).
+    rpm = 3000.0
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, spalled_teeth=(0,), seed=5)
+    data = hidden.structural_mode(hidden.simulate_changed(base, spalled_teeth=(0, 10)), FS,
+                                  5700.0, 0.023, 2.4)
+    rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, spalled_teeth=(0,), seed=1),
+                   sources=('test',))
+    res = run_model_gap(data, FS, rig, effects=['transfer_path', 'noise_floor',
+                                                'extra_spall'])
+    assert set(res.found) == {'extra_spall', 'transfer_path'}
+    mode = next(s for s in res.steps if s.effect == 'transfer_path')
+    assert mode.params['natural_hz'] == pytest.approx(5700.0, rel=0.03)
+    assert mode.params['gain'] == pytest.approx(2.4, rel=0.25)
+    assert res.gap_final < res.gap_initial / 10.0

@@ -52,7 +52,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -84,6 +84,10 @@ class EffectContext:
     pm_peak_hz: float
     pm_peak_rad: float = 0.0
     """A speed-like phase-modulation line of the record (frequency Hz, 1x index rad), or 0."""
+    shaft_modulation: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
+    """Per shaft, (depth, 1x mesh phase-modulation index rad) pairs the record's excess over
+    the plain model reads at that shaft's rate (:func:`~gear_model_gap.workflow.
+    shaft_modulation_starts`); the eccentricity starts there too."""
     seed: int = 12345
 
     def white(self, n: int) -> np.ndarray:
@@ -174,13 +178,17 @@ def _tp_gain(lift_db: float, median_db: float) -> float:
 def _tp_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
     # gap = measured - model: a mode lifts the bands around it above the others (levels are
     # re the mesh lines, which the mode lifts too, so the lift is taken re the median band).
-    # Start at the 3 bands most lifted, the gain from the lift.
+    # Start at the 3 bands most lifted, the gain from the lift; and where the mesh lines are
+    # lifted most (_tp_line_starts): the band levels also move with what an earlier step
+    # left (study case 150: a spall's impulses lift the bands of 4.8 kHz, where the fit then
+    # stayed, gap 10.4 -> 6.1, while the mode at 5.7 kHz lifts the 7th mesh harmonic; from
+    # the line start it closes to 0.4).
     edges = np.geomspace(0.5 * ctx.mesh_hz, 0.45 * ctx.fs_hz, 17)
     bands = _band_centres(gap, 'bandmean_')
     if not bands:
         return _tp_line_starts(ctx, gap)
     median = float(np.median([v for _, v in bands]))
-    out = []
+    out = _tp_line_starts(ctx, gap)
     for rank, (k, lift) in enumerate(sorted(bands, key=lambda kv: -kv[1])[:3]):
         # Across the most lifted band (bands are 27 % wide) five frequencies, else its centre.
         for u in (np.linspace(0.1, 0.9, 5) if rank == 0 else (0.5,)):
@@ -295,6 +303,12 @@ def _ecc_starts(shaft: str) -> Starts:
         # index (both senses alike): at beta = 0 their derivative in beta is zero, so a fit
         # started there never leaves it. The starts cover the index's range instead.
         pairs = [(m, b) for m in (0.03, 0.3, m_lift) for b in ECC_START_PM_RAD]
+        # The valleys of the index are a few hundredths of a radian wide (study case 152:
+        # gap 3.3 at the hidden 0.18, 18 at 0.14 and 22 at 0.22), narrower than that grid:
+        # the index the record's demodulated mesh harmonic reads is a start too.
+        for m_read, b_read in ctx.shaft_modulation.get(shaft, ()):
+            pairs += [(m, min(b_read, ECC_MAX_PM_RAD)) for m in (m_read, m_lift) if m > 0]
+        pairs = list(dict.fromkeys(pairs))
         return [pair if ph is None else (*pair, ph) for pair in pairs for ph in phases]
     return starts
 

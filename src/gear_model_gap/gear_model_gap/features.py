@@ -57,10 +57,11 @@ from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.stats import crest_factor, kurtosis, sa
 from gear_model_gap.errors import ModelGapError
 
-__all__ = ['DYNAMIC_RANGE_DB', 'FeatureSet', 'FeatureSpec', 'NonSynchronousExcess',
-           'PhaseModulationLine', 'band_limited_reader', 'compute_features', 'feature_spec',
-           'line_view_contamination', 'nonsynchronous_excess', 'phase_modulation_line',
-           'remove_nonsynchronous_lines']
+__all__ = ['DYNAMIC_RANGE_DB', 'MIN_SHAFT_MODULATION', 'FeatureSet', 'FeatureSpec',
+           'NonSynchronousExcess', 'PhaseModulationLine', 'ShaftModulation',
+           'band_limited_reader', 'compute_features', 'feature_spec', 'line_view_contamination',
+           'nonsynchronous_excess', 'phase_modulation_line', 'remove_nonsynchronous_lines',
+           'shaft_modulation']
 
 #: Floor of every PSD bin below the mean PSD, dB (24-bit acquisition dynamic range).
 DYNAMIC_RANGE_DB = 120.0
@@ -429,6 +430,114 @@ PM_TRACKED_DEVIATION = 0.25
 #: prominent harmonic must show at least this fraction of what the read index predicts
 #: (the index is read low, never high, so the prediction is not too high for a speed).
 PM_CARRIER_RATIO = 0.25
+
+
+@dataclass(frozen=True)
+class ShaftModulation:
+    """Amplitude and phase modulation of the strongest mesh harmonic at the shaft rates.
+
+    Read by amplitude and phase demodulation of the meshing vibration (McFadden 1986,
+    "Detecting fatigue cracks in gears by amplitude and phase demodulation of the meshing
+    vibration", J. Vib. Acoust. 108): the harmonic ``k`` and the band within half a mesh
+    order of it are taken as an analytic signal; its phase, less its linear trend (the
+    carrier), and its amplitude re its mean are fitted by least squares with a cosine and
+    a sine at the pinion and at the gear rate, both at once. An eccentric wheel that moves
+    the mesh timing by ``beta sin psi / (2 pi f_m)`` gives harmonic ``k`` the phase
+    modulation ``k beta``; a force modulation ``1 + m cos psi`` the amplitude modulation
+    ``m``. The strongest harmonic is used because the weak ones are in the noise of the
+    others (at 4500 rpm the first lies 40 dB under the fourth).
+
+    Attributes
+    ----------
+    harmonic : int
+        The mesh harmonic read (0: none could be).
+    pm_rad, am_depth : dict
+        ``{'pinion': ..., 'gear': ...}``: the phase-modulation index re the 1x mesh phase,
+        rad, and the amplitude-modulation depth, at each shaft's rate.
+    pm_noise_rad, am_noise : float
+        Their noise: the median amplitude per bin of what the fit leaves (index re 1x,
+        rad; depth), near the shaft rates and away from their orders.
+    """
+
+    harmonic: int
+    pm_rad: dict[str, float]
+    am_depth: dict[str, float]
+    pm_noise_rad: float = math.inf
+    am_noise: float = math.inf
+
+    def significant(self, kind: str, shaft: str) -> bool:
+        """Whether a reading (``'pm'`` or ``'am'``) stands above its noise.
+
+        Above the level the median noise amplitude of a bin is exceeded by with probability
+        :data:`PM_LINE_ALPHA` / 4 (two readings of two shafts; a bin's amplitude over its
+        median is Rayleigh: P(A > c A_med) = 2^(-c^2)), the test of
+        :func:`phase_modulation_line` at these four frequencies; and at least
+        :data:`MIN_SHAFT_MODULATION` (a noise-free simulation reads 1e-7 above a noise of
+        1e-9: numerics, not a wheel).
+        """
+        value = (self.pm_rad if kind == 'pm' else self.am_depth)[shaft]
+        noise = self.pm_noise_rad if kind == 'pm' else self.am_noise
+        return value > max(math.sqrt(math.log(4.0 / PM_LINE_ALPHA) / math.log(2.0)) * noise,
+                           MIN_SHAFT_MODULATION)
+
+
+#: Smallest shaft-rate modulation read as one (index rad, depth): the smallest depth an
+#: eccentricity of the library has; a mesh-timing index of 1e-3 rad moves the mesh by
+#: 0.016 % of a pitch.
+MIN_SHAFT_MODULATION = 1e-3
+#: Fraction of the record left out at each end of the demodulated harmonic (end effects).
+DEMODULATION_EDGE = 0.1
+
+
+def shaft_modulation(signal: np.ndarray, spec: FeatureSpec) -> ShaftModulation:
+    """The modulation of the strongest mesh harmonic at the shaft rates.
+
+    See :class:`ShaftModulation`.
+    """
+    x = np.asarray(signal, dtype=np.float64).ravel()
+    n = x.size
+    fs, fm = spec.fs_hz, spec.mesh_hz
+    none = ShaftModulation(0, {'pinion': 0.0, 'gear': 0.0}, {'pinion': 0.0, 'gear': 0.0})
+    spectrum = np.fft.fft(x - x.mean())
+    f = np.fft.fftfreq(n, 1.0 / fs)
+    harmonics = [k for k in range(1, MAX_LINES * 4 + 1) if (k + 0.5) * fm < 0.45 * fs]
+    edge = int(DEMODULATION_EDGE * n)
+    if not harmonics or n - 2 * edge < 8:
+        return none
+    df = fs / n
+    k = max(harmonics, key=lambda h: float(np.abs(spectrum[int(round(h * fm / df))])))
+    analytic = np.fft.ifft(np.where((f > (k - 0.5) * fm) & (f < (k + 0.5) * fm), spectrum, 0.0))
+    analytic = analytic[edge:n - edge]
+    t = np.arange(edge, n - edge) / fs
+    rates = {'pinion': spec.pinion_hz, 'gear': spec.gear_hz}
+    design = [np.ones_like(t), t - t.mean()]
+    for rate in rates.values():
+        design += [np.cos(2.0 * math.pi * rate * t), np.sin(2.0 * math.pi * rate * t)]
+    a = np.array(design).T
+    amp = np.abs(analytic)
+    if not np.all(amp > 0):
+        return none
+    phase = np.unwrap(np.angle(analytic))
+    phase_coef = np.linalg.lstsq(a, phase, rcond=None)[0]
+    amp_coef = np.linalg.lstsq(a, amp / amp.mean(), rcond=None)[0]
+    pm, am = {}, {}
+    for i, name in enumerate(rates):
+        pm[name] = math.hypot(phase_coef[2 + 2 * i], phase_coef[3 + 2 * i]) / k
+        am[name] = math.hypot(amp_coef[2 + 2 * i], amp_coef[3 + 2 * i])
+    # The noise of a reading: the median amplitude of what the fit leaves, per bin of a Hann
+    # spectrum, between half the gear rate and three times the pinion rate, away from both
+    # shafts' orders (where other modulations of the machine are).
+    band = []
+    for resid in (phase - a @ phase_coef, amp / amp.mean() - a @ amp_coef):
+        w = np.hanning(resid.size)
+        spec_r = np.abs(np.fft.rfft(resid * w)) * (2.0 / np.sum(w))
+        freq = np.fft.rfftfreq(resid.size, 1.0 / fs)
+        keep = (freq >= 0.5 * spec.gear_hz) & (freq <= 3.0 * spec.pinion_hz)
+        for rate in rates.values():
+            order = freq / rate
+            keep &= np.abs(order - np.round(order)) * rate > 2.0 * (freq[1] - freq[0])
+        band.append(float(np.median(spec_r[keep])) if np.any(keep) else math.inf)
+    return ShaftModulation(k, pm, am, band[0] / k, band[1])
 
 
 @dataclass(frozen=True)
@@ -884,6 +993,41 @@ def nonsynchronous_excess(record: np.ndarray, model: np.ndarray, spec: FeatureSp
 MAX_REMOVED_LINES = 4
 
 
+#: Gauss-Newton steps of :func:`_fitted_sinusoid`'s frequency.
+SINE_FIT_STEPS = 6
+
+
+def _fitted_sinusoid(x: np.ndarray, t: np.ndarray, f_hz: float) -> tuple[float, np.ndarray]:
+    """The sinusoid in ``x`` near ``f_hz``: its frequency, Hz, and its samples.
+
+    The four-parameter sine fit of IEEE Std 1057 (amplitudes of the cosine and the sine and
+    the frequency by Gauss-Newton from the start, linearised in the frequency; the record's
+    mean was already removed where it matters), each least-squares problem weighted by a
+    Hann window. Unweighted, the fit takes in the leakage of the machine's own lines a few
+    tens of bins away, whose rectangular-window sidelobes fall only as 1 / distance: on a
+    noise-free 2.2 s record with a line at 521.6 Hz the subtraction left 7e-3 m/s^2 RMS,
+    three times what the machine has in the 400-523 Hz band, and a transfer path was fitted
+    to it (model-gap study case 195). The Hann window's sidelobes fall as 1 / distance^3
+    (Harris 1978, "On the use of windows for harmonic analysis with the discrete Fourier
+    transform", Proc. IEEE 66), and the same line leaves 6e-10.
+    """
+    w = np.hanning(x.size)
+    wx = w * x
+    omega = 2.0 * math.pi * f_hz
+    for _ in range(SINE_FIT_STEPS):
+        c, s = np.cos(omega * t), np.sin(omega * t)
+        a, b = np.linalg.lstsq(np.stack([c, s], axis=1) * w[:, np.newaxis], wx, rcond=None)[0]
+        slope = t * (b * c - a * s)  # d/d omega of a cos + b sin
+        step = np.linalg.lstsq(np.stack([c, s, slope], axis=1) * w[:, np.newaxis], wx,
+                               rcond=None)[0][2]
+        omega += step
+        if abs(step) <= 1e-12 * omega:
+            break
+    basis = np.stack([np.cos(omega * t), np.sin(omega * t)], axis=1)
+    coef = np.linalg.lstsq(basis * w[:, np.newaxis], wx, rcond=None)[0]
+    return omega / (2.0 * math.pi), basis @ coef
+
+
 def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec
                                 ) -> tuple[np.ndarray, list[dict[str, float]],
                                            NonSynchronousExcess]:
@@ -892,10 +1036,10 @@ def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: Fea
     While :func:`nonsynchronous_excess` calls the excess tonal (at most
     :data:`MAX_REMOVED_LINES` times): the frequency of its strongest line is refined on the
     record (4x zero-padded Hann spectrum, parabola through the log magnitudes), and the
-    sinusoid at that frequency is fitted by least squares and subtracted (discrete-frequency
-    removal). A line on the synchronous grid (a multiple of the hunting rate) is the
-    machine's: it is not in the residual, so it is not removed (unless it lies within two
-    bins of a non-synchronous one).
+    sinusoid from that frequency is fitted (:func:`_fitted_sinusoid`) and subtracted
+    (discrete-frequency removal). A line on the synchronous grid (a multiple of the hunting
+    rate) is the machine's: it is not in the residual, so it is not removed (unless it lies
+    within two bins of a non-synchronous one).
 
     Returns
     -------
@@ -916,10 +1060,7 @@ def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: Fea
         mag, n_fft = _padded_spectrum(x)
         df = spec.fs_hz / n_fft
         bins = 2.0 * spec.fs_hz / x.size  # two bins of the record's own spectrum
-        f = _peak_hz(mag, df, e.line_hz - bins, e.line_hz + bins)
-        basis = np.stack([np.cos(2 * math.pi * f * t), np.sin(2 * math.pi * f * t)], axis=1)
-        coef, *_ = np.linalg.lstsq(basis, x, rcond=None)
-        line = basis @ coef
+        f, line = _fitted_sinusoid(x, t, _peak_hz(mag, df, e.line_hz - bins, e.line_hz + bins))
         x -= line
         lines.append({'freq_hz': float(f), 'rms_re_record': float(np.std(line)) / rms,
                       'z': float(e.z)})

@@ -93,8 +93,13 @@ def write_report(result: GapResult, out_dir: str | Path, *, title: str = '') -> 
             vals = ', '.join(f'{k} = {v:.4g} +- {s.uncertainty.get(k, float("nan")):.2g}'
                              for k, v in s.params.items()) or '-'
             name = s.effect + (f' ({s.variant})' if s.variant else '')
-            lines.append(f'| {i} | {name} | {vals} | {s.gap_before:.2f} -> '
-                         f'{s.gap_after:.2f} | {s.score:.1f} |')
+            gaps = f'{s.gap_before:.2f} -> {s.gap_after:.2f}'
+            if s.gap_fitted is not None:
+                gaps = (f'{s.gap_before:.2f} -> {s.gap_fitted:.2f}, with '
+                        f'{", ".join(s.refitted) or "it"} refitted {s.gap_after:.2f}')
+            lines.append(f'| {i} | {name} | {vals} | {gaps} | {s.score:.1f} |')
+        lines += ['', 'The fitted values are those of the final model (a later step refits '
+                  'the earlier effects with it); the gaps are those after each step.']
     elif result.features_compared == 0:
         lines.append('No feature could be compared, so no effect was fitted.')
     else:

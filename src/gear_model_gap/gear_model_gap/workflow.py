@@ -19,6 +19,9 @@
    improvement. The best one is kept when it lowers this BIC by more than
    :data:`BIC_EVIDENCE` (strong evidence, Kass & Raftery 1995); otherwise, or once the gap
    is at the noise of the features (<= :data:`GAP_AT_NOISE`), the search stops.
+   Once a second effect is in, the earlier ones are refitted with it (one backfitting
+   cycle, :func:`_backfit`): forward selection fits each effect with the ones before it
+   fixed, and the first one takes part of the others' signatures.
    Parameter uncertainties are the square roots of the diagonal of (J^T J)^-1 at the
    optimum, scaled by the reduced chi^2 when that exceeds 1.
    Two effects are candidates only where the record shows their signature: a speed
@@ -42,6 +45,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -53,19 +57,23 @@ from gear_model_gap.effects import EFFECTS, Effect, EffectContext, ParamSpec, sp
 from gear_model_gap.errors import ModelGapError
 from gear_model_gap.features import (
     CONTAMINATION_Z,
+    MIN_SHAFT_MODULATION,
     FeatureSet,
     NonSynchronousExcess,
+    ShaftModulation,
     compute_features,
     feature_spec,
     line_view_contamination,
     nonsynchronous_excess,
     phase_modulation_line,
     remove_nonsynchronous_lines,
+    shaft_modulation,
 )
 from gear_model_gap.rig import RigModel
 from gear_sim_node.model import ModelConfigError, ModelError, SimConfig, simulate
 
-__all__ = ['BIC_EVIDENCE', 'RESOLUTION', 'GapResult', 'Step', 'run_model_gap']
+__all__ = ['BIC_EVIDENCE', 'RESOLUTION', 'GapResult', 'Step', 'run_model_gap',
+           'shaft_modulation_starts']
 
 #: Resolution of a feature added to its noise (unit of the feature, by view prefix).
 RESOLUTION: dict[str, float] = {'line': 0.2, 'bandmean': 0.2, 'bandmed': 0.2, 'sb': 0.2,
@@ -91,6 +99,8 @@ SIM_CACHE_SIZE = 160
 #: Largest RMS error, re the record's RMS, of an affine effect's superposition against a
 #: direct simulation (the model's own linearity holds to 1e-14).
 AFFINE_TOLERANCE = 1e-6
+#: Cycles of :func:`_backfit` over the effects it refits.
+BACKFIT_CYCLES = 2
 #: Gap at or below which the model is at the noise of the features.
 GAP_AT_NOISE = 2.0
 #: Views compared when the record holds non-Gaussian content not locked to the shafts: the
@@ -130,6 +140,15 @@ class Step:
         scores).
     competitors : dict
         Score of the other candidates of this step (at their best start when not fitted).
+    gap_fitted : float or None
+        The gap with this effect fitted and the earlier ones as they were, when the earlier
+        ones were then refitted (:func:`_backfit`; ``gap_after`` is the gap after that);
+        None when nothing was refitted.
+    refitted : tuple of str
+        Keys of the earlier effects whose values this step's refit changed.
+
+    ``params`` and ``uncertainty`` are the values of the final model: a later step's refit
+    updates them; the gaps are those of the model as it was after this step.
     """
 
     effect: str
@@ -142,6 +161,8 @@ class Step:
     score: float
     bic: float
     competitors: dict[str, float] = field(default_factory=dict)
+    gap_fitted: float | None = None
+    refitted: tuple[str, ...] = ()
 
     def to_dict(self) -> dict[str, object]:
         """JSON-ready form."""
@@ -150,6 +171,8 @@ class Step:
                 'params': {k: float(v) for k, v in self.params.items()},
                 'uncertainty': {k: float(v) for k, v in self.uncertainty.items()},
                 'gap_before': float(self.gap_before), 'gap_after': float(self.gap_after),
+                'gap_fitted': None if self.gap_fitted is None else float(self.gap_fitted),
+                'refitted': list(self.refitted),
                 'score': float(self.score), 'bic': float(self.bic),
                 'competitors': {k: float(v) for k, v in self.competitors.items()}}
 
@@ -384,25 +407,60 @@ def _cheap(eff: Effect) -> bool:
 
 def _fit(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tuple[float, ...],
          max_nfev: int) -> _Fit:
-    specs = list(eff.params(ev.ctx))
-    if not specs:
+    """Fit ``eff`` from ``start`` by least squares on z, the effects of ``current`` fixed."""
+    if not eff.params(ev.ctx):
         f = ev.features([*current, _Applied(eff, ())])
         z = ev.z(f)
         return _Fit(eff, (), z, f, float(z @ z), {})
+    applied, f, z, chi2, sd = _refit(ev, [*current, _Applied(eff, start)], [len(current)],
+                                     max_nfev, diff_step=1e-3 if _cheap(eff) else 2e-2)
+    specs = list(eff.params(ev.ctx))
+    return _Fit(eff, applied[-1].params, z, f, chi2,
+                {s.name: v for s, v in zip(specs, sd[0], strict=True)})
+
+
+def _refit(ev: _Evaluator, applied: list[_Applied], which: Sequence[int], max_nfev: int, *,
+           diff_step: float = 1e-3
+           ) -> tuple[list[_Applied], FeatureSet | None, np.ndarray, float, list[list[float]]]:
+    """Least squares on z over the parameters of ``applied[i]``, ``i`` in ``which``, jointly.
+
+    The other effects stay as they are; the fit starts from the current parameters
+    (``scipy.optimize.least_squares``, trust region reflective, internal coordinates).
+
+    Returns
+    -------
+    tuple
+        The effects with the fitted parameters, their features, z, chi^2, and per fitted
+        effect the 1-sigma of each parameter (:func:`_uncertainty`).
+    """
+    groups = [(i, list(applied[i].effect.params(ev.ctx))) for i in which]
+    specs = [s for _, sp in groups for s in sp]
     lo, hi = _internal_bounds(specs)
-    u0 = np.clip(_to_internal(specs, start), lo + 1e-9, hi - 1e-9)
+    u0 = np.clip(np.concatenate([_to_internal(sp, applied[i].params) for i, sp in groups]),
+                 lo + 1e-9, hi - 1e-9)
+
+    def with_params(u: np.ndarray) -> list[_Applied]:
+        out, k = list(applied), 0
+        for i, sp in groups:
+            out[i] = _Applied(applied[i].effect, _to_physical(sp, u[k:k + len(sp)]))
+            k += len(sp)
+        return out
 
     def resid(u: np.ndarray) -> np.ndarray:
-        return ev.z(ev.features([*current, _Applied(eff, _to_physical(specs, u))]))
+        return ev.z(ev.features(with_params(u)))
 
     sol = scipy.optimize.least_squares(resid, u0, bounds=(lo, hi), method='trf',
-                                       diff_step=1e-3 if _cheap(eff) else 2e-2,
-                                       max_nfev=max_nfev, x_scale='jac')
-    params = _to_physical(specs, sol.x)
-    f = ev.features([*current, _Applied(eff, params)])
+                                       diff_step=diff_step, max_nfev=max_nfev, x_scale='jac')
+    fitted = with_params(sol.x)
+    f = ev.features(fitted)
     z = ev.z(f)
     chi2 = float(z @ z)
-    return _Fit(eff, params, z, f, chi2, _uncertainty(specs, sol.x, sol.jac, chi2, ev.n))
+    sd = _uncertainty(specs, sol.x, sol.jac, chi2, ev.n)
+    per, k = [], 0
+    for _, sp in groups:
+        per.append(sd[k:k + len(sp)])
+        k += len(sp)
+    return fitted, f, z, chi2, per
 
 
 def _internal_bounds(specs: Sequence[ParamSpec]) -> tuple[np.ndarray, np.ndarray]:
@@ -413,8 +471,8 @@ def _internal_bounds(specs: Sequence[ParamSpec]) -> tuple[np.ndarray, np.ndarray
 
 
 def _uncertainty(specs: Sequence[ParamSpec], u: Sequence[float], jac: np.ndarray, chi2: float,
-                 n: int) -> dict[str, float]:
-    """1-sigma of each parameter at ``u``, physical units.
+                 n: int) -> list[float]:
+    """1-sigma of each parameter at ``u``, physical units, in the order of ``specs``.
 
     sqrt(diag (J^T J)^-1) of the Jacobian ``jac`` (n, k) of z in internal coordinates, scaled
     by the reduced chi-square when it exceeds 1.
@@ -422,11 +480,11 @@ def _uncertainty(specs: Sequence[ParamSpec], u: Sequence[float], jac: np.ndarray
     try:
         cov = np.linalg.pinv(jac.T @ jac) * max(chi2 / max(n - len(specs), 1), 1.0)
     except (np.linalg.LinAlgError, ValueError):  # pragma: no cover - degenerate Jacobian
-        return {s.name: float('nan') for s in specs}
-    unc = {}
+        return [float('nan')] * len(specs)
+    unc = []
     for s, ui, var in zip(specs, u, np.diag(cov), strict=True):
         sd = math.sqrt(max(float(var), 0.0))
-        unc[s.name] = (10.0 ** ui * math.log(10.0) * sd) if s.log else sd
+        unc.append((10.0 ** ui * math.log(10.0) * sd) if s.log else sd)
     return unc
 
 
@@ -482,9 +540,99 @@ def _fit_scalar(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tup
     h = 2e-2 if best_u + 2e-2 <= hi else -2e-2
     z_h = ev.z(ev.features([*current, _Applied(eff, _to_physical([spec], [best_u + h]))]))
     jac = ((z_h - z) / h)[:, np.newaxis]
-    unc = (_uncertainty([spec], [best_u], jac, chi2_best, ev.n) if np.any(jac)
-           else {spec.name: float('nan')})
+    unc = {spec.name: (_uncertainty([spec], [best_u], jac, chi2_best, ev.n)[0] if np.any(jac)
+                       else float('nan'))}
     return _Fit(eff, _to_physical([spec], [best_u]), z, f, chi2_best, unc)
+
+
+def _clip_start(specs: Sequence[ParamSpec], start: tuple[float, ...]) -> tuple[float, ...]:
+    """A starting point moved inside the parameters' bounds."""
+    return tuple(min(max(v, s.lower), s.upper) for v, s in zip(start, specs, strict=True))
+
+
+def _gap_by_feature(ev: _Evaluator, feats: FeatureSet) -> dict[str, float]:
+    """Measured minus model per compared feature (what the starting points read)."""
+    m = ev.measured
+    return {name: float(d) for name, d, on in zip(
+        m.names, m.values - feats.values, ev.mask, strict=True) if on}
+
+
+@dataclass
+class _Backfit:
+    applied: list[_Applied]
+    feats: FeatureSet
+    z: np.ndarray
+    chi2: float
+    uncertainty: dict[int, dict[str, float]]  # by position in ``applied``
+
+
+def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int,
+             excess: NonSynchronousExcess) -> _Backfit | None:
+    """Refit the earlier effects once a new one is in the model (backfitting).
+
+    Forward selection fits each effect with the ones before it fixed, so the first effect
+    fitted takes what it can of the others' signatures (an eccentricity fitted before the
+    bearing stiffness the record also lacks took its sidebands' level with the wrong
+    mesh-timing index; a transmission error fitted after an eccentricity kept the
+    eccentricity's compromise). Once the newest effect is in, every effect whose trials
+    need no new simulation (:func:`_cheap`), the earlier ones first and the newest last, is
+    fitted again with all the others fixed, from the better of its current values and its
+    own starting points read from the gap the others leave (a least-squares refit from the
+    current values alone would stay in a valley the start chose); :data:`BACKFIT_CYCLES`
+    such cycles of the backfitting algorithm (Hastie & Tibshirani 1990, "Generalized
+    additive models", sect. 4.3; the Gauss-Seidel iteration over the terms of an additive
+    model), and then all of them are polished together by least squares. Effects that
+    simulate every trial stay as fitted. A noise floor must stay admissible
+    (:func:`_noise_floor_admissible`).
+
+    Returns
+    -------
+    _Backfit or None
+        The refitted model when it lowers the chi^2, else None.
+    """
+    ctx = ev.ctx
+    newest = len(current) - 1
+    free = [i for i, a in enumerate(current) if _cheap(a.effect) and a.params]
+    if newest < 1 or not any(i < newest for i in free):
+        return None
+    applied = list(current)
+    best = None
+    unc: dict[int, dict[str, float]] = {}
+    order = [i for i in free if i < newest] + [i for i in free if i == newest]
+    for i in order * BACKFIT_CYCLES:
+        eff = applied[i].effect
+        specs = list(eff.params(ctx))
+        others = applied[:i] + applied[i + 1:]
+        base = ev.features(others)
+        if base is None:
+            continue
+        starts = [applied[i].params] + [_clip_start(specs, st) for st in
+                                        eff.starts(ctx, _gap_by_feature(ev, base))]
+        trials = []
+        for st in starts:
+            if not _noise_floor_admissible(eff, st, excess):
+                continue
+            z = ev.z(ev.features([*applied[:i], _Applied(eff, st), *applied[i + 1:]]))
+            trials.append((float(z @ z), st))
+        if not trials:
+            continue
+        _, st = min(trials, key=lambda t: t[0])
+        trial = [*applied[:i], _Applied(eff, st), *applied[i + 1:]]
+        fitted, f, z, c, sd = _refit(ev, trial, [i], max_nfev)
+        if (f is not None and c < (best.chi2 if best else chi2)
+                and _noise_floor_admissible(eff, fitted[i].params, excess)):
+            applied = fitted
+            unc[i] = {s.name: v for s, v in zip(specs, sd[0], strict=True)}
+            best = _Backfit(applied, f, z, c, dict(unc))
+    fitted, f, z, c, sd = _refit(ev, applied, free, max_nfev)
+    admissible = all(_noise_floor_admissible(fitted[i].effect, fitted[i].params, excess)
+                     for i in free)
+    if f is not None and admissible and c < (best.chi2 if best else chi2):
+        for i, s_i in zip(free, sd, strict=True):
+            unc[i] = {s.name: v for s, v in zip(fitted[i].effect.params(ctx), s_i,
+                                                 strict=True)}
+        best = _Backfit(fitted, f, z, c, dict(unc))
+    return best
 
 
 def _noise_floor_admissible(eff: Effect, params: tuple[float, ...],
@@ -622,7 +770,9 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
     ctx = EffectContext(fs_hz=float(fs_hz), pinion_hz=spec.pinion_hz, gear_hz=spec.gear_hz,
                         mesh_hz=spec.mesh_hz, base=cfg,
                         pm_peak_hz=pm_line.freq_hz if pm_line.speed_like else 0.0,
-                        pm_peak_rad=pm_line.beta_rad if pm_line.speed_like else 0.0)
+                        pm_peak_rad=pm_line.beta_rad if pm_line.speed_like else 0.0,
+                        shaft_modulation=shaft_modulation_starts(
+                            shaft_modulation(x, spec), shaft_modulation(ev.signal([]), spec)))
     ev.ctx = ctx
     z0 = ev.z(feats0)
     z_cur, feats_cur = z0, feats0
@@ -636,8 +786,7 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         if _gap(z_cur) <= GAP_AT_NOISE:
             break  # at the noise of the features: nothing left to name
         # The starting points read the compared features only.
-        gap_meas = {name: float(d) for name, d, m in zip(
-            measured.names, measured.values - feats_cur.values, ev.mask, strict=True) if m}
+        gap_meas = _gap_by_feature(ev, feats_cur)
         scored = []
         excess = excess_now()
         for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess,
@@ -645,8 +794,7 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
             best = None
             for start in eff.starts(ctx, gap_meas):
                 specs = list(eff.params(ctx))
-                start = tuple(min(max(v, s.lower), s.upper) for v, s in
-                              zip(start, specs, strict=True)) if specs else ()
+                start = _clip_start(specs, start)
                 if not _noise_floor_admissible(eff, start, excess):
                     continue
                 z = ev.z(ev.features([*current, _Applied(eff, start)]))
@@ -705,6 +853,24 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
             score=score, bic=bic_cur, competitors=competitors))
         current.append(_Applied(fit.effect, fit.params))
         z_cur, feats_cur, chi2_cur = fit.z, fit.feats, fit.chi2
+        refit = _backfit(ev, current, chi2_cur, max_nfev, excess)
+        if refit is not None:
+            say(f'earlier effects refitted with {fit.effect.key}: gap {_gap(z_cur):.2f} -> '
+                f'{_gap(refit.z):.2f}')
+            moved_keys = []
+            for i, a in enumerate(refit.applied):
+                if a.params != current[i].params:
+                    specs_i = list(a.effect.params(ctx))
+                    steps[i] = dataclasses.replace(
+                        steps[i], params={s.name: v for s, v in zip(specs_i, a.params,
+                                                                     strict=True)},
+                        uncertainty=refit.uncertainty.get(i, steps[i].uncertainty))
+                    if i < len(current) - 1:
+                        moved_keys.append(a.effect.key)
+            steps[-1] = dataclasses.replace(steps[-1], gap_after=_gap(refit.z),
+                                            gap_fitted=_gap(z_cur), refitted=tuple(moved_keys))
+            current[:] = refit.applied
+            z_cur, feats_cur, chi2_cur = refit.z, refit.feats, refit.chi2
         stages.append(feats_cur)
     z_all0, z_all = ev.z_all(feats0), ev.z_all(feats_cur)
     unexplained = _unexplained(measured, z_all)
@@ -734,6 +900,42 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
                      sources=rig.sources, simulations=ev.runs, revolution=revolution,
                      stage_features=tuple(stages), features_compared=ev.n,
                      moved_features=tuple(moved))
+
+
+#: A modulation of the plain model below this fraction of the record's is taken as none.
+OWN_MODULATION_FRACTION = 0.1
+
+
+def shaft_modulation_starts(measured: ShaftModulation, model: ShaftModulation
+                            ) -> dict[str, tuple[tuple[float, float], ...]]:
+    """Eccentricity starts (depth, 1x mesh phase-modulation index rad) read from the record.
+
+    Per shaft, what the record's demodulated mesh harmonic reads at that shaft's rate
+    (:func:`~gear_model_gap.features.shaft_modulation`), when the index read stands above
+    its noise (:meth:`~gear_model_gap.features.ShaftModulation.significant`; a depth in its
+    noise gives the depth 0: the starts add the usual depths). The record's angle re the
+    model's is unknown, so only magnitudes compare: where the plain model has a modulation of its
+    own at that rate (a spall), an eccentricity may add to it or take from it, and both the
+    sum and the difference are starts.
+    """
+    def candidates(read: float, own: float) -> list[float]:
+        if own < OWN_MODULATION_FRACTION * read:
+            return [read]
+        return sorted(v for v in {abs(read - own), read + own} if v >= MIN_SHAFT_MODULATION)
+
+    out = {}
+    for shaft in ('pinion', 'gear'):
+        if not measured.significant('pm', shaft):
+            # A reading in the noise is no start: from a tiny index and depth, a fit found
+            # a phase modulation of 0.04 rad in the noise of a record whose plain gap was
+            # 2.4, and named a gear eccentricity for a small extra spall (study case 69).
+            out[shaft] = ()
+            continue
+        betas = candidates(measured.pm_rad[shaft], model.pm_rad[shaft])
+        depths = (candidates(measured.am_depth[shaft], model.am_depth[shaft])
+                  if measured.significant('am', shaft) else [])
+        out[shaft] = tuple((d, b) for d in depths or [0.0] for b in betas)  # () if no beta
+    return out
 
 
 def _evidence(chi2_before: float, chi2_after: float, k: int, k_on: int, n: int) -> float:
