@@ -212,3 +212,15 @@ def test_a_line_removed_from_a_noise_free_record_names_no_effect():
     res = run_model_gap(x, FS, rig)
     assert res.found == ()
     assert res.unexplained[0]['feature'] == 'nonsynchronous_line'
+
+
+def test_the_line_fit_keeps_its_start_where_there_is_no_line():
+    # Gauss-Newton on noise alone may run anywhere; the fit stays within a record bin.
+    from gear_model_gap.features import _fitted_sinusoid
+
+    t = np.arange(int(2.2 * FS)) / FS
+    for seed in range(5):
+        noise = np.random.default_rng(seed).standard_normal(t.size)
+        f, line = _fitted_sinusoid(noise, t, 713.3)
+        assert abs(f - 713.3) <= 1.0 / 2.2
+        assert np.all(np.isfinite(line)) and float(np.std(line)) < 0.05

@@ -1009,11 +1009,13 @@ def _fitted_sinusoid(x: np.ndarray, t: np.ndarray, f_hz: float) -> tuple[float, 
     three times what the machine has in the 400-523 Hz band, and a transfer path was fitted
     to it (model-gap study case 195). The Hann window's sidelobes fall as 1 / distance^3
     (Harris 1978, "On the use of windows for harmonic analysis with the discrete Fourier
-    transform", Proc. IEEE 66), and the same line leaves 6e-10.
+    transform", Proc. IEEE 66), and the same line leaves 6e-10. A frequency that leaves the
+    record bin around the start is not followed: the start is kept.
     """
     w = np.hanning(x.size)
     wx = w * x
-    omega = 2.0 * math.pi * f_hz
+    start = omega = 2.0 * math.pi * f_hz
+    bin_rad = 2.0 * math.pi / max(float(t[-1] - t[0]), 1e-300)  # one bin of the record
     for _ in range(SINE_FIT_STEPS):
         c, s = np.cos(omega * t), np.sin(omega * t)
         a, b = np.linalg.lstsq(np.stack([c, s], axis=1) * w[:, np.newaxis], wx, rcond=None)[0]
@@ -1021,6 +1023,9 @@ def _fitted_sinusoid(x: np.ndarray, t: np.ndarray, f_hz: float) -> tuple[float, 
         step = np.linalg.lstsq(np.stack([c, s, slope], axis=1) * w[:, np.newaxis], wx,
                                rcond=None)[0][2]
         omega += step
+        if not abs(omega - start) <= bin_rad:
+            omega = start  # wandered off (a line in the noise): the spectral peak's frequency
+            break
         if abs(step) <= 1e-12 * omega:
             break
     basis = np.stack([np.cos(omega * t), np.sin(omega * t)], axis=1)
