@@ -527,15 +527,15 @@ def shaft_modulation(signal: np.ndarray, spec: FeatureSpec) -> ShaftModulation:
     # The noise of a reading: the median amplitude of what the fit leaves, per bin of a Hann
     # spectrum, between half the gear rate and three times the pinion rate, away from both
     # shafts' orders (where other modulations of the machine are).
+    w = np.hanning(t.size)
+    freq = np.fft.rfftfreq(t.size, 1.0 / fs)
+    keep = (freq >= 0.5 * spec.gear_hz) & (freq <= 3.0 * spec.pinion_hz)
+    for rate in rates.values():
+        order = freq / rate
+        keep &= np.abs(order - np.round(order)) * rate > 2.0 * (freq[1] - freq[0])
     band = []
     for resid in (phase - a @ phase_coef, amp / amp.mean() - a @ amp_coef):
-        w = np.hanning(resid.size)
         spec_r = np.abs(np.fft.rfft(resid * w)) * (2.0 / np.sum(w))
-        freq = np.fft.rfftfreq(resid.size, 1.0 / fs)
-        keep = (freq >= 0.5 * spec.gear_hz) & (freq <= 3.0 * spec.pinion_hz)
-        for rate in rates.values():
-            order = freq / rate
-            keep &= np.abs(order - np.round(order)) * rate > 2.0 * (freq[1] - freq[0])
         band.append(float(np.median(spec_r[keep])) if np.any(keep) else math.inf)
     return ShaftModulation(k, pm, am, band[0] / k, band[1])
 

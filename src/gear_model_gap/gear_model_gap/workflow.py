@@ -606,10 +606,12 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
         base = ev.features(others)
         if base is None:
             continue
-        starts = [applied[i].params] + [_clip_start(specs, st) for st in
-                                        eff.starts(ctx, _gap_by_feature(ev, base))]
-        trials = []
-        for st in starts:
+        chi2_now = best.chi2 if best else chi2  # of ``applied`` as it is
+        # The current values are a start whose chi^2 is known; the others are evaluated.
+        trials = ([(chi2_now, applied[i].params)]
+                  if _noise_floor_admissible(eff, applied[i].params, excess) else [])
+        for st in eff.starts(ctx, _gap_by_feature(ev, base)):
+            st = _clip_start(specs, st)
             if not _noise_floor_admissible(eff, st, excess):
                 continue
             z = ev.z(ev.features([*applied[:i], _Applied(eff, st), *applied[i + 1:]]))
@@ -619,7 +621,7 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
         _, st = min(trials, key=lambda t: t[0])
         trial = [*applied[:i], _Applied(eff, st), *applied[i + 1:]]
         fitted, f, z, c, sd = _refit(ev, trial, [i], max_nfev)
-        if (f is not None and c < (best.chi2 if best else chi2)
+        if (f is not None and c < chi2_now
                 and _noise_floor_admissible(eff, fitted[i].params, excess)):
             applied = fitted
             unc[i] = {s.name: v for s, v in zip(specs, sd[0], strict=True)}
