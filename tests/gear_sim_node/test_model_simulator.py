@@ -225,3 +225,16 @@ def test_step_refuses_a_sample_count_that_is_not_a_whole_number_naming_it(n):
     sim = Simulator(SimConfig(rpm=1500.0))
     with pytest.raises(ModelConfigError, match=r'n_samples=.* must be an integer >= 0'):
         sim.step(n)
+
+
+def test_a_speed_ripple_gives_the_same_stream_at_any_chunking() -> None:
+    # The once-per-turn ripple is a function of the running angle, not part of it: added to
+    # it at each chunk's end, it moved the angle on by the ripple there, and the stream
+    # depended on the chunking (1.85 x its peak apart at 1000-sample chunks).
+    from gear_sim_node.model import ExtensionParams
+
+    cfg = SimConfig(rpm=1500.0, extensions=ExtensionParams(speed_fluctuation=0.01))
+    whole = Simulator(cfg, periodic_steady_state=False).step(60000)
+    sim = Simulator(cfg, periodic_steady_state=False)
+    got = np.concatenate([sim.step(1000) for _ in range(60)])
+    assert np.max(np.abs(got - whole)) < 1e-6 * np.max(np.abs(whole))

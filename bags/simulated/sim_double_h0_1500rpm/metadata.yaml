@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 439ba10b0130a515917821c3cc9a2569c72774bafda050409bd3bd32832cb20a
+    samples_sha256: 67dda293da6d707758cba5f8dc2e262556a976ec354a8d34ffa5860f0c898269
     source: simulated
     nominal_rpm: '1500.0'
     teeth_pinion: '16'

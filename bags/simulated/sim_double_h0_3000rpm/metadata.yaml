@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 5fc58f1bfae9cf68f8ddf0267872228c5830c2f3cbd447c248ba1b7a027fc69b
+    samples_sha256: 0a41acca6ed896e8aa090a8ae3cf38db5265f6b7a2f00734b1e8d723b8688db9
     source: simulated
     nominal_rpm: '3000.0'
     teeth_pinion: '16'

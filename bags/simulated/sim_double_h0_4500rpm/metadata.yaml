@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: c69ac08788b800d9aee7dab0fb42e09957c14c96473e087363e86acf584e8f7e
+    samples_sha256: 773f8b0529eaedd2229b4aec386c08921aadab8aeb4a14629341c866374bebf6
     source: simulated
     nominal_rpm: '4500.0'
     teeth_pinion: '16'

@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: 7411e79d7fba0c8f85b7cecb6a3c2bec237ec5616d485b5a3f2b42c33606cce9
+    samples_sha256: f4fd9ad9b200da80be57d72c43a368ce657666b1c26920289116e690730b34a4
     source: simulated
     nominal_rpm: '1500.0'
     teeth_pinion: '16'

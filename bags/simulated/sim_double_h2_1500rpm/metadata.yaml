@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: dd6a6368acdcf77d154c13d13a8a0dc53f4a6a6d83c52075698ec39d6d93035f
+    samples_sha256: 8a6d597134e32e3b0f53b970e6469157ea3d88c8b5ed4d5ac9f73885c4cff772
     source: simulated
     nominal_rpm: '1500.0'
     teeth_pinion: '16'

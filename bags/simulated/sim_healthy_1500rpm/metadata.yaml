@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: e32102b0aade9cc243c40315e6e51b18c4a364d7cfc6d45b905b8a3110d32c11
+    samples_sha256: 857a8dc6cbb547ba3b8136227607651c2a0ff9a7feb0a1f67bd4eed146828848
     source: simulated
     nominal_rpm: '1500.0'
     teeth_pinion: '16'

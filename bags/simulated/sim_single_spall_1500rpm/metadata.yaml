@@ -73,7 +73,7 @@ rosbag2_bagfile_information:
     n_frames: '32'
     duration_s: '2.0'
     full_scale_ms2: inf
-    samples_sha256: fc86e2fce82bd20b740a89fe8f695a086b26e2704187c8c7fde9e1caf0f4c377
+    samples_sha256: 884f087f7dae3adeb1bcbe530d1592be4b8dda76581764d645a61026282a9fe5
     source: simulated
     nominal_rpm: '1500.0'
     teeth_pinion: '16'

@@ -71,7 +71,7 @@ N_DOF = 3
 #: Number of states: the 3 displacements and their velocities.
 N_STATES = 2 * N_DOF
 #: Split resolution of an event step: 2^-SPLIT_LEVELS of a step.
-SPLIT_LEVELS = 10
+SPLIT_LEVELS = 16
 _N_K = 512
 
 

@@ -42,4 +42,7 @@ KERNELS = KernelSet('gear_sim', 'gear_sim_node.model', Path(__file__).parent, {
     'add_jump_residuals': Export(
         '_antialias_kernels:add_jump_residuals',
         f'void({_F1}, {_F1}, {_F2}, {_F3}, {_F3}, i8, i8)'),
+    # table, phases, pad, pitches, turns0, per_sample, out
+    'orbit_samples': Export('_orbit_kernels:orbit_samples',
+                            f'void({_F1}, i8, i8, i8, f8, f8, {_F1})'),
 }, slp_vectorize=True, depends=('dynamics',))

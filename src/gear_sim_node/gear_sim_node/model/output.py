@@ -62,7 +62,11 @@ class SensorNoise:
         """Add noise to one chunk."""
         if self.std_ms2 <= 0.0:
             return signal
-        return signal + self._rng.normal(0.0, self.std_ms2, size=signal.shape)
+        # The draws of normal(0, std) (std times standard normals), summed in place.
+        noise = self._rng.standard_normal(signal.shape)
+        noise *= self.std_ms2
+        noise += signal
+        return noise
 
 
 def output_stages_for(config: SimConfig) -> list[OutputStage]:

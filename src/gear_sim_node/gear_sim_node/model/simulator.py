@@ -14,7 +14,10 @@ Composition (each part swappable without touching the integrator):
   stiffness jump);
 * :mod:`.antialias` - the acquisition's anti-alias filter, applied exactly to the jumps of
   a(t) (all orders) at those instants, ``half_width`` samples ahead;
-* :mod:`.output` stages - transfer path and sensor noise.
+* :mod:`.output` stages - transfer path and sensor noise;
+* :mod:`.periodic_orbit` - at a constant operating point, the settled revolution tabulated
+  once from runs of this integrator and read at every later sample's angle (the integrator
+  takes over again at the next change).
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import math
 import operator
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -47,12 +50,22 @@ from gear_sim_node.model.excitation import excitations_for
 from gear_sim_node.model.integrator import OutputCoefficients, integrate
 from gear_sim_node.model.output import output_stages_for
 from gear_sim_node.model.params import GearPairParams, SimConfig, SpallGeometry, parse_teeth
+from gear_sim_node.model.periodic_orbit import (
+    MAX_REVOLUTION_SAMPLES,
+    PeriodicOrbit,
+    tabulate_orbit,
+)
 from gear_sim_node.model.stiffness import MeshStiffness, build_mesh_stiffness
 
-__all__ = ['RAMP_S', 'SimulationResult', 'Simulator', 'simulate']
+__all__ = ['ORBIT_SETTLE_S', 'RAMP_S', 'SimulationResult', 'Simulator', 'simulate']
 
 #: Duration of the raised-cosine ramp applied when rpm or torque change at run time, s.
 RAMP_S = 0.2
+#: Time after a change (start, end of a ramp, a new spall) before the periodic steady state
+#: takes over, and the settling of each run that tabulates it, s (at least ``settle_s``).
+#: The start transient from rest is below 1e-8 of the output after 10 ms, at round-off
+#: after 20 ms (Table 1 pair, 900-4500 rpm).
+ORBIT_SETTLE_S = 0.02
 #: Fields :meth:`Simulator.update` accepts.
 UPDATABLE = frozenset({'rpm', 'input_torque_nm', 'load_torque_nm', 'spalled_teeth', 'spall',
                        'noise_std_ms2'})
@@ -68,22 +81,49 @@ class SimulationResult:
         Pinion acceleration along the line of action, m/s^2 (float64).
     fs_hz : float
         Sample rate, Hz.
-    time_s : numpy.ndarray
-        Sample times from the first output sample, s.
-    pinion_angle_rad : numpy.ndarray
-        Nominal pinion angle at each sample, rad (tooth j enters contact at j 2 pi / z_p).
-    mesh_stiffness_n_per_m : numpy.ndarray
-        k_m at each sample, N/m.
     config : SimConfig
         The configuration simulated.
+
+    The sample times, pinion angles and k_m (:attr:`time_s`, :attr:`pinion_angle_rad`,
+    :attr:`mesh_stiffness_n_per_m`) are computed on first use from ``config`` (the
+    operating point of :func:`simulate` is constant): a record written to a file needs none.
     """
 
     a_py: np.ndarray
     fs_hz: float
-    time_s: np.ndarray
-    pinion_angle_rad: np.ndarray
-    mesh_stiffness_n_per_m: np.ndarray
     config: SimConfig
+
+    @cached_property
+    def time_s(self) -> np.ndarray:
+        """Sample times from the first output sample, s."""
+        t = np.arange(self.a_py.shape[0], dtype=float)
+        t /= self.fs_hz
+        return t
+
+    @cached_property
+    def pinion_angle_rad(self) -> np.ndarray:
+        """Pinion angle at each sample, rad in [0, 2 pi) (tooth j enters contact at j 2 pi / z_p).
+
+        The nominal angle ``initial_angle_rad + omega t``, plus the once-per-turn ripple of
+        ``extensions.speed_fluctuation`` (a) where set: theta + a sin theta, as simulated.
+        """
+        cfg = self.config
+        theta = np.arange(self.a_py.shape[0], dtype=float)
+        theta *= cfg.rpm * math.pi / 30.0 / self.fs_hz
+        theta += cfg.initial_angle_rad
+        np.mod(theta, 2.0 * math.pi, out=theta)
+        ripple = cfg.extensions.speed_fluctuation
+        if ripple > 0.0:
+            theta += ripple * np.sin(theta)
+            np.mod(theta, 2.0 * math.pi, out=theta)
+        return theta
+
+    @cached_property
+    def mesh_stiffness_n_per_m(self) -> np.ndarray:
+        """k_m at each sample, N/m."""
+        cfg = self.config
+        stiffness = build_mesh_stiffness(cfg.pair, cfg.spalled_teeth, cfg.spall)
+        return stiffness.evaluate(self.pinion_angle_rad)
 
 
 class _Ramp:
@@ -104,6 +144,10 @@ class _Ramp:
         """True when the value is ``target`` at all times (no ramp in progress or ahead)."""
         return self.length <= 0.0 or self.start == self.target
 
+    def end(self) -> float:
+        """Time from which the value is ``target`` (the start of time when constant), s."""
+        return -math.inf if self.constant else self.t0 + self.length
+
     def at(self, t: np.ndarray) -> np.ndarray:
         if self.length <= 0.0 or self.start == self.target:
             return np.full(t.shape, self.target)
@@ -118,6 +162,11 @@ class Simulator:
     ----------
     config : SimConfig
         Initial configuration (``duration_s`` is ignored; :meth:`step` decides).
+    periodic_steady_state : bool
+        Read the output from the tabulated periodic steady state (:mod:`.periodic_orbit`)
+        while speed, torques and spalls stay constant (:data:`ORBIT_SETTLE_S` after a change;
+        with the anti-alias filter on and a revolution of at most 2^17 samples); False
+        integrates every sample.
 
     Examples
     --------
@@ -126,8 +175,10 @@ class Simulator:
     >>> sim.update(rpm=3000.0)  # ramps over RAMP_S, no restart
     """
 
-    def __init__(self, config: SimConfig) -> None:
+    def __init__(self, config: SimConfig, *, periodic_steady_state: bool = True) -> None:
         self._config = config
+        self._periodic = bool(periodic_steady_state) and config.anti_alias
+        self._orbit: PeriodicOrbit | None = None
         self._substeps = config.substeps
         self._fs = config.fs_hz
         self._h = 1.0 / (config.fs_hz * config.substeps)
@@ -147,7 +198,6 @@ class Simulator:
         # Internal time runs from -settle_s; output sample 0 is at t = 0.
         n_settle = int(round(config.settle_s * config.fs_hz))
         self._t_internal_index = -n_settle * self._substeps
-        omega = config.rpm * math.pi / 30.0
         # The running pinion angle is kept in pitches, wrapped by whole revolutions (an exact
         # subtraction of a multiple of z_p), and advanced at constant speed by a per-step
         # increment times the step count (no running sum): at a speed with a whole number of
@@ -157,12 +207,7 @@ class Simulator:
         self._teeth = config.pair.pinion.teeth
         self._turns = self._wrap(config.initial_angle_rad / self._pitch
                                  - self._turns_per_step(config.rpm) * n_settle * self._substeps)
-        theta0 = self._turns * self._pitch
-        k0 = float(self._stiffness.evaluate(theta0))
-        e0 = sum(float(p.displacement(np.array([theta0]), np.array([omega]))[0][0])
-                 for p in self._excitations)
-        f0 = self._model.static_force(config.input_torque_nm, config.load_torque_nm)
-        self._state = self._model.static_state(k0, f0, e0)
+        self._state = self._rest_state()
         self._index = 0
         cutoff = config.anti_alias_cutoff_hz
         kernel = anti_alias_kernel(float(cutoff), float(config.fs_hz)) if cutoff > 0 else None
@@ -170,6 +215,8 @@ class Simulator:
         # The settling run goes through the filter too (jumps just before sample 0 shape the
         # first samples); the filter's look-ahead is simulated once here and kept.
         self._produce(n_settle, discard=True)
+        # Internal step index from which the periodic steady state may take over.
+        self._steady_from = -n_settle * self._substeps + self._orbit_settle_steps()
 
     # -- properties ------------------------------------------------------------------------
     @property
@@ -200,9 +247,15 @@ class Simulator:
         """Samples simulated ahead of the output for the anti-alias filter (0 when off).
 
         Run-time changes (:meth:`update`) start at the first sample not yet simulated, i.e.
-        this many samples after the next returned one (0.49 ms at 65,536 Hz).
+        this many samples after the next returned one (0.49 ms at 65,536 Hz); also when the
+        output comes from the periodic steady state (the integrator resumes that far ahead).
         """
-        return self._band.buffered
+        return self._band.lookahead
+
+    @property
+    def periodic_steady_state(self) -> bool:
+        """True while the output is read from the tabulated periodic steady state."""
+        return self._orbit is not None
 
     @property
     def mesh_stiffness(self) -> MeshStiffness:
@@ -212,7 +265,7 @@ class Simulator:
     # -- public API ------------------------------------------------------------------------
     def step(self, n_samples: int) -> np.ndarray:
         """Simulate the next ``n_samples`` output samples; return a_py in m/s^2 (float64)."""
-        return self.step_with_state(n_samples)[0]
+        return self._step(n_samples, with_state=False)[0]
 
     def step_with_state(self, n_samples: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Like :meth:`step`, with the pinion angle (rad) and k_m (N/m) at every sample.
@@ -222,6 +275,10 @@ class Simulator:
         ModelConfigError
             If ``n_samples`` is not an integer >= 0.
         """
+        return self._step(n_samples, with_state=True)
+
+    def _step(self, n_samples: int, *, with_state: bool
+              ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         try:
             n = operator.index(n_samples)
         except TypeError:
@@ -229,7 +286,12 @@ class Simulator:
         if n < 0 or isinstance(n_samples, bool):
             msg = f'n_samples={n_samples!r} must be an integer >= 0'
             raise ModelConfigError(msg)
-        a, angle, k = self._produce(n)
+        if self._orbit is None and self._orbit_due():
+            self._enter_orbit()
+        if self._orbit is not None:
+            a, angle, k = self._produce_from_orbit(n, with_state=with_state)
+        else:
+            a, angle, k = self._produce(n)
         for stage in self._stages:
             a = stage.process(a)
         self._index += n
@@ -248,6 +310,8 @@ class Simulator:
             msg = f'cannot update {sorted(unknown)} at run time (updatable: {sorted(UPDATABLE)})'
             raise ModelConfigError(msg)
         new = self._config.replace(**changes)
+        if self._orbit is not None and set(changes) - {'noise_std_ms2'}:
+            self._leave_orbit()
         t_now = self._t_now()
         if 'rpm' in changes and new.rpm != self._rpm.target:
             self._check_step_angle(new.rpm)
@@ -269,6 +333,104 @@ class Simulator:
                 if hasattr(stage, 'std_ms2'):
                     stage.std_ms2 = new.noise_std_ms2  # type: ignore[attr-defined]
         self._config = new
+        ramps_end = max(r.end() for r in (self._rpm, self._t_in, self._t_out))
+        if ramps_end > -math.inf:
+            self._steady_from = max(self._steady_from, math.ceil(ramps_end / self._h)
+                                    + self._orbit_settle_steps())
+
+    # -- periodic steady state -------------------------------------------------------------
+    def _orbit_settle_steps(self) -> int:
+        settle = max(self._config.settle_s, ORBIT_SETTLE_S)
+        return int(round(settle * self._fs)) * self._substeps
+
+    def _revolution_samples(self) -> float:
+        """One pinion revolution at the target speed, output samples."""
+        return self._teeth / (self._turns_per_step(self._rpm.target) * self._substeps)
+
+    def _orbit_due(self) -> bool:
+        """Whether the periodic steady state may take over at the next sample."""
+        if not self._periodic or self._pending is not None:
+            return False
+        if self._t_internal_index < self._steady_from:
+            return False
+        t = self._t_now()
+        if any(r.end() > t for r in (self._rpm, self._t_in, self._t_out)):
+            return False
+        return self._revolution_samples() <= MAX_REVOLUTION_SAMPLES
+
+    def _orbit_for_config(self) -> PeriodicOrbit:
+        cfg = self._config
+        # Only what shapes the raw output is part of the key (the output stages come after).
+        key = cfg.replace(duration_s=1.0, noise_std_ms2=0.0, seed=None, initial_angle_rad=0.0,
+                          extensions=dataclasses.replace(cfg.extensions, transfer_path_hz=0.0,
+                                                         transfer_path_damping=0.05))
+        return _orbit_cached(key)
+
+    def _enter_orbit(self) -> None:
+        """Read the output from the periodic steady state from the next sample on."""
+        self._orbit = self._orbit_for_config()
+        # The look-ahead the integrator has simulated is dropped, so that every sample of a
+        # steady run comes from the orbit (a fresh start's too): the running angle and time
+        # go back to the next sample's.
+        buffered = self._band.buffered
+        self._turns = self._wrap(self._turns - buffered * self._samples_turns())
+        self._t_internal_index -= buffered * self._substeps
+        self._band = BandLimitedStream(self._band.kernel, channels=2)
+
+    def _samples_turns(self) -> float:
+        """Pitches turned per output sample at the target speed."""
+        return self._turns_per_step(self._rpm.target) * self._substeps
+
+    def _produce_from_orbit(self, n: int, *, with_state: bool
+                            ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Next ``n`` samples from the orbit (with their angle and k_m if ``with_state``)."""
+        assert self._orbit is not None
+        per_sample = self._samples_turns()
+        a = self._orbit.samples(self._turns, per_sample, n)
+        theta = k = a
+        if with_state:
+            turns = np.arange(n, dtype=float)
+            turns *= per_sample
+            turns += self._turns
+            ripple = self._config.extensions.speed_fluctuation
+            if ripple > 0.0:
+                turns += ripple * np.sin(turns * self._pitch) / self._pitch
+            theta = turns * self._pitch
+            k = self._stiffness.evaluate(theta)
+        self._turns = self._wrap(self._turns + n * per_sample)
+        self._t_internal_index += n * self._substeps
+        return a, theta, k
+
+    def _leave_orbit(self) -> None:
+        """Hand the output back to the integrator at the next sample not yet returned."""
+        self._orbit = None
+        self._settle_into(self._turns)
+
+    def _settle_into(self, turns: float, n: int = 0) -> np.ndarray:
+        """Start from rest and settle so that the next sample is at nominal angle ``turns``.
+
+        In pitches. As a fresh start does before its first sample: from the static
+        equilibrium ``ORBIT_SETTLE_S`` (or ``settle_s``) earlier, through the anti-alias
+        filter, whose look-ahead is simulated again. The internal time goes back as far.
+        Returns the next ``n`` raw samples (before the output stages), integrated in the same
+        pass.
+        """
+        n_settle = self._orbit_settle_steps() // self._substeps
+        self._t_internal_index -= n_settle * self._substeps
+        self._turns = self._wrap(turns - n_settle * self._samples_turns())
+        self._state = self._rest_state()
+        self._band = BandLimitedStream(self._band.kernel, channels=2)
+        return self._produce(n_settle + n)[0][n_settle:]
+
+    def _rest_state(self) -> np.ndarray:
+        """Static equilibrium at the current angle, speed and torques (a start from rest)."""
+        theta0 = self._turns * self._pitch
+        omega = self._rpm.target * math.pi / 30.0
+        k0 = float(self._stiffness.evaluate(theta0))
+        e0 = sum(float(p.displacement(np.array([theta0]), np.array([omega]))[0][0])
+                 for p in self._excitations)
+        f0 = self._model.static_force(self._t_in.target, self._t_out.target)
+        return self._model.static_state(k0, f0, e0)
 
     # -- internals -------------------------------------------------------------------------
     def _produce(self, n: int, *, discard: bool = False
@@ -359,6 +521,10 @@ class Simulator:
             np.multiply(omega_nom, h / self._pitch, out=turns_b[1:])
             np.cumsum(turns_b, out=turns_b)
         turns_b += self._turns
+        # The running angle goes on from the nominal end (the ripple is a function of it, not
+        # a part of it: added to it, each chunk's end would move the angle on by the ripple
+        # there, and the output would depend on the chunking).
+        turns_end = float(turns_b[-1])
         ripple = self._config.extensions.speed_fluctuation
         if ripple > 0.0:
             # omega = omega_nom (1 + a cos theta)  ->  theta + a sin theta to first order.
@@ -375,6 +541,9 @@ class Simulator:
             omega_b[-1] = omega_nom[-1]
 
         switch = self._maybe_switch(theta_b[:-1])
+        if switch >= 0:
+            self._steady_from = max(self._steady_from,
+                                    i0 + switch + self._orbit_settle_steps())
         if switch == 0:
             assert self._pending is not None
             self._stiffness, self._pending = self._pending, None
@@ -386,8 +555,8 @@ class Simulator:
             second = self._advance_block(turns_b[switch:], omega_b[switch:], i0 + switch)
             shifted = (*second[:3], second[3] + switch, *second[4:])
             parts = [np.concatenate([x, y]) for x, y in zip(first, shifted, strict=True)]
-            return self._finish(*parts, turns_end=turns_b[-1], n=n)
-        return self._finish(*self._advance_block(turns_b, omega_b, i0), turns_end=turns_b[-1],
+            return self._finish(*parts, turns_end=turns_end, n=n)
+        return self._finish(*self._advance_block(turns_b, omega_b, i0), turns_end=turns_end,
                             n=n)
 
     def _finish(self, a: np.ndarray, th: np.ndarray, k: np.ndarray, t_ev: np.ndarray,
@@ -493,8 +662,8 @@ def _jump_tables_cached(pair: GearPairParams, cutoff_hz: float, fs_hz: float, ke
                        model.augmented(math.exp(key_hi * 1e-6)), 1.0 / fs_hz)
 
 
-def simulate(config: SimConfig, *,
-             progress: Callable[[int, int], None] | None = None) -> SimulationResult:
+def simulate(config: SimConfig, *, progress: Callable[[int, int], None] | None = None,
+             periodic_steady_state: bool = True) -> SimulationResult:
     """Simulate ``config.duration_s`` of steady operation after ``config.settle_s``.
 
     Parameters
@@ -504,32 +673,51 @@ def simulate(config: SimConfig, *,
     progress : callable, optional
         Called as ``progress(done, total)`` with the samples produced so far, after each
         chunk (the CLI draws its bar from it).
+    periodic_steady_state : bool
+        Read the output from the tabulated periodic steady state (:class:`Simulator`, the
+        same samples as its stream); False integrates every sample.
 
     Returns
     -------
     SimulationResult
         a_py in m/s^2 at ``config.fs_hz``, with the angle and stiffness at every sample.
     """
-    sim = Simulator(config)
+    sim = Simulator(config, periodic_steady_state=periodic_steady_state)
     n_total = int(round(config.duration_s * config.fs_hz))
     chunk = 1 << 15
     # Filled chunk by chunk: a list of chunks joined at the end would copy every sample once
     # more (for minutes of signal, hundreds of MB written and faulted in again).
     a_py = np.empty(n_total)
-    angle = np.empty(n_total)
-    stiffness = np.empty(n_total)
     done = 0
     while done < n_total:
         n = min(chunk, n_total - done)
-        a, th, k = sim.step_with_state(n)
-        a_py[done:done + n] = a
-        angle[done:done + n] = th
-        stiffness[done:done + n] = k
+        a_py[done:done + n] = sim.step(n)
         done += n
         if progress is not None:
             progress(done, n_total)
-    time_s = np.arange(n_total, dtype=float)
-    time_s /= config.fs_hz
-    return SimulationResult(
-        a_py=a_py, fs_hz=config.fs_hz, time_s=time_s, pinion_angle_rad=angle,
-        mesh_stiffness_n_per_m=stiffness, config=dataclasses.replace(config))
+    return SimulationResult(a_py=a_py, fs_hz=config.fs_hz, config=dataclasses.replace(config))
+
+
+@lru_cache(maxsize=4)
+def _orbit_cached(config: SimConfig) -> PeriodicOrbit:
+    """The periodic steady state of ``config`` (its initial angle 0), from PHASES runs.
+
+    Over one pitch when every tooth's stiffness curve is the same and nothing acts once per
+    turn (the eccentricity, runout modulation and speed ripple extensions): the output of a
+    healthy pair is then periodic with the mesh, as integrated, and its table z_p times shorter.
+    Otherwise over one revolution.
+    """
+    per_sample = config.rpm * math.pi / 30.0 / config.fs_hz  # nominal rad per output sample
+    sim = Simulator(config, periodic_steady_state=False)
+    ext = config.extensions
+    curves = sim.mesh_stiffness.curves
+    alike = bool(np.all(curves == curves[0]))
+    once_per_turn = (ext.eccentricity_m, ext.runout_modulation, ext.speed_fluctuation)
+    pitches = 1 if alike and not any(once_per_turn) else config.pair.pinion.teeth
+
+    def run(initial_angle_rad: float, n: int) -> np.ndarray:
+        # A fresh start at that angle (settled from rest), without building the model again.
+        return sim._settle_into(initial_angle_rad / sim._pitch, n)  # noqa: SLF001
+
+    return tabulate_orbit(2.0 * math.pi * pitches / (config.pair.pinion.teeth * per_sample),
+                          pitches, per_sample, run)
