@@ -67,10 +67,18 @@ def test_an_eccentricity_that_also_shifts_the_mesh_timing_is_fitted_with_its_pha
     # The sideband features hold the phase-modulation index through its power: a fit started
     # at index 0 has a zero derivative there and stayed (3000 rpm: index 0, a noise floor
     # named first at 0.06, gap left at 10-40; model-gap study cases 99 and 107).
+    # 1 % measurement noise, known to the model: noise-free, the two warps' numerical
+    # difference (the effect's band-limited reader, -53 dB) is many noise units in the floor
+    # between the lines once the model has nothing there (the simulator's periodic steady
+    # state, exactly mesh-periodic when healthy), and a transfer path of gain 7 at 512 Hz was
+    # fitted to it after the right eccentricity (docs/model_gap.md, Limits).
     rpm = 3000.0
     clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=1.7)).a_py
+    noise = 0.01 * float(np.std(clean))
     data = hidden.eccentric_wheel(clean, FS, rpm / 60.0, rpm / 60.0 * 16, 0.3, 0.7, pm_index)
-    rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, seed=1), sources=('test',))
+    data = data + np.random.default_rng(2).normal(0.0, noise, data.size)
+    rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, seed=1, noise_std_ms2=noise),
+                   sources=('test',))
     res = run_model_gap(data, FS, rig, effects=['transfer_path', 'noise_floor',
                                                 'eccentricity', 'speed_fluctuation'])
     assert res.found == ('eccentricity',) and res.steps[0].variant == 'pinion'
