@@ -345,7 +345,7 @@ class Simulator:
 
     def _revolution_samples(self) -> float:
         """One pinion revolution at the target speed, output samples."""
-        return self._teeth / (self._turns_per_step(self._rpm.target) * self._substeps)
+        return self._teeth / self._samples_turns()
 
     def _orbit_due(self) -> bool:
         """Whether the periodic steady state may take over at the next sample."""
@@ -377,6 +377,17 @@ class Simulator:
         self._t_internal_index -= buffered * self._substeps
         self._band = BandLimitedStream(self._band.kernel, channels=2)
 
+    def _add_ripple(self, turns: np.ndarray) -> float:
+        """Add the once-per-turn speed ripple a to nominal angles ``turns`` (pitches), in place.
+
+        omega = omega_nom (1 + a cos theta)  ->  theta + a sin theta to first order. Returns
+        a (0 when the extension is off, ``turns`` unchanged).
+        """
+        ripple = self._config.extensions.speed_fluctuation
+        if ripple > 0.0:
+            turns += ripple * np.sin(turns * self._pitch) / self._pitch
+        return ripple
+
     def _samples_turns(self) -> float:
         """Pitches turned per output sample at the target speed."""
         return self._turns_per_step(self._rpm.target) * self._substeps
@@ -392,9 +403,7 @@ class Simulator:
             turns = np.arange(n, dtype=float)
             turns *= per_sample
             turns += self._turns
-            ripple = self._config.extensions.speed_fluctuation
-            if ripple > 0.0:
-                turns += ripple * np.sin(turns * self._pitch) / self._pitch
+            self._add_ripple(turns)
             theta = turns * self._pitch
             k = self._stiffness.evaluate(theta)
         self._turns = self._wrap(self._turns + n * per_sample)
@@ -525,10 +534,7 @@ class Simulator:
         # a part of it: added to it, each chunk's end would move the angle on by the ripple
         # there, and the output would depend on the chunking).
         turns_end = float(turns_b[-1])
-        ripple = self._config.extensions.speed_fluctuation
-        if ripple > 0.0:
-            # omega = omega_nom (1 + a cos theta)  ->  theta + a sin theta to first order.
-            turns_b += ripple * np.sin(turns_b * self._pitch) / self._pitch
+        ripple = self._add_ripple(turns_b)
         theta_b = turns_b * self._pitch
         omega_b = np.empty(n + 1)  # speed over each step (the last one repeated at the end)
         if ripple > 0.0:
@@ -707,8 +713,8 @@ def _orbit_cached(config: SimConfig) -> PeriodicOrbit:
     healthy pair is then periodic with the mesh, as integrated, and its table z_p times shorter.
     Otherwise over one revolution.
     """
-    per_sample = config.rpm * math.pi / 30.0 / config.fs_hz  # nominal rad per output sample
     sim = Simulator(config, periodic_steady_state=False)
+    per_sample = sim._samples_turns()  # noqa: SLF001 - pitches per output sample
     ext = config.extensions
     curves = sim.mesh_stiffness.curves
     alike = bool(np.all(curves == curves[0]))
@@ -719,5 +725,7 @@ def _orbit_cached(config: SimConfig) -> PeriodicOrbit:
         # A fresh start at that angle (settled from rest), without building the model again.
         return sim._settle_into(initial_angle_rad / sim._pitch, n)  # noqa: SLF001
 
-    return tabulate_orbit(2.0 * math.pi * pitches / (config.pair.pinion.teeth * per_sample),
-                          pitches, per_sample, run)
+    # Period and angle per sample from the simulator's own per-sample pitches, the number
+    # its running angle advances by (PeriodicOrbit.samples is handed the same).
+    return tabulate_orbit(pitches / per_sample, pitches,
+                          per_sample * sim._pitch, run)  # noqa: SLF001
