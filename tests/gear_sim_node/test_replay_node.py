@@ -91,7 +91,8 @@ def test_replay_publishes_every_frame_contiguous_restamped_with_metadata_and_tac
     before = time.time_ns()
     proc = start_process([venv_bin / 'replay_node', '--ros-args', '-p',
                           f'bag_path:={small_bag}', '-p', 'rate:=4.0', '-p',
-                          'wait_for_subscribers:=1', '-p', 'linger_s:=3.0'])
+                          'wait_for_subscribers:=1', '-p', 'linger_s:=3.0', '-p',
+                          'publish_clock:=true'])
     assert listener.spin_until(lambda: len(listener.frames) >= 16 and listener.meta, 30.0), \
         proc.output()
     listener.spin_until(lambda: False, 0.3)  # nothing more may arrive
@@ -102,6 +103,8 @@ def test_replay_publishes_every_frame_contiguous_restamped_with_metadata_and_tac
     values = {kv.key: kv.value for kv in listener.meta[-1].values}
     assert values['nominal_rpm'] == '1500.0' and values['replay_of'] == str(small_bag)
     assert listener.tacho and set(listener.tacho) == {1500.0}
+    # /clock ends where the last frame ends (its end stamp, not its start)
+    assert listener.clock[-1] == listener.frames[-1].stamp_ns + round(4096 * 1e9 / FS)
     assert proc.wait_for_output('replay finished: 16 frames published', 10.0)
     assert proc.proc.wait(timeout=15) == 0
 
@@ -144,11 +147,14 @@ def test_loop_with_original_stamps_and_offset_stays_contiguous_across_the_seam(
     assert listener.clock == sorted(listener.clock)
     # /clock is the end stamp of the last frame published, one frame period per tick. The
     # node waits for the frames topic's subscribers only, so under load the listener's
-    # /clock reader can match a tick or two later (CI, 2026-12-24: the first tick seen was
-    # frame 1's end): the first tick seen is one of the first frames' ends, the rest follow.
+    # /clock reader matches some ticks later (CI, 2026-12-24: the first tick seen was frame
+    # 1's end, then frame 4's). When it matched is discovery timing, not the node's
+    # behaviour: the frames are contiguous, so their ends are frame 0's end plus whole
+    # periods; every tick seen is one of them, and the ticks follow one period apart.
     period = round(4096 * 1e9 / FS)
-    ends = [f.stamp_ns + period for f in frames]
-    assert listener.clock[0] in ends[:4], (listener.clock[:3], ends[:4])
+    first_end = frames[0].stamp_ns + period
+    lag = listener.clock[0] - first_end
+    assert lag >= 0 and lag % period == 0, (listener.clock[:3], first_end)
     assert set(np.diff(listener.clock[:16]).tolist()) == {period}
 
 
