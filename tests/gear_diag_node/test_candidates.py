@@ -5,7 +5,12 @@ import numpy as np
 import pytest
 
 from gear_diag_node.dsp.bearing import bearing_orders, parse_bearing
-from gear_diag_node.dsp.candidates import line_threshold, modulation_hz, score_candidates
+from gear_diag_node.dsp.candidates import (
+    line_threshold,
+    modulation_hz,
+    score_candidates,
+    slip_log_amplitude,
+)
 from gear_diag_node.dsp.envelope import EnvelopeSpectrum, bandpass_analytic, envelope_spectrum
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.families import DEFAULT_FAMILIES, FaultFamily, speeds_from_rpm
@@ -156,3 +161,15 @@ def test_a_ball_defect_ranks_bsf_first_on_its_even_harmonics_with_cage_sidebands
     assert {2, 4} <= set(r.best.harmonics_found)
     assert r.best.sidebands_found
     assert r.best.fundamental_hz == pytest.approx(ORDERS.bsf * 25.0 * 0.99, rel=0.005)
+
+
+@pytest.mark.parametrize('n_bins', [1, 2, 3, 1000, 32_768, 32_769, 50_000])
+def test_the_slip_surface_of_the_first_bins_is_the_whole_surfaces_first_bins(n_bins):
+    # The slip and speed searches read the surface only below their highest line: its first
+    # bins are the same numbers as the whole surface's, neighbours wrapping at bin 0.
+    amp = np.abs(np.random.default_rng(n_bins).standard_normal(32_769)) ** 3
+    amp[-1] = 10.0 * amp.max()  # bin 0's left neighbour, the largest bin
+    whole = slip_log_amplitude(amp)
+    part = slip_log_amplitude(amp, n_bins)
+    assert part.shape == (min(n_bins, amp.size),)
+    np.testing.assert_array_equal(part, whole[:n_bins])

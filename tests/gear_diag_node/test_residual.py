@@ -81,7 +81,7 @@ def test_bad_arguments_are_rejected_naming_the_problem(n, fs, mesh, field):
 
 
 def _reference_residual(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
-    """The residual as computed before the window geometry was cached (every step per call)."""
+    """The residual computed with numpy alone, every step a whole-window array."""
     from gear_diag_node.dsp.residual import PHASE_GRID
 
     y = x - x.mean()
@@ -103,19 +103,16 @@ def _reference_residual(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarr
     return y - ((1.0 - frac) * periodic[cell] + frac * periodic[nxt])
 
 
-def test_reused_window_geometry_gives_bitwise_the_residual_computed_from_scratch():
+def test_the_compiled_phase_grid_gives_bitwise_the_numpy_residual():
+    # The compiled passes compute each sample's phase where they use it, in numpy's order.
     rng = np.random.default_rng(5)
     t = np.arange(65536) / FS
-    for mesh_hz in (400.0, 400.0, 437.3, 400.0):  # cached, cached, new, cached again
+    for mesh_hz in (400.0, 437.3, 1234.567, 400.0 * (1 + 1e-9)):
         x = _periodic(t, mesh_hz, seed=int(rng.integers(100))) + rng.standard_normal(t.size)
         np.testing.assert_array_equal(mesh_residual(x, FS, mesh_hz),
                                       _reference_residual(x, FS, mesh_hz))
-
-
-def test_cached_window_geometry_cannot_be_modified_by_a_caller():
-    from gear_diag_node.dsp.residual import _window_geometry
-
-    cell, frac, nxt, w, _ = _window_geometry(4096, FS, 400.0)
-    for arr in (cell, frac, nxt, w):
-        with pytest.raises(ValueError, match='read-only'):
-            arr[0] = 0
+    # a strided, read-only float32 view is copied, not misread
+    y = (rng.standard_normal(2 * 8192)).astype(np.float32)[::2]
+    y.flags.writeable = False
+    np.testing.assert_array_equal(mesh_residual(y, FS, 400.0),
+                                  _reference_residual(y.astype(np.float64), FS, 400.0))

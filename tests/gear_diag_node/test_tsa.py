@@ -8,6 +8,7 @@ teeth whose timing may jitter from one revolution to the next, white noise at a 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import sys
 from pathlib import Path
 
@@ -327,6 +328,48 @@ def test_angle_binner_gives_the_same_average_in_one_block_or_in_pieces():
     assert pieces.revolutions == whole.revolutions == int(theta[-1]) - 1  # first is partial
     assert np.allclose(pieces.average().mean, whole.average().mean)
     assert np.allclose(pieces.average().rev_variance, whole.average().rev_variance)
+
+
+def _bincount_revolutions(v: np.ndarray, a: np.ndarray, p: int) -> np.ndarray:
+    """Bin means of the whole revolutions of (channels, n) ``v`` at angles ``a``, with numpy
+    alone: every revolution's first and last sample kept, the partial ones dropped."""
+    from gear_diag_node.dsp.tsa import BIN_EDGE_OFFSET
+
+    shifted = a + BIN_EDGE_OFFSET / p
+    rev = np.floor(shifted).astype(np.int64)
+    cut = int(np.searchsorted(rev, rev[-1]))
+    rev, shifted, v = rev[:cut], shifted[:cut], v[:, :cut]
+    n_rev, size = int(rev[-1] - rev[0]) + 1, (int(rev[-1] - rev[0]) + 1) * p
+    key = (rev - rev[0]) * p + np.minimum(((shifted - rev) * p).astype(np.int64), p - 1)
+    count = np.bincount(key, minlength=size).reshape(n_rev, p)
+    sums = np.stack([np.bincount(key, weights=row, minlength=size) for row in v])
+    sums = sums.reshape(-1, n_rev, p)
+    full = np.all(count > 0, axis=1)
+    return sums[:, full] / count[full]
+
+
+@pytest.mark.parametrize(('channels', 'p', 'samples_per_rev', 'start'), [
+    (1, 256, 1000.3, 0.37), (3, 64, 311.7, 5.0), (1, 2048, 2621.44, 0.0), (4, 16, 40.0, -2.5)])
+def test_angle_binner_sums_every_bin_bitwise_as_numpys_bincount(channels, p, samples_per_rev,
+                                                                start):
+    # The compiled binning loop does numpy's operations in numpy's order, channel by channel:
+    # the same bin means to the last bit, whatever the pieces, an angle on an exact sample
+    # lattice (40 samples per revolution of 16 bins) or a negative start angle.
+    rng = np.random.default_rng(channels * p)
+    n = 30_000
+    a = start + np.cumsum(rng.uniform(0.5, 1.5, n)) / samples_per_rev
+    if samples_per_rev == 40.0:
+        a = start + np.arange(n) / samples_per_rev
+    v = rng.standard_normal((channels, n))
+    reference = _bincount_revolutions(v, a, p)
+    cuts = [0, 1, 777, 777, 12_345, n]
+    for c in range(channels):  # add() returns the first channel's revolutions: each in turn
+        order = np.roll(np.arange(channels), -c)
+        binner = AngleBinner(p, channels=channels)
+        rows = [binner.add(v[order, lo:hi] if channels > 1 else v[0, lo:hi], a[lo:hi])
+                for lo, hi in itertools.pairwise(cuts)]
+        assert binner.revolutions == reference.shape[1]
+        np.testing.assert_array_equal(np.concatenate(rows), reference[c])
 
 
 @pytest.mark.parametrize('rpm', [1500.0, 3000.0])

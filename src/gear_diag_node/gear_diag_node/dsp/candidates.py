@@ -232,12 +232,29 @@ def _local(amp: np.ndarray, df: float, f: float, half_bins: float, floor_hz: flo
     return fi, float(amp[i] / floor), i1 - i0
 
 
-def slip_log_amplitude(amp: np.ndarray) -> np.ndarray:
+def slip_log_amplitude(amp: np.ndarray, n_bins: int | None = None) -> np.ndarray:
     """Log of the local maximum over +-1 bin, the surface a slip or speed search reads.
 
-    :func:`_common_slip` here and ``established.refine_speeds`` search it.
+    :func:`_common_slip` here and ``established.refine_speeds`` search it. The neighbours
+    wrap around (bin 0's left one is the last bin), the floor is ``1e-12`` of the largest
+    bin.
+
+    Parameters
+    ----------
+    amp : numpy.ndarray
+        Amplitude spectrum, bins from 0 Hz.
+    n_bins : int, optional
+        Only the first ``n_bins`` values (the same numbers as the whole surface's first
+        ``n_bins``): a search below a frequency needs no more. Default: every bin.
     """
-    amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))
+    n = amp.shape[0]
+    m = n if n_bins is None else max(1, min(n, int(n_bins)))
+    if m == n:
+        amp_max = np.maximum(np.maximum(amp, np.roll(amp, 1)), np.roll(amp, -1))
+    else:
+        left = np.empty(m)
+        left[0], left[1:] = amp[-1], amp[:m - 1]
+        amp_max = np.maximum(np.maximum(amp[:m], left), amp[1:m + 1])
     return np.log(amp_max + float(amp.max()) * 1e-12 + np.finfo(float).tiny)
 
 
@@ -327,9 +344,11 @@ def score_candidates(
     amp = np.asarray(spectrum.amplitude, dtype=float)
     df = float(spectrum.resolution_hz)
     f_mesh = speeds.mesh_hz
-    # What every family's search reads, computed once per spectrum.
-    freqs = np.arange(amp.shape[0]) * df
-    log_amp = slip_log_amplitude(amp)
+    # What every family's search reads, computed once per spectrum: the slip search reads
+    # below max_freq_hz - 1.875 df (its harmonics' condition below and its grid's last step).
+    n_read = min(amp.shape[0], int(max_freq_hz / df) + 2)
+    freqs = np.arange(n_read) * df
+    log_amp = slip_log_amplitude(amp, n_read)
     ceiling = spectrum.max_line
 
     shaft_rates = sorted({speeds.pinion_hz, speeds.gear_hz})

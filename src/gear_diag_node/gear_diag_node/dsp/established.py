@@ -48,6 +48,7 @@ from typing import Literal
 
 import numpy as np
 
+from gear_diag_node.dsp import fft
 from gear_diag_node.dsp.candidates import (
     Candidate,
     CandidateRanking,
@@ -225,12 +226,14 @@ def refine_speeds(x: np.ndarray, fs_hz: float, speeds: ShaftSpeeds, rel_tol: flo
     ks = [k for k in range(1, n_harmonics + 1) if k * f_m * (1 + rel_tol) < fs_hz / 2.56]
     if not ks or rel_tol <= 0:
         return speeds, False
-    amp = np.abs(np.fft.rfft((y - y.mean()) * hann(n)))
+    amp = np.abs(fft.rfft((y - y.mean()) * hann(n)))
     df = fs_hz / n
-    log_amp = slip_log_amplitude(amp)
-    freqs = np.arange(amp.shape[0]) * df
-    # Searched over twice the tolerance, so that an error at the tolerance is not at the edge.
+    # Searched over twice the tolerance, so that an error at the tolerance is not at the edge;
+    # the search reads no bin above the highest harmonic's end of it.
     step = 0.25 * df / (max(ks) * f_m)
+    n_read = min(amp.shape[0], int(max(ks) * f_m * (1.0 + 2.0 * rel_tol + step) / df) + 3)
+    log_amp = slip_log_amplitude(amp, n_read)
+    freqs = np.arange(n_read) * df
     grid = np.arange(-2.0 * rel_tol, 2.0 * rel_tol + step / 2, step)
     total = np.zeros(grid.shape[0])
     for k in ks:

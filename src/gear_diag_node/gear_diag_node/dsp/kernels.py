@@ -37,4 +37,13 @@ KERNELS = KernelSet('gear_diag', 'gear_diag_node.dsp', Path(__file__).parent, {
     # f, omega, alpha, inv_t, u
     'fixed_point_modes': Export(
         '_vmd_kernels:fixed_point_modes', f'void({_F1}, {_F1}, f8, f8, {_F2})'),
+    # Mesh residual: y, w, cycles_per_sample, lower, upper / y, periodic, cycles_per_sample, out
+    'phase_grid_spread': Export(
+        '_residual_kernels:phase_grid_spread', f'void({_F1}, {_F1}, f8, {_F1}, {_F1})'),
+    'phase_grid_read': Export(
+        '_residual_kernels:phase_grid_read', f'void({_F1}, {_F1}, f8, {_F1})'),
+    # Angle binning: values, angle_rev, first_rev, sums, count
+    'bin_by_revolution': Export(
+        '_tsa_kernels:bin_by_revolution',
+        f'void({_F2}, {_F1}, i8, f8[:, :, ::1], i8[:, ::1])'),
 }, depends=('kurtogram',))

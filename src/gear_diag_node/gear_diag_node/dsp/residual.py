@@ -25,52 +25,29 @@ samples are spread onto a grid of 16,384 points per mesh period by linear
 interpolation (adjoint), one FFT of the grid gives every a_k at once, and the periodic part is
 read back by linear interpolation from its inverse FFT; both steps are corrected for the
 interpolation's response sinc^2(k/M), which leaves errors ~ (k/M)^2 ~ 1e-5 of each harmonic.
-The grid positions and the Hann window depend only on (N, fs, f_m) and are kept for the next
-window with the same ones (a stream at a constant speed): about 1 ms instead of 3 ms for
-65,536 samples (``bench/bench_diag_window.py``, stage "residual").
+The two passes over the samples are compiled loops (:mod:`._residual_kernels`) that compute
+each sample's phase where they use it, with numpy's operations in numpy's order (the same
+residual bit for bit). For 65,536 samples a residual takes 0.92 ms at any speed; with numpy
+it took 1.02-1.06 ms at a constant speed (its phase geometry cached) and 1.52-1.59 ms for a
+speed that changes from window to window, as the refined shaft rates do (one core, A/B in
+one session, 2026-12-24).
 """
 
 from __future__ import annotations
 
 import math
-from functools import lru_cache
 
 import numpy as np
 
 from gear_diag_node.dsp.envelope import hann
 from gear_diag_node.dsp.errors import DiagnosisError
+from gear_diag_node.dsp.kernels import KERNELS
 
 __all__ = ['mesh_harmonic_amplitudes', 'mesh_residual']
 
 
 #: Points per mesh period of the phase grid (the harmonics go up to K ~ 80: >= 200 per cycle).
 PHASE_GRID = 16384
-
-
-def _phase_positions(n: int, fs_hz: float, mesh_hz: float) -> tuple[np.ndarray, np.ndarray]:
-    """Grid cell and fraction of every sample's mesh phase on the PHASE_GRID grid."""
-    t = np.arange(n) * (mesh_hz / fs_hz)
-    # t - floor(t) is the exact fractional part (np.mod's value for t >= 0, without its
-    # sign handling: a third of the cost).
-    u = (t - np.floor(t)) * PHASE_GRID
-    cell = np.minimum(np.floor(u).astype(np.int64), PHASE_GRID - 1)
-    return cell, u - cell
-
-
-@lru_cache(maxsize=8)
-def _window_geometry(n: int, fs_hz: float, mesh_hz: float
-                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """(cell, fraction, next cell, Hann window, its sum) for N samples: read-only, cached.
-
-    They depend on (N, fs, f_m) only, and computing them (a modulo, a floor and a cosine per
-    sample) is two thirds of the residual's cost; a stream at constant speed reuses them.
-    """
-    cell, frac = _phase_positions(n, fs_hz, mesh_hz)
-    nxt = np.where(cell + 1 == PHASE_GRID, 0, cell + 1)
-    w = hann(n)
-    for arr in (cell, frac, nxt):
-        arr.setflags(write=False)
-    return cell, frac, nxt, w, float(w.sum())
 
 
 def _kernel_response(n_harm: int) -> np.ndarray:
@@ -97,16 +74,15 @@ def _check(x: np.ndarray, fs_hz: float, mesh_hz: float) -> int:
     return int(math.floor((fs_hz / 2 - mesh_hz / 2) / mesh_hz))
 
 
-def _amplitudes(y: np.ndarray, fs_hz: float, mesh_hz: float
-                ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(a_k, grid cell, fraction, next cell) of the mean-removed ``y``: see the docstring."""
+def _amplitudes(y: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
+    """The a_k of the mean-removed, C-contiguous float64 ``y``: see the module docstring."""
     n_harm = _check(y, fs_hz, mesh_hz)
-    cell, frac, nxt, w, w_sum = _window_geometry(y.shape[0], fs_hz, mesh_hz)
-    wy = w * y
-    grid = (np.bincount(cell, weights=wy * (1.0 - frac), minlength=PHASE_GRID)
-            + np.roll(np.bincount(cell, weights=wy * frac, minlength=PHASE_GRID), 1))
+    w = hann(y.shape[0])
+    lower, upper = np.empty(PHASE_GRID), np.empty(PHASE_GRID)
+    KERNELS.phase_grid_spread(y, w, mesh_hz / fs_hz, lower, upper)
+    grid = lower + np.roll(upper, 1)
     spectrum = np.fft.rfft(grid)[1:n_harm + 1]
-    return spectrum / (_kernel_response(n_harm) * w_sum), cell, frac, nxt
+    return spectrum / (_kernel_response(n_harm) * float(w.sum()))
 
 
 def mesh_harmonic_amplitudes(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
@@ -128,7 +104,7 @@ def mesh_harmonic_amplitudes(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.
         (``2 |a_k|`` is its amplitude).
     """
     y = np.asarray(x, dtype=float)
-    return _amplitudes(y - y.mean(), float(fs_hz), float(mesh_hz))[0]
+    return _amplitudes(y - y.mean(), float(fs_hz), float(mesh_hz))
 
 
 def mesh_residual(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
@@ -168,8 +144,10 @@ def mesh_residual(x: np.ndarray, fs_hz: float, mesh_hz: float) -> np.ndarray:
     """
     y = np.asarray(x, dtype=float)
     y = y - y.mean()
-    coeffs, cell, frac, nxt = _amplitudes(y, float(fs_hz), float(mesh_hz))
+    fs, fm = float(fs_hz), float(mesh_hz)
+    coeffs = _amplitudes(y, fs, fm)
     c = np.zeros(PHASE_GRID // 2 + 1, dtype=complex)
     c[1:coeffs.shape[0] + 1] = coeffs / _kernel_response(coeffs.shape[0]) * PHASE_GRID
     periodic = np.fft.irfft(c, PHASE_GRID)
-    return y - ((1.0 - frac) * periodic[cell] + frac * periodic[nxt])
+    KERNELS.phase_grid_read(y, periodic, fm / fs, y)  # in place: y is this call's own copy
+    return y

@@ -4,7 +4,8 @@ A spall repeats once per revolution of its shaft; noise does not. Averaging ``n`
 at the same shaft *angle* (McFadden 1987, "A revised model for the extraction of periodic
 waveforms by time domain averaging", MSSP 1) keeps the first and divides the variance of the
 second by ``n``. Two averages are kept per shaft, both in angle bins (every sample goes into
-the bin of its angle, so nothing is interpolated away and the cost is one ``bincount``):
+the bin of its angle, so nothing is interpolated away and the cost is one pass over the
+samples, a compiled loop, :mod:`._tsa_kernels`):
 
 * the **TSA** of the raw signal, on ``z 2^m`` bins per revolution (no more bins than samples
   per revolution), for the regular part, residual and difference signals and the gear
@@ -111,6 +112,7 @@ from gear_diag_node.dsp.gear_metrics import (
     residual_sum_of_squares,
 )
 from gear_diag_node.dsp.impulses import h_from_spacing
+from gear_diag_node.dsp.kernels import KERNELS
 from gear_diag_node.dsp.stats import median
 from gear_diag_node.dsp.tsa_baseline import (
     ShaftBaseline,
@@ -246,25 +248,20 @@ class AngleBinner:
         # the rounding of ``n * f / fs``, and that pattern puts lines into the average at
         # orders where the signal has none.
         shifted = a + BIN_EDGE_OFFSET / p
-        rev = np.floor(shifted).astype(np.int64)
-        last = int(rev[-1])
-        cut = int(np.searchsorted(rev, last))  # rev is non-decreasing
+        last = math.floor(shifted[-1])
+        # The samples before the last, incomplete revolution (shifted is non-decreasing).
+        cut = int(np.searchsorted(shifted, last))
         self._pending_v, self._pending_a = v[:, cut:], a[cut:]  # unshifted: shifted once
         if cut == 0:
             return np.empty((0, p))
-        rev, a, v = rev[:cut], shifted[:cut], v[:, :cut]
-        r0 = int(rev[0])
-        n_rev = int(rev[-1]) - r0 + 1
-        bins = np.minimum(((a - rev) * p).astype(np.int64), p - 1)
-        key = (rev - r0) * p + bins
-        size = n_rev * p
-        count = np.bincount(key, minlength=size).reshape(n_rev, p)
-        if self.channels == 1:
-            sums = np.bincount(key, weights=v[0], minlength=size).reshape(1, n_rev, p)
-        else:
-            keys = (key + size * np.arange(self.channels)[:, np.newaxis]).ravel()
-            sums = np.bincount(keys, weights=v.ravel(),
-                               minlength=size * self.channels).reshape(-1, n_rev, p)
+        a, v = shifted[:cut], np.ascontiguousarray(v[:, :cut])
+        r0 = math.floor(a[0])
+        n_rev = math.floor(a[-1]) - r0 + 1
+        # Sample i goes to revolution floor(a_i), bin trunc((a_i - floor(a_i)) P) (at most
+        # P - 1), its values summed there in sample order (one compiled loop).
+        count = np.empty((n_rev, p), dtype=np.int64)
+        sums = np.empty((self.channels, n_rev, p))
+        KERNELS.bin_by_revolution(v, a, r0, sums, count)
         full = np.all(count > 0, axis=1)
         means = sums[:, full] / count[full]
         self._sum += means.sum(axis=1)
