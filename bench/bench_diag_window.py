@@ -33,8 +33,9 @@ Printed as p50 / p95 per window, wall and thread CPU time.
    whole detection in the window where it is due, and their ratios.
 
 4. The whole window as diag_node runs it: the streaming diagnosis and then the integration
-   on each window of the same simulation, each part and their sum per window, against issue
-   12's target of p95 <= 25 ms for the whole default chain on one core: the shipped
+   on each window of the same simulation as part 3 (``--integration-windows`` of them), each
+   part and their sum per window, against issue 12's target of p95 <= 25 ms for the whole
+   default chain on one core: the shipped
    configuration (``chain: established``), then the paper's chain. With ``--paced`` the
    shipped chain runs twice more on the same windows, started every ``hop_s`` as the node
    receives them: once waiting between windows in ``time.sleep`` (the core idles, as in
