@@ -299,3 +299,28 @@ def test_the_kurtogram_does_not_depend_on_the_signal_scale(scale):
     got = fast_kurtogram(x * scale, FS)
     assert np.isfinite(got.kurtogram).all()
     np.testing.assert_allclose(got.kurtogram, ref.kurtogram, rtol=1e-5, atol=1e-6)
+
+
+@pytest.mark.parametrize(('fs', 'min_bw'), [(65536.0, 800.0), (65536.0, 2400.0),
+                                            (65536.0, 16384.0), (50000.0, 1e-3),
+                                            (65536.0, 5461.34), (20000.0, 20000.0)])
+def test_a_tree_cut_at_the_narrowest_band_searched_finds_the_same_bands(fs, min_bw):
+    # The rows down to a level do not depend on the levels below it: a search among bands at
+    # least min_bw wide gets the same bands and kurtosis from the shallower tree.
+    from gear_diag_node.dsp.kurtogram import level_for_bandwidth
+
+    rng = np.random.default_rng(int(min_bw))
+    x = rng.standard_normal(65536)
+    x[::997] += 8.0 * rng.standard_normal(x[::997].size)
+    full = fast_kurtogram(x, fs)
+    depth = level_for_bandwidth(full.nlevel, fs, min_bw)
+    assert 1 <= depth <= full.nlevel
+    cut = fast_kurtogram(x, fs, nlevel=depth)
+    for n in (1, 3, 8):
+        assert (cut.candidates(n, min_bandwidth_hz=min_bw)
+                == full.candidates(n, min_bandwidth_hz=min_bw)), (n, depth)
+    # and it is the shallowest such tree: one level less loses a searched row
+    if depth > 1:
+        shallower = fast_kurtogram(x, fs, nlevel=depth - 1)
+        eligible = shallower.bandwidths_hz[1:] >= min_bw * (1 - 1e-9)
+        assert eligible.sum() < (full.bandwidths_hz[1:] >= min_bw * (1 - 1e-9)).sum()

@@ -67,7 +67,12 @@ from gear_diag_node.dsp.envelope import (
 from gear_diag_node.dsp.errors import DiagnosisError
 from gear_diag_node.dsp.families import FaultFamily, ShaftSpeeds
 from gear_diag_node.dsp.impulses import ImpulseAnalysis, estimate_h
-from gear_diag_node.dsp.kurtogram import KurtogramBand, fast_kurtogram, max_level
+from gear_diag_node.dsp.kurtogram import (
+    KurtogramBand,
+    fast_kurtogram,
+    level_for_bandwidth,
+    max_level,
+)
 from gear_diag_node.dsp.prewhiten import cepstral_prewhiten, synchronous_residual
 from gear_diag_node.dsp.residual import mesh_residual
 
@@ -281,12 +286,16 @@ def _synchronous_rates(n: int, fs: float, speeds: ShaftSpeeds) -> list[float]:
 
 def _select_band(y: np.ndarray, fs: float, min_bw: float, f_max: float, nlevel: int
                  ) -> KurtogramBand:
+    # Only bands at least min(min_bw, fs/4) wide are searched (level 0, fs/2 wide, always
+    # is one): the levels below the narrowest of them are not computed. A level beyond the
+    # signal's is passed on for fast_kurtogram to refuse.
+    searched = min(min_bw, fs / 4.0)
+    if nlevel <= max_level(y.shape[0]):
+        nlevel = level_for_bandwidth(nlevel, fs, searched)
     kg = fast_kurtogram(y, fs, nlevel=nlevel, min_bandwidth_hz=min_bw)
     bands = kg.candidates(1, min_bandwidth_hz=min_bw, max_frequency_hz=f_max)
     if not bands:
-        bands = kg.candidates(1, min_bandwidth_hz=min(min_bw, fs / 4.0))
-    if not bands:
-        bands = kg.candidates(1)
+        bands = kg.candidates(1, min_bandwidth_hz=searched)
     return bands[0]
 
 

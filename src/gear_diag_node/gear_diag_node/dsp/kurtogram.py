@@ -57,6 +57,7 @@ __all__ = [
     'band_signal',
     'complex_kurtosis',
     'fast_kurtogram',
+    'level_for_bandwidth',
     'max_level',
 ]
 
@@ -117,6 +118,42 @@ def max_level(n_samples: int) -> int:
     if n_samples < 2:
         return 0
     return max(0, math.floor(math.log2(n_samples) - _LEVEL_MARGIN))
+
+
+def level_for_bandwidth(nlevel: int, fs_hz: float, min_bandwidth_hz: float) -> int:
+    """Shallowest ``nlevel`` whose tree holds every row at least ``min_bandwidth_hz`` wide.
+
+    The rows of :func:`fast_kurtogram` down to binary level ``k`` do not depend on the
+    levels below, and its tree with ``nlevel`` levels computes the binary levels
+    ``1 .. nlevel`` and the intermediate levels ``k - 1 + log2(3)`` for ``k < nlevel``. A
+    search among bands at least ``min_bandwidth_hz`` wide (:meth:`KurtogramResult.candidates`)
+    therefore finds the same bands, with the same kurtosis, in the returned shallower tree;
+    the deeper levels would cost about as much each as every level above them.
+
+    Parameters
+    ----------
+    nlevel : int
+        Deepest level allowed (e.g. :func:`max_level` of the signal length), >= 1.
+    fs_hz : float
+        Sample rate, Hz.
+    min_bandwidth_hz : float
+        Narrowest band searched, Hz.
+
+    Returns
+    -------
+    int
+        In ``1 .. nlevel``.
+    """
+    def wide_enough(level: float) -> bool:  # the eligibility test of candidates()
+        return fs_hz * 2.0 ** -(level + 1.0) >= min_bandwidth_hz * (1 - 1e-9)
+
+    need = 1
+    for k in range(1, int(nlevel) + 1):
+        if wide_enough(float(k)):
+            need = k
+        if wide_enough((k - 1) + math.log2(3.0)):
+            need = max(need, k + 1)  # level k's intermediate row needs k < nlevel
+    return max(1, min(int(nlevel), need))
 
 
 def complex_kurtosis(c: np.ndarray, *, axis: int = -1) -> np.ndarray:
