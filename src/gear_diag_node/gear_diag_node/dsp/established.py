@@ -290,7 +290,7 @@ def _select_band(y: np.ndarray, fs: float, min_bw: float, f_max: float, nlevel: 
     # is one): the levels below the narrowest of them are not computed. A level beyond the
     # signal's is passed on for fast_kurtogram to refuse.
     searched = min(min_bw, fs / 4.0)
-    if nlevel <= max_level(y.shape[0]):
+    if 1 <= nlevel <= max_level(y.shape[0]):
         nlevel = level_for_bandwidth(nlevel, fs, searched)
     kg = fast_kurtogram(y, fs, nlevel=nlevel, min_bandwidth_hz=min_bw)
     bands = kg.candidates(1, min_bandwidth_hz=min_bw, max_frequency_hz=f_max)

@@ -128,7 +128,7 @@ def level_for_bandwidth(nlevel: int, fs_hz: float, min_bandwidth_hz: float) -> i
     ``1 .. nlevel`` and the intermediate levels ``k - 1 + log2(3)`` for ``k < nlevel``. A
     search among bands at least ``min_bandwidth_hz`` wide (:meth:`KurtogramResult.candidates`)
     therefore finds the same bands, with the same kurtosis, in the returned shallower tree;
-    the deeper levels would cost about as much each as every level above them.
+    each level left out would have cost about as much as any level above it.
 
     Parameters
     ----------
