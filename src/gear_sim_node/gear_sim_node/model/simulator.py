@@ -348,13 +348,14 @@ class Simulator:
         return self._teeth / self._samples_turns()
 
     def _orbit_due(self) -> bool:
-        """Whether the periodic steady state may take over at the next sample."""
+        """Whether the periodic steady state may take over at the next sample.
+
+        ``_steady_from`` lies ``ORBIT_SETTLE_S`` past the end of every ramp and spall switch
+        (:meth:`update` and :meth:`_produce` move it on), so no ramp is in progress after it.
+        """
         if not self._periodic or self._pending is not None:
             return False
         if self._t_internal_index < self._steady_from:
-            return False
-        t = self._t_now()
-        if any(r.end() > t for r in (self._rpm, self._t_in, self._t_out)):
             return False
         return self._revolution_samples() <= MAX_REVOLUTION_SAMPLES
 
