@@ -10,9 +10,9 @@ fits): other parametrisations, other numerics, and physics the fitted effects si
   low-pass) Gaussian noise at a signal-to-noise ratio;
 * eccentricity: an eccentric wheel both modulates the mesh force (amplitude) and shifts the
   mesh in time by e / r_b per radian (phase) (McFadden 1986);
-* speed fluctuation: the record is read at the warped times through an FFT-upsampled (x8)
-  record and linear interpolation, and the kinematic acceleration scales with the speed
-  squared;
+* speed fluctuation: the record is read at the warped times (:func:`read_warped`: an
+  FFT-upsampled (x8) record and a quintic spline through it), and the kinematic
+  acceleration scales with the speed squared;
 * model changes (transmission error, spall, bearings, mesh damping) are new simulations of
   ``gear_sim_node`` with changed ``SimConfig`` fields (the physics lives in the simulator);
 * outside the library: a bearing outer-race defect (impulses at a non-integer order with 1 %
@@ -26,12 +26,13 @@ import dataclasses
 import math
 
 import numpy as np
+import scipy.interpolate
 import scipy.signal
 
 from gear_sim_node.model import SimConfig, simulate
 
 __all__ = ['bearing_defect', 'eccentric_wheel', 'interference_lines', 'measurement_noise',
-           'simulate_changed', 'speed_variation', 'structural_mode']
+           'read_warped', 'simulate_changed', 'speed_variation', 'structural_mode']
 
 
 def structural_mode(x: np.ndarray, fs_hz: float, natural_hz: float, damping: float,
@@ -75,32 +76,44 @@ def measurement_noise(x: np.ndarray, rng: np.random.Generator, snr_db: float,
     return x + e
 
 
+#: Upsampling of :func:`read_warped` (FFT), then a spline of degree :data:`WARP_SPLINE_DEGREE`.
+WARP_UPSAMPLING = 8
+WARP_SPLINE_DEGREE = 5
+
+
+def read_warped(x: np.ndarray, positions: np.ndarray) -> np.ndarray:
+    """``x`` read at fractional sample ``positions`` (clipped to the record): time warping.
+
+    Through the FFT-upsampled (x8) record and a quintic spline. A linear interpolation there
+    errs by (omega h)^2 / 8 of the content at omega, -40 dB at 24 kHz: on a noise-free record
+    that is broadband content no eccentric wheel or speed change makes, and it filled the
+    bands between the mesh lines (0.1 % of the RMS, 16 dB above what the wheel puts in the
+    510-697 Hz band at 1500 rpm; a noise floor was then fitted to it). The quintic spline's
+    is -109 dB there (a 24 kHz sine read 0.37 sample late: 3.7e-6 of its amplitude).
+    """
+    up = WARP_UPSAMPLING
+    xu = scipy.signal.resample(x, x.size * up)
+    spline = scipy.interpolate.make_interp_spline(np.arange(xu.size), xu, k=WARP_SPLINE_DEGREE)
+    return spline(np.clip(np.asarray(positions, dtype=np.float64) * up, 0, xu.size - 1))
+
+
 def eccentric_wheel(x: np.ndarray, fs_hz: float, shaft_hz: float, mesh_hz: float,
                     depth: float, phase_rad: float, pm_index: float = 0.0) -> np.ndarray:
     """Force modulation (1 + depth cos) and a mesh-timing modulation of ``pm_index`` rad."""
     t = np.arange(x.size) / fs_hz
     arg = 2.0 * math.pi * shaft_hz * t + phase_rad
     if pm_index:
-        shift = pm_index * np.sin(arg) / (2.0 * math.pi * mesh_hz)
-        # Read through an FFT-upsampled (x8) record: linear interpolation at the original
-        # rate would add a broadband error (-15 dB at 12 kHz) that no eccentric wheel makes.
-        up = 8
-        xu = scipy.signal.resample(x, x.size * up)
-        idx = np.clip((t + shift) * fs_hz * up, 0, xu.size - 1)
-        x = np.interp(idx, np.arange(xu.size), xu)
+        x = read_warped(x, (t + pm_index * np.sin(arg) / (2.0 * math.pi * mesh_hz)) * fs_hz)
     return x * (1.0 + depth * np.cos(arg))
 
 
 def speed_variation(x: np.ndarray, fs_hz: float, freq_hz: float, depth: float,
                     phase_rad: float) -> np.ndarray:
     """Speed omega_0 (1 + depth cos(2 pi f t + phase)): warped time, amplitude ~ speed^2."""
-    up = 8
-    xu = scipy.signal.resample(x, x.size * up)
     t = np.arange(x.size) / fs_hz
     warp = t + depth / (2.0 * math.pi * freq_hz) * (
         np.sin(2.0 * math.pi * freq_hz * t + phase_rad) - math.sin(phase_rad))
-    idx = np.clip(warp * fs_hz * up, 0, xu.size - 1)
-    y = np.interp(idx, np.arange(xu.size), xu)
+    y = read_warped(x, warp * fs_hz)
     speed = 1.0 + depth * np.cos(2.0 * math.pi * freq_hz * t + phase_rad)
     return y * speed * speed
 

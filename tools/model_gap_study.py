@@ -41,6 +41,9 @@ DATA_S = 2.2
 RPMS = (1500.0, 3000.0, 4500.0)
 NOISE_REL = (0.0, 0.01, 0.05)
 OUTSIDE = ('bearing_defect', 'interference_line')
+#: What the verdict says of each cause outside the library when it is reported as what it is.
+OUTSIDE_REPORT = {'bearing_defect': 'impulsive content not locked to the shafts',
+                  'interference_line': 'a line not locked to the shafts'}
 
 
 @dataclass
@@ -244,6 +247,10 @@ def summarise(rows: list[dict]) -> dict[str, object]:
         'outside_nothing_named_by_cause': {
             cause: (sum(not r['found'] for r in outside if r['hidden'] == [cause]),
                     sum(r['hidden'] == [cause] for r in outside)) for cause in OUTSIDE},
+        'outside_reported_as_its_kind': {
+            cause: (sum(OUTSIDE_REPORT[cause] in r['verdict'] for r in outside
+                        if r['hidden'] == [cause]),
+                    sum(r['hidden'] == [cause] for r in outside)) for cause in OUTSIDE},
         'negative_named': dict(Counter(n for r in neg for n in r['found'])),
         'seconds': sum(r['seconds'] for r in rows),
     }
@@ -265,10 +272,11 @@ def write_page(path: Path, summary: dict[str, object], rows: list[dict], command
         'core). Hidden effects come from `tools/model_gap_hidden.py`, written from the '
         'physical definitions and independent of `gear_model_gap.effects` (other '
         'parametrisation and numerics: a time-domain SDOF mode, pink/red noise, AM plus PM '
-        'eccentricity, FFT-upsampled time warp with speed-squared amplitude). Each case: '
-        'Table 1 pair at 1500/3000/4500 rpm, healthy or with a spall on tooth 0 known to the '
-        'model, measurement noise known to the model (0, 1 % or 5 % of the RMS; another '
-        'seed), a 2.2 s record (the model is simulated as long, with its own noise seed). '
+        'eccentricity, a time warp read through an FFT-upsampled record by a quintic '
+        'spline, with speed-squared amplitude). Each case: Table 1 pair at 1500/3000/4500 '
+        'rpm, healthy or with a spall on tooth 0 known to the model, measurement noise '
+        'known to the model (0, 1 % or 5 % of the RMS; another seed), a 2.2 s record (the '
+        'model is simulated as long, with its own noise seed). '
         f'Raw results: `{raw}`.',
         '',
         '| target | result | target met |',
@@ -297,7 +305,11 @@ def write_page(path: Path, summary: dict[str, object], rows: list[dict], command
         + ', '.join(f'{cause.replace("_", " ")} {_pct(v)}'
                     for cause, v in s['outside_nothing_named_by_cause'].items())
         + '), unexplained residual reported in '
-        f'{_pct(s["outside_unexplained_reported"])}; named instead: '
+        f'{_pct(s["outside_unexplained_reported"])}, as what it is ('
+        + ', '.join(f'{cause.replace("_", " ")}: "{OUTSIDE_REPORT[cause]}" '
+                    f'{_pct(tuple(v))}'
+                    for cause, v in s.get('outside_reported_as_its_kind', {}).items())
+        + '); named instead: '
         f'{s["outside_named"] or "nothing"}. Negative controls named: '
         f'{s["negative_named"] or "nothing"}.',
         '',

@@ -156,3 +156,29 @@ def test_a_hidden_mesh_damping_is_named_alone_with_its_ratio():
     res = run_model_gap(data, FS, _rig(3000.0))
     assert res.found == ('mesh_damping',), res.steps
     assert res.steps[0].params['damping_ratio'] == pytest.approx(0.23, rel=0.05)
+
+
+def test_the_warp_reader_is_exact_far_below_what_a_wheel_puts_between_the_lines():
+    # Tones read at an eccentric wheel's warped times (4500 rpm, index 0.3 rad) against the
+    # exact tones at those times, inside the record: below -90 dB re the tone up to 18 kHz,
+    # where a gear record's content is, and 25 dB or more under the x2 polyphase reader
+    # with a cubic spline used before at every frequency up to 0.44 fs (-59 to -23 dB: its
+    # error was 30 dB above what a wheel puts at pinion orders 2 and 3 of a noise-free
+    # record's envelope).
+    from gear_model_gap.effects import warped_reader
+    from gear_model_gap.features import band_limited_reader
+
+    t = np.arange(int(2.2 * FS)) / FS
+    tau = t + 0.3 * np.sin(2 * np.pi * 75.0 * t) / (2 * np.pi * 1200.0)
+    inside = slice(2000, -2000)
+    for f_hz in (400.0, 3_700.0, 12_100.0, 18_000.0, 24_300.0, 29_000.0):
+        x, exact = np.sin(2 * np.pi * f_hz * t + 0.4), np.sin(2 * np.pi * f_hz * tau + 0.4)
+
+        def error_db(read, x=x, exact=exact) -> float:
+            y = read(tau * FS)
+            return 20 * np.log10(np.std((y - exact)[inside]) / np.std(exact[inside]))
+
+        new, old = error_db(warped_reader(x)), error_db(band_limited_reader(x, 2))
+        assert new < old - 25.0, (f_hz, new, old)
+        if f_hz <= 18_000.0:
+            assert new < -90.0, (f_hz, new)

@@ -20,6 +20,7 @@ from gear_model_gap.features import (
     feature_spec,
     line_view_contamination,
     nonsynchronous_excess,
+    off_grid_lines,
     remove_nonsynchronous_lines,
 )
 from gear_model_gap.rig import RigModel
@@ -224,3 +225,99 @@ def test_the_line_fit_keeps_its_start_where_there_is_no_line():
         f, line = _fitted_sinusoid(noise, t, 713.3)
         assert abs(f - 713.3) <= 1.0 / 2.2
         assert np.all(np.isfinite(line)) and float(np.std(line)) < 0.05
+
+
+def _record(rpm: float, seed: int, noise_rel: float, spalled=(), duration_s: float = 2.2
+            ) -> np.ndarray:
+    clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=0.5)).a_py
+    return simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=duration_s, seed=seed,
+                              spalled_teeth=spalled,
+                              noise_std_ms2=noise_rel * float(np.std(clean)))).a_py
+
+
+@pytest.mark.parametrize(('rpm', 'noise_rel', 'spalled'), [
+    (1500.0, 0.05, ()), (3000.0, 0.01, (0,)), (4500.0, 0.0, ())])
+def test_a_line_within_a_bin_of_the_shaft_grid_is_found_by_its_frequency(rpm, noise_rel,
+                                                                          spalled):
+    # Less than a record bin (1 / 2.2 s = 0.45 Hz) from a multiple of the hunting rate (a
+    # third of the pinion rate), a line's phase turns by less than a cycle over the record:
+    # the synchronous average keeps most of it, its residual is small and its kurtosis near
+    # 3, and the kurtosis test did not see it (model-gap study cases 193 and 207 named a
+    # noise floor and a transfer path for such lines). Its frequency does tell it, a
+    # strong line's far more precisely than a bin. At 1/8 to 0.4 of a bin either side, any
+    # gain, on the model's own output with the noise the model knows, and with a nominal
+    # rate 0.2 % off the record's (the grid is read from the record's own mesh line).
+    model = _record(rpm, 1, noise_rel, spalled)
+    machine = _record(rpm, 4, noise_rel, spalled)
+    hunting = rpm / 60.0 / 3.0
+    for k, bins, level, gain, speed_error in ((41, 0.25, 0.12, 1.0, 1.0),
+                                              (16, -0.4, 0.3, 30.0, 1.002),
+                                              (29, 0.125, 0.2, 0.05, 0.998)):
+        spec = feature_spec(FS, rpm / 60.0 * speed_error, 16, 24)
+        f_line = k * hunting + bins / 2.2
+        x = gain * hidden.interference_lines(machine, FS, f_line, level)
+        _, lines, _ = remove_nonsynchronous_lines(x, model, spec)
+        found = sorted(ln['freq_hz'] for ln in lines if ln['test'] == 'off_grid')
+        assert len(found) == 2, (k, bins, lines)  # the line and its second harmonic
+        assert found[0] == pytest.approx(f_line, abs=2e-3)
+        assert found[1] == pytest.approx(2 * f_line, abs=4e-3)
+
+
+def test_the_workflow_names_nothing_for_a_line_next_to_a_gear_harmonic():
+    # Study case 207's kind (a transfer path was named): 1500 rpm, 5 % noise, a line a
+    # quarter of a bin above gear order 8, another seed and level.
+    rpm = 1500.0
+    x = hidden.interference_lines(_record(rpm, 9, 0.05), FS, 16 * rpm / 180.0 + 0.11, 0.15)
+    clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=0.5)).a_py
+    rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, seed=1,
+                                    noise_std_ms2=0.05 * float(np.std(clean))),
+                   sources=('test',))
+    res = run_model_gap(x, FS, rig)
+    assert res.found == (), res.steps
+    assert res.unexplained[0]['feature'] == 'nonsynchronous_line'
+    assert '133.4 Hz' in res.unexplained[0]['where']
+
+
+@pytest.mark.parametrize(('rpm', 'noise_rel', 'spalled'), [
+    (1500.0, 0.0, ()), (1500.0, 0.01, (0,)), (3000.0, 0.05, (0,)), (4500.0, 0.0, (0,)),
+    (4500.0, 0.01, ())])
+def test_the_models_own_output_has_no_line_off_the_grid(rpm, noise_rel, spalled):
+    # The simulator's record holds lines off the grid: the aliases fs - k f_m of its mesh
+    # harmonics (fs is no multiple of the hunting rate). They come in families that share
+    # their distance from the grid, and the model has them too; neither is an interference.
+    # Another seed, another length (so a noise-free record is not the model's samples), any
+    # gain.
+    spec = feature_spec(FS, rpm / 60.0, 16, 24)
+    model = _record(rpm, 1, noise_rel, spalled)
+    for seed, duration_s, gain in ((7, 2.2, 1.0), (8, 2.0, 300.0)):
+        x = gain * _record(rpm, seed, noise_rel, spalled, duration_s)
+        assert off_grid_lines(x, model, spec) == []
+        _, lines, _ = remove_nonsynchronous_lines(x, model, spec)
+        assert lines == []
+
+
+@pytest.mark.parametrize(('rpm', 'freq_hz', 'depth'), [
+    (1500.0, 0.6, 0.004), (1500.0, 6.9, 0.006), (3000.0, 3.8, 0.026), (4500.0, 9.96, 0.0057)])
+def test_a_speed_fluctuations_sidebands_are_not_taken_for_interference(rpm, freq_hz, depth):
+    # Its sidebands c +- n f_v are discrete lines off the grid (they are the effect the
+    # workflow fits); a deep one at 4500 rpm makes a sideband the most prominent line near
+    # a mesh harmonic (study case 126), so the grid read from it is itself off.
+    spec = feature_spec(FS, rpm / 60.0, 16, 24)
+    x = hidden.speed_variation(_record(rpm, 6, 0.01, (0,)), FS, freq_hz, depth, 1.0)
+    _, lines, _ = remove_nonsynchronous_lines(x, _record(rpm, 1, 0.01, (0,)), spec)
+    assert [ln for ln in lines if ln['test'] == 'off_grid'] == []
+
+
+def test_a_wandering_line_is_not_a_discrete_line():
+    # A line whose frequency wanders by +-1 Hz at 0.3 Hz (another machine whose speed is not
+    # steady) is a smeared peak, not a sinusoid: one fitted sinusoid does not take it out,
+    # and it is not subtracted as one. The same line held steady is.
+    rpm = 3000.0
+    spec = feature_spec(FS, rpm / 60.0, 16, 24)
+    machine, model = _record(rpm, 6, 0.01), _record(rpm, 1, 0.01)
+    t = np.arange(machine.size) / FS
+    amp = 0.3 * np.sqrt(2.0) * float(np.std(machine))
+    for deviation_hz, expected in ((1.0, 0), (0.0, 1)):
+        phase = 2 * np.pi * 713.3 * t + deviation_hz / 0.3 * np.sin(2 * np.pi * 0.3 * t)
+        lines = off_grid_lines(machine + amp * np.sin(phase), model, spec)
+        assert len(lines) == expected, (deviation_hz, lines)

@@ -32,3 +32,20 @@ def test_outside_causes_are_counted_per_cause_and_absent_kinds_are_not_shown(tmp
     assert 'single effects (>= 90 %)' not in text and 'Confusion matrix' not in text
     assert '| 2 | outside |' in text and '| 3 | outside |' not in text  # the miss only
     assert 'Raw results: `raw.json`' in text
+
+
+def test_outside_causes_are_counted_as_reported_for_what_they_are(tmp_path):
+    # An interference line reported as impulsive content (the kurtosis test's reading of a
+    # line near the shaft grid, before the off-grid test) is not reported as what it is.
+    rows = [_row(0, 'outside', ['bearing_defect'], []),
+            _row(1, 'outside', ['interference_line'], []),
+            _row(2, 'outside', ['interference_line'], [])]
+    rows[0]['verdict'] = 'unexplained residual: impulsive content not locked to the shafts'
+    rows[1]['verdict'] = 'unexplained residual: a line not locked to the shafts at 133.4 Hz'
+    rows[2]['verdict'] = 'unexplained residual: impulsive content not locked to the shafts'
+    s = study.summarise(rows)
+    assert s['outside_reported_as_its_kind'] == {'bearing_defect': (1, 1),
+                                                 'interference_line': (1, 2)}
+    page = tmp_path / 'page.md'
+    study.write_page(page, s, rows, 'cmd', 'raw.json')
+    assert '"a line not locked to the shafts" 1/2' in page.read_text(encoding='utf-8')

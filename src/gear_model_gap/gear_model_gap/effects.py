@@ -55,11 +55,13 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.interpolate
+import scipy.signal
 
-from gear_model_gap.features import band_limited_reader
 from gear_sim_node.model import SimConfig
 
-__all__ = ['EFFECTS', 'EFFECT_IDS', 'Effect', 'EffectContext', 'ParamSpec', 'effect_by_id']
+__all__ = ['EFFECTS', 'EFFECT_IDS', 'Effect', 'EffectContext', 'ParamSpec', 'effect_by_id',
+           'warped_reader']
 
 
 @dataclass(frozen=True)
@@ -254,9 +256,35 @@ def _ecc_params(ctx: EffectContext) -> list[ParamSpec]:
     return specs
 
 
-#: Upsampling before the cubic spline that reads a record at warped times
-#: (:func:`~gear_model_gap.features.band_limited_reader`: error 53 dB under the signal).
+#: Upsampling before the quintic spline that reads a record at warped times
+#: (:func:`warped_reader`: error -96 dB re a simulated record at 1500 and 4500 rpm).
 READ_UPSAMPLING = 2
+
+
+def warped_reader(x: np.ndarray, up: int = READ_UPSAMPLING
+                  ) -> Callable[[np.ndarray], np.ndarray]:
+    """A function reading ``x`` at fractional sample positions, band-limited, for a time warp.
+
+    The record and its mirror image (an even extension: no jump where the FFT's periodic
+    extension joins its ends) upsampled by ``up`` through the FFT, then a quintic spline
+    through the upsampled record's first half. Read at the warped times of an eccentric
+    wheel (simulated records at 1500 and 4500 rpm, index 0.1 rad), it errs by -96 dB re the
+    signal, against -63 dB for :func:`~gear_model_gap.features.band_limited_reader` (a
+    polyphase filter, whose passband ripple and transition band limit it whatever the
+    spline: x4, quintic, -63 dB); on pure tones, -115 dB at 12 kHz and -74 dB at 24 kHz,
+    against -66 and -46 dB. That error had been 30 dB above what the wheel puts at pinion
+    orders 2 and 3 of a noise-free record's envelope, and the fit could not close the gap
+    (model-gap study cases 27 and 67, 4500 rpm). Positions outside the record are clipped.
+    """
+    n = x.size
+    mirrored = np.concatenate([np.asarray(x, dtype=np.float64), x[::-1]])
+    xu = scipy.signal.resample(mirrored, mirrored.size * up)[:n * up]
+    spline = scipy.interpolate.make_interp_spline(np.arange(xu.size) / up, xu, k=5)
+    last = (xu.size - 1) / up
+
+    def read(positions: np.ndarray) -> np.ndarray:
+        return spline(np.clip(positions, 0.0, last))
+    return read
 
 
 #: Band-limited readers of the last records read (a fit reads one record at many trial
@@ -274,7 +302,7 @@ def _read_at(x: np.ndarray, fs_hz: float, tau_s: np.ndarray) -> np.ndarray:
     """
     reader = next((read for record, read in _READERS if record is x), None)
     if reader is None:
-        reader = band_limited_reader(x, READ_UPSAMPLING)
+        reader = warped_reader(x)
         _READERS.insert(0, (x, reader))
         del _READERS[_READERS_KEPT:]
     return reader(tau_s * fs_hz)

@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft
 import scipy.interpolate
+import scipy.ndimage
 import scipy.signal
 import scipy.special
 
@@ -60,8 +61,8 @@ from gear_model_gap.errors import ModelGapError
 __all__ = ['DYNAMIC_RANGE_DB', 'MIN_SHAFT_MODULATION', 'FeatureSet', 'FeatureSpec',
            'NonSynchronousExcess', 'PhaseModulationLine', 'ShaftModulation',
            'band_limited_reader', 'compute_features', 'feature_spec', 'line_view_contamination',
-           'nonsynchronous_excess', 'phase_modulation_line', 'remove_nonsynchronous_lines',
-           'shaft_modulation']
+           'nonsynchronous_excess', 'off_grid_lines', 'phase_modulation_line',
+           'remove_nonsynchronous_lines', 'shaft_modulation']
 
 #: Floor of every PSD bin below the mean PSD, dB (24-bit acquisition dynamic range).
 DYNAMIC_RANGE_DB = 120.0
@@ -1033,34 +1034,218 @@ def _fitted_sinusoid(x: np.ndarray, t: np.ndarray, f_hz: float) -> tuple[float, 
     return omega / (2.0 * math.pi), basis @ coef
 
 
-def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec
-                                ) -> tuple[np.ndarray, list[dict[str, float]],
-                                           NonSynchronousExcess]:
-    """Subtract the lines that make the record's non-synchronous excess tonal.
+#: Probability that noise alone puts a line anywhere in the searched spectrum of
+#: :func:`off_grid_lines` (Bonferroni over the record's bins, as :data:`PM_LINE_ALPHA`).
+OFF_GRID_ALPHA = 1e-3
+#: Half-width of the running median that is the local floor of :func:`off_grid_lines`,
+#: record bins (a line, its Hann main lobe of +-2 bins and a few neighbours do not move it).
+OFF_GRID_FLOOR_BINS = 32
+#: Distance from the shaft-locked grid, in standard errors of the line's frequency and the
+#: grid's, beyond which a line is not the machine's.
+OFF_GRID_Z = 8.0
+#: Smallest distance from the grid, record bins, whatever the standard errors: the bias of
+#: a peak read from a 4x zero-padded Hann spectrum, and of the sine fit next to the
+#: machine's own lines, stays below it.
+OFF_GRID_MIN_BINS = 0.02
+#: Lines whose distances from the grid agree within this many standard errors (and
+#: :data:`OFF_GRID_MIN_BINS`), the weaker within :data:`FAMILY_RANGE_DB` of the stronger,
+#: are one family (:func:`off_grid_lines`).
+FAMILY_Z = 8.0
+FAMILY_RANGE_DB = 20.0
+#: A Hann window's first sidelobe is 31.5 dB under its main lobe (Harris 1978): a peak less
+#: than this many dB under a stronger one within :data:`_SIDELOBE_REACH_BINS` is not a line.
+HANN_SIDELOBE_MARGIN_DB = 26.0
+_SIDELOBE_REACH_BINS = 8
+#: Fraction of the power within +-2 record bins of its peak that a line's fitted sinusoid
+#: must take out: a discrete line, not the smeared peak of a line whose speed wanders.
+LINE_PURITY = 0.9
 
-    While :func:`nonsynchronous_excess` calls the excess tonal (at most
-    :data:`MAX_REMOVED_LINES` times): the frequency of its strongest line is refined on the
-    record (4x zero-padded Hann spectrum, parabola through the log magnitudes), and the
-    sinusoid from that frequency is fitted (:func:`_fitted_sinusoid`) and subtracted
-    (discrete-frequency removal). A line on the synchronous grid (a multiple of the hunting
-    rate) is the machine's: it is not in the residual, so it is not removed (unless it lies
-    within two bins of a non-synchronous one).
+
+def _spectral_peaks(x: np.ndarray, fs_hz: float
+                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Lines of ``x`` above its local noise floor: frequencies (Hz), powers re the floor, powers.
+
+    A bin of a Gaussian floor's Hann periodogram re its local mean is exponential, and the
+    local mean is the running median (:data:`OFF_GRID_FLOOR_BINS`) / ln 2, so a peak is a
+    line when it exceeds ln(M / alpha) times it, M the record's bins
+    (:data:`OFF_GRID_ALPHA`), is the largest bin within the Hann main lobe (+-2 bins),
+    stands :data:`HANN_SIDELOBE_MARGIN_DB` above the sidelobes of every stronger peak near
+    it, and lies within the :data:`DYNAMIC_RANGE_DB` of the mean PSD. Its frequency is the
+    parabola through the log powers of the peak bin and its neighbours (4x zero-padded).
+    """
+    mag, n_fft = _padded_spectrum(x)
+    power = mag * mag
+    pad = n_fft / x.size
+    floor = scipy.ndimage.median_filter(
+        power, size=2 * int(OFF_GRID_FLOOR_BINS * pad) + 1, mode='nearest') / math.log(2.0)
+    lobe = scipy.ndimage.maximum_filter1d(power, 2 * int(round(2 * pad)) + 1)
+    reach = scipy.ndimage.maximum_filter1d(power, 2 * int(_SIDELOBE_REACH_BINS * pad) + 1)
+    threshold = math.log((x.size // 2) / OFF_GRID_ALPHA)
+    i = np.arange(1, power.size - 1)
+    keep = ((power[i] >= lobe[i]) & (power[i] > power[i - 1])
+            & (power[i] > threshold * floor[i])
+            & (power[i] > reach[i] * 10.0 ** (-HANN_SIDELOBE_MARGIN_DB / 10.0))
+            & (power[i] > float(np.mean(power)) * 10.0 ** (-DYNAMIC_RANGE_DB / 10.0)))
+    j = i[keep]
+    a, b, c = (np.log(power[j + s]) for s in (-1, 0, 1))
+    curv = a - 2.0 * b + c
+    shift = np.where(curv < 0, 0.5 * (a - c) / np.where(curv < 0, curv, -1.0), 0.0)
+    return (j + shift) * (fs_hz / n_fft), power[j] / floor[j], power[j]
+
+
+def _frequency_se(ratio: np.ndarray | float, bin_hz: float) -> np.ndarray | float:
+    """Standard error, Hz, of a line's frequency read R times above the floor.
+
+    0.5 / sqrt(R) record bins, plus 10 % for the Hann window's loss: the Cramer-Rao bound
+    of a sinusoid's frequency in white noise (Rife & Boorstyn 1974, "Single-tone parameter
+    estimation from discrete-time observations", IEEE Trans. Inf. Theory 20: var f =
+    12 fs^2 / ((2 pi)^2 eta N^3) for a per-sample SNR eta), with R = eta N / 3 for a Hann
+    periodogram's peak.
+    """
+    return 0.55 / np.sqrt(ratio) * bin_hz
+
+
+def off_grid_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec, multiple: int = 1
+                   ) -> list[dict[str, float]]:
+    """Discrete lines of the record off the shaft-locked grid: interference, not the machine.
+
+    Every effect of the library but the noise floor and the speed fluctuation is periodic
+    with ``multiple`` hunting periods, so its lines lie on the grid of multiples of the
+    hunting rate / ``multiple``. A line that the synchronous average of
+    :func:`nonsynchronous_excess` mostly keeps (within a record bin of the grid: its phase
+    turns by less than a cycle over the record) still betrays itself by its frequency,
+    which a strong line gives far more precisely than a bin: the grid is the record's own
+    (its most prominent mesh line, fitted by :func:`_fitted_sinusoid`), and a line is off it
+    when the distance exceeds :data:`OFF_GRID_Z` standard errors of both
+    (:func:`_frequency_se`) and :data:`OFF_GRID_MIN_BINS`. Not an interference line:
+
+    - lines whose distance from the grid, sign aside, another off-grid line at most
+      :data:`FAMILY_RANGE_DB` weaker shares (:data:`FAMILY_Z`): the sidebands of a
+      modulation (a speed fluctuation puts c +- n f_v about every carrier c of the grid)
+      and the aliases fs - k f_m of the machine's lines come in such families, a line and
+      its harmonics do not;
+    - lines the model has too (a peak of the model's spectrum at the same frequency, to
+      :data:`FAMILY_Z` standard errors: its own aliases);
+    - peaks that their fitted sinusoid does not take out (:data:`LINE_PURITY`): a smeared
+      line whose speed wanders;
+    - lines under :data:`NONSYNC_MIN_POWER` of the record's power (too weak to judge, as a
+      non-synchronous excess), below the slowest shaft's rate (drift, as far as a record of
+      a few seconds can tell) or above 0.45 fs (the features' upper edge).
+
+    Returns
+    -------
+    list of dict
+        ``freq_hz`` (the sine fit's), ``rms_re_record``, ``offset_hz`` (signed distance from
+        the nearest grid frequency), ``grid_hz`` (the grid's spacing), ``z`` (the distance
+        in standard errors) and ``line`` (the fitted samples), strongest first.
+    """
+    x = np.asarray(record, dtype=np.float64).ravel()
+    fs = spec.fs_hz
+    bin_hz = fs / x.size
+    t = np.arange(x.size) / fs
+    freqs, ratios, powers = _spectral_peaks(x, fs)
+    # The grid from the record's strongest mesh line above its floor (harmonic k), fitted;
+    # its standard error from its own peak, and that of grid frequency f in proportion to f.
+    # The mesh rate to look for it at is the most prominent mesh line's (the nominal rate
+    # may be off by more than a bin at the high harmonics).
+    _, _, k, gear_hz = _prominent_mesh_line(x, spec)
+    zp, zg = spec.teeth_pinion, _teeth_gear(spec)
+    mesh_hz = _fitted_sinusoid(x, t, k * zg * gear_hz)[0] / k
+    harmonic = np.round(freqs / mesh_hz)
+    at_mesh = (harmonic >= 1) & (np.abs(freqs - harmonic * mesh_hz) < 2.0 * bin_hz)
+    carrier_se = bin_hz
+    if at_mesh.any():
+        strongest = np.flatnonzero(at_mesh)[int(np.argmax(ratios[at_mesh]))]
+        k = int(harmonic[strongest])
+        mesh_hz = _fitted_sinusoid(x, t, float(freqs[strongest]))[0] / k
+        carrier_se = float(_frequency_se(ratios[strongest], bin_hz))
+    carrier_hz = k * mesh_hz
+    grid_hz = carrier_hz / (k * zp * zg // math.gcd(zp, zg)) / multiple
+    offsets = freqs - np.round(freqs / grid_hz) * grid_hz
+    ses = np.hypot(_frequency_se(ratios, bin_hz), freqs * carrier_se / carrier_hz)
+    searched = (freqs >= min(spec.pinion_hz, spec.gear_hz)) & (freqs <= 0.45 * fs)
+    off = np.flatnonzero(searched & (np.abs(offsets) > np.maximum(OFF_GRID_Z * ses,
+                                                                  OFF_GRID_MIN_BINS * bin_hz)))
+    own, own_ratios, _ = _spectral_peaks(np.asarray(model, dtype=np.float64).ravel(), fs)
+    own_ses = _frequency_se(own_ratios, bin_hz)
+    hann = np.hanning(x.size)
+    bin_freqs = np.fft.rfftfreq(x.size, 1.0 / fs)
+    spectrum = np.abs(np.fft.rfft(x * hann)) ** 2
+    rms = max(float(np.std(x)), 1e-300)
+    lines = []
+    for n, i in enumerate(off):
+        others = np.delete(off, n)
+        family = (np.abs(np.abs(offsets[others]) - abs(offsets[i])) <= (
+            FAMILY_Z * np.hypot(ses[others], ses[i]) + OFF_GRID_MIN_BINS * bin_hz)) & (
+            powers[others] >= powers[i] * 10.0 ** (-FAMILY_RANGE_DB / 10.0))
+        modelled = np.abs(own - freqs[i]) <= (FAMILY_Z * np.hypot(own_ses, ses[i])
+                                               + OFF_GRID_MIN_BINS * bin_hz)
+        if family.any() or modelled.any():
+            continue
+        f, line = _fitted_sinusoid(x, t, float(freqs[i]))
+        if float(np.var(line)) < NONSYNC_MIN_POWER * rms * rms:
+            continue
+        offset = f - round(f / grid_hz) * grid_hz
+        if not abs(offset) > max(OFF_GRID_Z * ses[i], OFF_GRID_MIN_BINS * bin_hz):
+            continue
+        near = np.abs(bin_freqs - f) <= 2.0 * bin_hz
+        left = np.abs(np.fft.rfft((x - line) * hann)[near]) ** 2
+        if float(left.sum()) > (1.0 - LINE_PURITY) * float(spectrum[near].sum()):
+            continue  # not a discrete line: its sinusoid does not take it out
+        lines.append({'freq_hz': float(f), 'rms_re_record': float(np.std(line)) / rms,
+                      'offset_hz': float(offset), 'grid_hz': float(grid_hz),
+                      'z': float(abs(offset) / ses[i]), 'line': line})
+    lines.sort(key=lambda ln: -ln['rms_re_record'])
+    return lines
+
+
+def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec
+                                ) -> tuple[np.ndarray, list[dict[str, float | str]],
+                                           NonSynchronousExcess]:
+    """Subtract the discrete lines of the record that are not locked to the shafts.
+
+    Two tests, at most :data:`MAX_REMOVED_LINES` lines in all, each line fitted with its
+    frequency (:func:`_fitted_sinusoid`) and subtracted (discrete-frequency removal):
+
+    1. ``off_grid``: the lines :func:`off_grid_lines` finds off the shaft-locked grid, unless
+       the mesh phase holds a speed-like line (:func:`phase_modulation_line`: the lines then
+       have no fixed grid, and a speed fluctuation's sidebands are that effect's). This
+       finds a line that the synchronous average mostly keeps, within a record bin of a
+       multiple of the hunting rate, which the second test misreads: the residual of such a
+       line is small and swells towards the record's ends (its phase drifts from period to
+       period), and its kurtosis came out near 3 or above it (model-gap study cases 193,
+       207: 2.7 and 3.5; 197: impulsive). A bearing defect's lines, smeared by the rollers'
+       slip, are no discrete lines (:data:`LINE_PURITY`).
+    2. ``kurtosis``: while :func:`nonsynchronous_excess` calls the excess tonal, the
+       strongest line of its residual, refined on the record (4x zero-padded Hann
+       spectrum, parabola through the log magnitudes). A line on the synchronous grid is
+       the machine's: it is not in the residual, so it is not removed (unless it lies
+       within two bins of a non-synchronous one).
 
     Returns
     -------
     cleaned : numpy.ndarray
         The record without the lines.
     lines : list of dict
-        ``freq_hz``, ``rms_re_record`` and ``z`` (how far from Gaussian the excess was
-        before, :attr:`NonSynchronousExcess.z`) of each removed line.
+        Each removed line's ``freq_hz``, ``rms_re_record``, ``test`` (``off_grid`` or
+        ``kurtosis``) and ``z``: its distance from the grid in standard errors of the
+        frequencies (``off_grid``, which also gives ``offset_hz`` and ``grid_hz``,
+        :func:`off_grid_lines`), or how far from Gaussian the excess was before
+        (``kurtosis``, :attr:`NonSynchronousExcess.z`).
     excess : NonSynchronousExcess
         The excess of the cleaned record over ``model``.
     """
     x = np.asarray(record, dtype=np.float64).ravel().copy()
     rms = max(float(np.std(x)), 1e-300)
     t = np.arange(x.size) / spec.fs_hz
-    lines: list[dict[str, float]] = []
+    lines: list[dict[str, float | str]] = []
     e = nonsynchronous_excess(x, model, spec)
+    if not phase_modulation_line(x, spec).speed_like:
+        for ln in off_grid_lines(x, model, spec, e.multiple)[:MAX_REMOVED_LINES]:
+            x -= ln.pop('line')
+            lines.append({**ln, 'test': 'off_grid'})
+        if lines:
+            e = nonsynchronous_excess(x, model, spec)
     while e.kind == 'tonal' and len(lines) < MAX_REMOVED_LINES:
         mag, n_fft = _padded_spectrum(x)
         df = spec.fs_hz / n_fft
@@ -1068,7 +1253,7 @@ def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: Fea
         f, line = _fitted_sinusoid(x, t, _peak_hz(mag, df, e.line_hz - bins, e.line_hz + bins))
         x -= line
         lines.append({'freq_hz': float(f), 'rms_re_record': float(np.std(line)) / rms,
-                      'z': float(e.z)})
+                      'z': float(e.z), 'test': 'kurtosis'})
         e = nonsynchronous_excess(x, model, spec)
     return x, lines, e
 

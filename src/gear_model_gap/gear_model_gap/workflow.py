@@ -886,11 +886,14 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
                                'where': where, 'view': 'residual',
                                'sense': 'model below measurement'})
     for ln in reversed(removed_lines):  # the strongest first
+        how = ('; the synchronous average leaves it' if ln['test'] == 'kurtosis' else
+               f'; {abs(ln["offset_hz"]):.3f} Hz off the shafts\' grid of '
+               f'{ln["grid_hz"]:.3f} Hz, {ln["z"]:.0f} standard errors')
         unexplained.insert(0, {
             'feature': 'nonsynchronous_line', 'z': ln['z'],
             'where': (f'a line not locked to the shafts at {ln["freq_hz"]:.1f} Hz, '
                       f'{100 * ln["rms_re_record"]:.1f} % of the record RMS (removed before '
-                      'the comparison: electrical interference or another machine)'),
+                      f'the comparison: electrical interference or another machine{how})'),
             'view': 'residual', 'sense': 'model below measurement'})
     revolution = {}
     if any(str(u['view']) in ('env', 'stat') for u in unexplained):
