@@ -33,9 +33,10 @@ import model_gap_hidden as hidden  # noqa: E402
 FS = 65536.0
 
 
-def _sim(rpm: float, seed: int, noise_rel: float = 0.01, spalled=()) -> np.ndarray:
+def _sim(rpm: float, seed: int, noise_rel: float = 0.01, spalled=(), duration_s: float = 2.2
+         ) -> np.ndarray:
     clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=0.5)).a_py
-    return simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=seed,
+    return simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=duration_s, seed=seed,
                               spalled_teeth=spalled,
                               noise_std_ms2=noise_rel * float(np.std(clean)))).a_py
 
@@ -227,14 +228,6 @@ def test_the_line_fit_keeps_its_start_where_there_is_no_line():
         assert np.all(np.isfinite(line)) and float(np.std(line)) < 0.05
 
 
-def _record(rpm: float, seed: int, noise_rel: float, spalled=(), duration_s: float = 2.2
-            ) -> np.ndarray:
-    clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=0.5)).a_py
-    return simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=duration_s, seed=seed,
-                              spalled_teeth=spalled,
-                              noise_std_ms2=noise_rel * float(np.std(clean)))).a_py
-
-
 @pytest.mark.parametrize(('rpm', 'noise_rel', 'spalled'), [
     (1500.0, 0.05, ()), (3000.0, 0.01, (0,)), (4500.0, 0.0, ())])
 def test_a_line_within_a_bin_of_the_shaft_grid_is_found_by_its_frequency(rpm, noise_rel,
@@ -247,8 +240,8 @@ def test_a_line_within_a_bin_of_the_shaft_grid_is_found_by_its_frequency(rpm, no
     # strong line's far more precisely than a bin. At 1/8 to 0.4 of a bin either side, any
     # gain, on the model's own output with the noise the model knows, and with a nominal
     # rate 0.2 % off the record's (the grid is read from the record's own mesh line).
-    model = _record(rpm, 1, noise_rel, spalled)
-    machine = _record(rpm, 4, noise_rel, spalled)
+    model = _sim(rpm, 1, noise_rel, spalled)
+    machine = _sim(rpm, 4, noise_rel, spalled)
     hunting = rpm / 60.0 / 3.0
     for k, bins, level, gain, speed_error in ((41, 0.25, 0.12, 1.0, 1.0),
                                               (16, -0.4, 0.3, 30.0, 1.002),
@@ -267,7 +260,7 @@ def test_the_workflow_names_nothing_for_a_line_next_to_a_gear_harmonic():
     # Study case 207's kind (a transfer path was named): 1500 rpm, 5 % noise, a line a
     # quarter of a bin above gear order 8, another seed and level.
     rpm = 1500.0
-    x = hidden.interference_lines(_record(rpm, 9, 0.05), FS, 16 * rpm / 180.0 + 0.11, 0.15)
+    x = hidden.interference_lines(_sim(rpm, 9, 0.05), FS, 16 * rpm / 180.0 + 0.11, 0.15)
     clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=0.5)).a_py
     rig = RigModel(config=SimConfig(rpm=rpm, fs_hz=FS, seed=1,
                                     noise_std_ms2=0.05 * float(np.std(clean))),
@@ -288,9 +281,9 @@ def test_the_models_own_output_has_no_line_off_the_grid(rpm, noise_rel, spalled)
     # Another seed, another length (so a noise-free record is not the model's samples), any
     # gain.
     spec = feature_spec(FS, rpm / 60.0, 16, 24)
-    model = _record(rpm, 1, noise_rel, spalled)
+    model = _sim(rpm, 1, noise_rel, spalled)
     for seed, duration_s, gain in ((7, 2.2, 1.0), (8, 2.0, 300.0)):
-        x = gain * _record(rpm, seed, noise_rel, spalled, duration_s)
+        x = gain * _sim(rpm, seed, noise_rel, spalled, duration_s)
         assert off_grid_lines(x, model, spec) == []
         _, lines, _ = remove_nonsynchronous_lines(x, model, spec)
         assert lines == []
@@ -303,8 +296,8 @@ def test_a_speed_fluctuations_sidebands_are_not_taken_for_interference(rpm, freq
     # workflow fits); a deep one at 4500 rpm makes a sideband the most prominent line near
     # a mesh harmonic (study case 126), so the grid read from it is itself off.
     spec = feature_spec(FS, rpm / 60.0, 16, 24)
-    x = hidden.speed_variation(_record(rpm, 6, 0.01, (0,)), FS, freq_hz, depth, 1.0)
-    _, lines, _ = remove_nonsynchronous_lines(x, _record(rpm, 1, 0.01, (0,)), spec)
+    x = hidden.speed_variation(_sim(rpm, 6, 0.01, (0,)), FS, freq_hz, depth, 1.0)
+    _, lines, _ = remove_nonsynchronous_lines(x, _sim(rpm, 1, 0.01, (0,)), spec)
     assert [ln for ln in lines if ln['test'] == 'off_grid'] == []
 
 
@@ -314,7 +307,7 @@ def test_a_wandering_line_is_not_a_discrete_line():
     # and it is not subtracted as one. The same line held steady is.
     rpm = 3000.0
     spec = feature_spec(FS, rpm / 60.0, 16, 24)
-    machine, model = _record(rpm, 6, 0.01), _record(rpm, 1, 0.01)
+    machine, model = _sim(rpm, 6, 0.01), _sim(rpm, 1, 0.01)
     t = np.arange(machine.size) / FS
     amp = 0.3 * np.sqrt(2.0) * float(np.std(machine))
     for deviation_hz, expected in ((1.0, 0), (0.0, 1)):

@@ -55,9 +55,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.interpolate
 import scipy.signal
 
+from gear_model_gap.features import spline_reader
 from gear_sim_node.model import SimConfig
 
 __all__ = ['EFFECTS', 'EFFECT_IDS', 'Effect', 'EffectContext', 'ParamSpec', 'effect_by_id',
@@ -276,15 +276,9 @@ def warped_reader(x: np.ndarray, up: int = READ_UPSAMPLING
     orders 2 and 3 of a noise-free record's envelope, and the fit could not close the gap
     (model-gap study cases 27 and 67, 4500 rpm). Positions outside the record are clipped.
     """
-    n = x.size
     mirrored = np.concatenate([np.asarray(x, dtype=np.float64), x[::-1]])
-    xu = scipy.signal.resample(mirrored, mirrored.size * up)[:n * up]
-    spline = scipy.interpolate.make_interp_spline(np.arange(xu.size) / up, xu, k=5)
-    last = (xu.size - 1) / up
-
-    def read(positions: np.ndarray) -> np.ndarray:
-        return spline(np.clip(positions, 0.0, last))
-    return read
+    return spline_reader(scipy.signal.resample(mirrored, mirrored.size * up)[:x.size * up], up,
+                         5)
 
 
 #: Band-limited readers of the last records read (a fit reads one record at many trial

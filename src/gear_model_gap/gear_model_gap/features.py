@@ -62,7 +62,7 @@ __all__ = ['DYNAMIC_RANGE_DB', 'MIN_SHAFT_MODULATION', 'FeatureSet', 'FeatureSpe
            'NonSynchronousExcess', 'PhaseModulationLine', 'ShaftModulation',
            'band_limited_reader', 'compute_features', 'feature_spec', 'line_view_contamination',
            'nonsynchronous_excess', 'off_grid_lines', 'phase_modulation_line',
-           'remove_nonsynchronous_lines', 'shaft_modulation']
+           'remove_nonsynchronous_lines', 'shaft_modulation', 'spline_reader']
 
 #: Floor of every PSD bin below the mean PSD, dB (24-bit acquisition dynamic range).
 DYNAMIC_RANGE_DB = 120.0
@@ -840,10 +840,24 @@ class NonSynchronousExcess:
         return self.kind
 
 
+def _padded_length(n_samples: int) -> int:
+    """FFT length of :func:`_padded_spectrum` for a record of ``n_samples``."""
+    return scipy.fft.next_fast_len(4 * n_samples)
+
+
 def _padded_spectrum(x: np.ndarray) -> tuple[np.ndarray, int]:
     """Hann-windowed magnitude spectrum zero-padded 4x, and its FFT length."""
-    n_fft = scipy.fft.next_fast_len(4 * x.size)
+    n_fft = _padded_length(x.size)
     return np.abs(scipy.fft.rfft((x - x.mean()) * np.hanning(x.size), n_fft)), n_fft
+
+
+def _parabolic_offset(left: np.ndarray, peak: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """Offset of a peak from its bin, bins: the vertex of the parabola through three logs.
+
+    0 where the three do not curve down.
+    """
+    curv = left - 2.0 * peak + right
+    return np.where(curv < 0, 0.5 * (left - right) / np.where(curv < 0, curv, -1.0), 0.0)
 
 
 def _peak_hz(mag: np.ndarray, df: float, lo_hz: float, hi_hz: float) -> float:
@@ -854,7 +868,7 @@ def _peak_hz(mag: np.ndarray, df: float, lo_hz: float, hi_hz: float) -> float:
     lo = max(int(lo_hz / df), 1)
     i = lo + int(np.argmax(mag[lo:int(hi_hz / df) + 1]))
     a, b, c = np.log(np.maximum(mag[i - 1:i + 2], 1e-300))
-    return (i + (0.5 * (a - c) / (a - 2.0 * b + c) if a - 2.0 * b + c < 0 else 0.0)) * df
+    return (i + float(_parabolic_offset(a, b, c))) * df
 
 
 def _prominent_mesh_line(x: np.ndarray, spec: FeatureSpec
@@ -893,21 +907,33 @@ _RESAMPLE_UP = 4
 NONSYNC_PERIOD_MULTIPLES = (1, 2, 3)
 
 
-def band_limited_reader(x: np.ndarray, up: int) -> Callable[[np.ndarray], np.ndarray]:
-    """A function reading ``x`` at fractional sample positions, band-limited.
+def spline_reader(upsampled: np.ndarray, up: int, degree: int
+                  ) -> Callable[[np.ndarray], np.ndarray]:
+    """A function reading a record at fractional sample positions from its upsampled copy.
 
-    Polyphase upsampling by ``up`` (``scipy.signal.resample_poly``), then a cubic spline
-    through the upsampled samples. A cubic spline at the original rate is 22 dB under the
-    signal for content up to 0.4 fs; upsampling by 2 puts the error 53 dB under it, by 4
-    59 dB (the polyphase filter's edge). Positions outside the record are clipped.
+    A spline of ``degree`` through ``upsampled`` (the record upsampled by ``up``); positions
+    are in samples of the record and are clipped to it.
     """
-    xu = scipy.signal.resample_poly(np.asarray(x, dtype=np.float64), up, 1) if up > 1 else x
-    spline = scipy.interpolate.make_interp_spline(np.arange(xu.size) / up, xu, k=3)
-    last = (xu.size - 1) / up
+    spline = scipy.interpolate.make_interp_spline(np.arange(upsampled.size) / up, upsampled,
+                                                  k=degree)
+    last = (upsampled.size - 1) / up
 
     def read(positions: np.ndarray) -> np.ndarray:
         return spline(np.clip(positions, 0.0, last))
     return read
+
+
+def band_limited_reader(x: np.ndarray, up: int) -> Callable[[np.ndarray], np.ndarray]:
+    """A function reading ``x`` at fractional sample positions, band-limited.
+
+    Polyphase upsampling by ``up`` (``scipy.signal.resample_poly``), then a cubic spline
+    through the upsampled samples (:func:`spline_reader`). A cubic spline at the original
+    rate is 22 dB under the signal for content up to 0.4 fs; upsampling by 2 puts the error
+    53 dB under it, by 4 59 dB (the polyphase filter's edge). Positions outside the record
+    are clipped.
+    """
+    xu = scipy.signal.resample_poly(np.asarray(x, dtype=np.float64), up, 1) if up > 1 else x
+    return spline_reader(xu, up, 3)
 
 
 class _PeriodGrid:
@@ -1061,7 +1087,7 @@ _SIDELOBE_REACH_BINS = 8
 LINE_PURITY = 0.9
 
 
-def _spectral_peaks(x: np.ndarray, fs_hz: float
+def _spectral_peaks(x: np.ndarray, fs_hz: float, mag: np.ndarray | None = None
                     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Lines of ``x`` above its local noise floor: frequencies (Hz), powers re the floor, powers.
 
@@ -1072,8 +1098,12 @@ def _spectral_peaks(x: np.ndarray, fs_hz: float
     stands :data:`HANN_SIDELOBE_MARGIN_DB` above the sidelobes of every stronger peak near
     it, and lies within the :data:`DYNAMIC_RANGE_DB` of the mean PSD. Its frequency is the
     parabola through the log powers of the peak bin and its neighbours (4x zero-padded).
+    ``mag``: :func:`_padded_spectrum` of ``x`` when already computed.
     """
-    mag, n_fft = _padded_spectrum(x)
+    if mag is None:
+        mag, n_fft = _padded_spectrum(x)
+    else:
+        n_fft = _padded_length(x.size)
     power = mag * mag
     pad = n_fft / x.size
     floor = scipy.ndimage.median_filter(
@@ -1087,9 +1117,7 @@ def _spectral_peaks(x: np.ndarray, fs_hz: float
             & (power[i] > reach[i] * 10.0 ** (-HANN_SIDELOBE_MARGIN_DB / 10.0))
             & (power[i] > float(np.mean(power)) * 10.0 ** (-DYNAMIC_RANGE_DB / 10.0)))
     j = i[keep]
-    a, b, c = (np.log(power[j + s]) for s in (-1, 0, 1))
-    curv = a - 2.0 * b + c
-    shift = np.where(curv < 0, 0.5 * (a - c) / np.where(curv < 0, curv, -1.0), 0.0)
+    shift = _parabolic_offset(*(np.log(power[j + s]) for s in (-1, 0, 1)))
     return (j + shift) * (fs_hz / n_fft), power[j] / floor[j], power[j]
 
 
@@ -1143,12 +1171,12 @@ def off_grid_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec, mul
     fs = spec.fs_hz
     bin_hz = fs / x.size
     t = np.arange(x.size) / fs
-    freqs, ratios, powers = _spectral_peaks(x, fs)
     # The grid from the record's strongest mesh line above its floor (harmonic k), fitted;
     # its standard error from its own peak, and that of grid frequency f in proportion to f.
     # The mesh rate to look for it at is the most prominent mesh line's (the nominal rate
     # may be off by more than a bin at the high harmonics).
-    _, _, k, gear_hz = _prominent_mesh_line(x, spec)
+    mag, _, k, gear_hz = _prominent_mesh_line(x, spec)
+    freqs, ratios, powers = _spectral_peaks(x, fs, mag)
     zp, zg = spec.teeth_pinion, _teeth_gear(spec)
     mesh_hz = _fitted_sinusoid(x, t, k * zg * gear_hz)[0] / k
     harmonic = np.round(freqs / mesh_hz)
@@ -1199,7 +1227,8 @@ def off_grid_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec, mul
     return lines
 
 
-def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec
+def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: FeatureSpec, *,
+                                pm_line: PhaseModulationLine | None = None
                                 ) -> tuple[np.ndarray, list[dict[str, float | str]],
                                            NonSynchronousExcess]:
     """Subtract the discrete lines of the record that are not locked to the shafts.
@@ -1222,6 +1251,8 @@ def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: Fea
        the machine's: it is not in the residual, so it is not removed (unless it lies
        within two bins of a non-synchronous one).
 
+    ``pm_line``: :func:`phase_modulation_line` of ``record`` when already computed.
+
     Returns
     -------
     cleaned : numpy.ndarray
@@ -1240,7 +1271,9 @@ def remove_nonsynchronous_lines(record: np.ndarray, model: np.ndarray, spec: Fea
     t = np.arange(x.size) / spec.fs_hz
     lines: list[dict[str, float | str]] = []
     e = nonsynchronous_excess(x, model, spec)
-    if not phase_modulation_line(x, spec).speed_like:
+    if pm_line is None:
+        pm_line = phase_modulation_line(x, spec)
+    if not pm_line.speed_like:
         for ln in off_grid_lines(x, model, spec, e.multiple)[:MAX_REMOVED_LINES]:
             x -= ln.pop('line')
             lines.append({**ln, 'test': 'off_grid'})

@@ -735,7 +735,9 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         raise ModelGapError(msg)
     # Lines not locked to the shafts (an interference line) are no effect of the library:
     # they are taken out of the record and reported, not fitted by a wrong effect.
-    x, removed_lines, excess0 = remove_nonsynchronous_lines(x, ev.signal(current), spec)
+    pm_line = phase_modulation_line(x, spec)
+    x, removed_lines, excess0 = remove_nonsynchronous_lines(x, ev.signal(current), spec,
+                                                            pm_line=pm_line)
     if removed_lines:
         say('removed non-synchronous lines at ' + ', '.join(
             f'{ln["freq_hz"]:.1f} Hz' for ln in removed_lines))
@@ -752,7 +754,7 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
     if removed_lines:
         measured = compute_features(x, spec)
         ev.measured = measured
-    pm_line = phase_modulation_line(x, spec)
+        pm_line = phase_modulation_line(x, spec)  # of the record without the lines
     # Other non-Gaussian content not locked to the shafts (the impulses of a bearing
     # defect) moves every broadband view; only the views at the shaft-locked lines are then
     # compared, and of them only the features that content does not move beyond their noise

@@ -120,6 +120,16 @@ def max_level(n_samples: int) -> int:
     return max(0, math.floor(math.log2(n_samples) - _LEVEL_MARGIN))
 
 
+def _level_bandwidth_hz(fs_hz: float, level):
+    """Bandwidth, Hz, of the bands of (binary or intermediate) ``level``: fs / 2^(level + 1)."""
+    return fs_hz * 2.0 ** -(level + 1.0)
+
+
+def _wide_enough(bandwidth_hz, min_bandwidth_hz: float):
+    """Whether a band (or each) is at least ``min_bandwidth_hz`` wide, to rounding."""
+    return bandwidth_hz >= min_bandwidth_hz * (1 - 1e-9)
+
+
 def level_for_bandwidth(nlevel: int, fs_hz: float, min_bandwidth_hz: float) -> int:
     """Shallowest ``nlevel`` whose tree holds every row at least ``min_bandwidth_hz`` wide.
 
@@ -145,7 +155,7 @@ def level_for_bandwidth(nlevel: int, fs_hz: float, min_bandwidth_hz: float) -> i
         In ``1 .. nlevel``.
     """
     def wide_enough(level: float) -> bool:  # the eligibility test of candidates()
-        return fs_hz * 2.0 ** -(level + 1.0) >= min_bandwidth_hz * (1 - 1e-9)
+        return _wide_enough(_level_bandwidth_hz(fs_hz, level), min_bandwidth_hz)
 
     need = 1
     for k in range(1, int(nlevel) + 1):
@@ -264,7 +274,7 @@ class KurtogramResult:
         ncol = self.kurtogram.shape[1]
         rows, bands, values = [], [], []
         for row, bw in enumerate(self.bandwidths_hz):
-            if bw < min_bandwidth_hz * (1 - 1e-9):
+            if not _wide_enough(bw, min_bandwidth_hz):
                 continue
             n_bands = round(self.fs_hz / 2.0 / bw)
             values.append(self.kurtogram[row, :: ncol // n_bands])
@@ -589,9 +599,9 @@ def fast_kurtogram(
         levels[row] = k
     np.clip(kgram, 0.0, None, out=kgram)
 
-    bandwidths = fs_hz * 2.0 ** -(levels + 1.0)
+    bandwidths = _level_bandwidth_hz(fs_hz, levels)
     freqs = (np.arange(ncol) + 0.5) * fs_hz / (2.0 * ncol)
-    eligible = bandwidths >= min_bandwidth_hz * (1 - 1e-9)
+    eligible = _wide_enough(bandwidths, min_bandwidth_hz)
     if not eligible.any():
         eligible[0] = True
     masked = np.where(eligible[:, np.newaxis], kgram, -np.inf)
