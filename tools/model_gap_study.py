@@ -32,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import model_gap_hidden as hidden  # noqa: E402
 
 from gear_model_gap.effects import EFFECT_IDS  # noqa: E402
+from gear_model_gap.features import IMPULSIVE_CONTENT, NONSYNCHRONOUS_LINE  # noqa: E402
 from gear_model_gap.rig import RigModel  # noqa: E402
 from gear_model_gap.workflow import run_model_gap  # noqa: E402
 from gear_sim_node.model import SimConfig, simulate  # noqa: E402
@@ -42,8 +43,7 @@ RPMS = (1500.0, 3000.0, 4500.0)
 NOISE_REL = (0.0, 0.01, 0.05)
 OUTSIDE = ('bearing_defect', 'interference_line')
 #: What the verdict says of each cause outside the library when it is reported as what it is.
-OUTSIDE_REPORT = {'bearing_defect': 'impulsive content not locked to the shafts',
-                  'interference_line': 'a line not locked to the shafts'}
+OUTSIDE_REPORT = {'bearing_defect': IMPULSIVE_CONTENT, 'interference_line': NONSYNCHRONOUS_LINE}
 
 
 @dataclass

@@ -182,3 +182,76 @@ def test_the_warp_reader_is_exact_far_below_what_a_wheel_puts_between_the_lines(
         assert new < old - 25.0, (f_hz, new, old)
         if f_hz <= 18_000.0:
             assert new < -90.0, (f_hz, new)
+
+
+def test_a_speed_fluctuation_reads_the_record_at_the_angle_and_scales_it_by_the_speed():
+    # Tones fixed to the shaft angle read at omega_0 (1 + eps cos(2 pi f_v t + phi)): each
+    # comes out at the angle the fluctuating shaft reaches, theta = omega_0 (t + eps
+    # (sin(2 pi f_v t + phi) - sin phi) / (2 pi f_v)), with its amplitude times the speed
+    # ratio to the power n (n = 2: the acceleration of a pattern fixed to the angle; n = 0:
+    # none).
+    (speed,) = effect_by_id('speed_fluctuation')
+    rpm, f_v, eps = 1500.0, 3.3, 0.02
+    ctx = EffectContext(fs_hz=FS, pinion_hz=rpm / 60.0, gear_hz=rpm / 90.0,
+                        mesh_hz=16 * rpm / 60.0, base=SimConfig(rpm=rpm), pm_peak_hz=f_v)
+    t = np.arange(int(2.2 * FS)) / FS
+    inside = slice(2000, -2000)
+    for phi in (0.0, 2.4):
+        arg = 2 * np.pi * f_v * t + phi
+        angle_s = t + eps * (np.sin(arg) - np.sin(phi)) / (2 * np.pi * f_v)
+        ratio = 1.0 + eps * np.cos(arg)
+        for f_hz in (400.0, 4_800.0):
+            for n in (0.0, 2.0, -1.5):
+                y = speed.apply_signal(np.cos(2 * np.pi * f_hz * t), (f_v, eps, n, phi), ctx)
+                exact = np.cos(2 * np.pi * f_hz * angle_s) * ratio ** n
+                assert np.max(np.abs(y - exact)[inside]) < 1e-5, (phi, f_hz, n)
+
+
+@pytest.mark.parametrize(('rpm', 'spalled', 'f_v', 'depth', 'phase', 'gain'), [
+    (1500.0, (0,), 4.79, 0.015, 2.57, 1.0), (3000.0, (), 3.78, 0.0264, 2.87, 1e3),
+    (3000.0, (), 3.78, 0.0264, 2.87, 1.0), (3000.0, (), 3.78, 0.0264, -1.1, 1.0),
+    (4500.0, (), 2.2, 0.012, 0.53, 1.0)])
+def test_a_hidden_speed_fluctuation_is_named_alone_with_its_depth_and_exponent(
+        rpm, spalled, f_v, depth, phase, gain):
+    # The independent generator's speed fluctuation: warped time and amplitude ~ speed^2.
+    # From the line's index (read 2-3x low when beta_1 is 2 rad and more) the old four
+    # starts left the depth in a wrong valley and an eccentricity filled the rest (study
+    # cases 116 and 44: gaps 11.4 and 6.9 after the speed step); without the amplitude
+    # term a noise-free record kept a transfer path (case 28); fitted at phase 0, a record
+    # whose speed had the phase 2.87 rad kept a gap of 5.4 and named an eccentricity.
+    clean = simulate(SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=4,
+                               spalled_teeth=spalled)).a_py
+    data = gain * hidden.speed_variation(clean, FS, f_v, depth, phase)
+    res = run_model_gap(data, FS, _rig(rpm, spalled))
+    assert res.found == ('speed_fluctuation',), res.steps
+    p = res.steps[0].params
+    assert p['frequency_hz'] == pytest.approx(f_v, abs=0.05)
+    assert p['depth'] == pytest.approx(depth, rel=0.15)
+    assert p['speed_exponent'] == pytest.approx(2.0, abs=0.7)
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+@pytest.mark.parametrize(('rpm', 'scale', 'f_v', 'depth', 'phase'), [
+    (1500.0, 0.11, 4.43, 0.0046, 1.54), (1500.0, 0.23, 1.31, 0.0268, -0.29),
+    (3000.0, 0.128, 7.97, 0.0188, 1.42)])
+def test_a_bearing_fitted_before_a_speed_fluctuation_is_refitted_with_it(rpm, scale, f_v,
+                                                                          depth, phase):
+    # A softer bearing and a speed fluctuation, both hidden. Whichever is fitted first takes
+    # part of the other's signature; the bearing (a simulation per trial) was left as first
+    # fitted, and a transfer path took what that left (study cases 128 and 129: bearing
+    # 0.057 for 0.11, gap 12.1 with a spurious transfer path), or, where the speed went
+    # first from the wide grid of depths although two harmonics read its index alike, it
+    # was fitted at 9 % and an eccentricity and a mesh damping were named (case 155).
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=8)
+    data = hidden.speed_variation(hidden.simulate_changed(base, bearing_scale=scale), FS,
+                                  f_v, depth, phase)
+    res = run_model_gap(data, FS, _rig(rpm))
+    assert sorted(res.found) == ['bearing_stiffness', 'speed_fluctuation'], res.steps
+    params = {s.effect: s.params for s in res.steps}
+    # Within 10 % but at 1.31 Hz: there the record holds under 3 cycles of the speed, the
+    # amplitude exponent is barely determined (4 +- 2) and the bearing takes what it leaves
+    # (0.18 for 0.23).
+    tol = 0.25 if f_v < 2.0 else 0.1
+    assert params['bearing_stiffness']['scale'] == pytest.approx(scale, rel=tol)
+    assert params['speed_fluctuation']['depth'] == pytest.approx(depth, rel=0.15)
+    assert res.gap_final < res.gap_initial / 3.0

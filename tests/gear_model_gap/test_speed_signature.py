@@ -6,6 +6,7 @@ phase and the gain; the model's own output (other seeds, with noise) shows no li
 additive component (an interference line, a bearing defect) is never taken for a speed.
 """
 
+import math
 import sys
 from pathlib import Path
 
@@ -43,7 +44,10 @@ def test_a_speed_fluctuation_is_found_at_its_frequency_and_called_a_speed(rpm, f
     for gain in (1.0, 1e3):
         line = phase_modulation_line(gain * x, _spec(rpm))
         assert line.speed_like, line.reason
-        assert line.freq_hz == pytest.approx(freq_hz, abs=0.5)  # Hann bins of 0.47 Hz
+        # Hann bins of 0.47 Hz; the frequency is read between them, and the phase of the
+        # speed from the wobble's sinusoid at that frequency.
+        assert line.freq_hz == pytest.approx(freq_hz, abs=0.08)
+        assert abs(math.remainder(line.phase_rad - phase, 2 * math.pi)) < 0.15
         beta = depth * 16 * rpm / 60.0 / freq_hz
         # Read low when the modulation is deeper than the tracker's pass band; never high.
         assert beta / 4.0 < line.beta_rad < beta * 1.5
@@ -63,6 +67,29 @@ def test_a_speed_fluctuation_deeper_than_the_tracker_follows_is_still_a_speed(
     assert line.speed_like, line.reason
     beta = depth * 16 * rpm / 60.0 / freq_hz
     assert beta / 15.0 < line.beta_rad < beta * 1.5  # read low when this deep
+
+
+def test_an_index_read_in_full_holds_the_true_one_within_the_fits_narrow_starts():
+    # Where harmonic 1 and another read the index alike at the top, the speed fit starts at
+    # 0.8-1.25 times it only (SPEED_START_DEPTH_FACTORS_READ), so the true index must lie
+    # there; a modulation read low, or by one harmonic only, gives no such reading (beta_1
+    # from 0.76 to 20 rad, up to 16 harmonics' deviations beyond the tracker's band).
+    from gear_model_gap.effects import SPEED_START_DEPTH_FACTORS_READ as narrow
+    read_in_full = 0
+    for rpm, freq_hz, depth, phase, seed in [
+            (1500.0, 1.8, 0.005, 0.3, 5), (3000.0, 2.0, 0.01, -2.0, 5),
+            (4500.0, 6.3, 0.004, 1.2, 5), (4500.0, 3.1, 0.02, 0.8, 5),
+            (4500.0, 2.4, 0.018, 0.53, 6), (3000.0, 1.2, 0.03, 1.0, 6),
+            (3000.0, 7.97, 0.0188, 1.42, 6), (1500.0, 4.79, 0.015, 2.57, 6),
+            (1500.0, 2.82, 0.0099, -0.71, 6), (1500.0, 2.82, 0.0099, -0.71, 7)]:
+        x = hidden.speed_variation(_record(rpm, seed), FS, freq_hz, depth, phase)
+        line = phase_modulation_line(x, _spec(rpm))
+        beta = depth * 16 * rpm / 60.0 / freq_hz
+        if line.full_index_rad:
+            read_in_full += 1
+            assert min(narrow) <= beta / line.full_index_rad <= max(narrow), line
+        assert line.full_index_rad <= max(line.checked.values(), default=0.0)
+    assert read_in_full >= 4  # the others start from the wide grid
 
 
 @pytest.mark.parametrize('rpm', [1500.0, 3000.0, 4500.0])

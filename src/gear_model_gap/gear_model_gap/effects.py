@@ -31,9 +31,11 @@ eccentricity        an eccentric wheel on the pinion or the gear shaft (named in
                     (the features add the two sidebands of a line, so they do not see the
                     sense of rotation, the sign of beta) (McFadden 1986: AM and PM of the
                     mesh)
-speed_fluctuation   periodic speed variation omega = omega_0 (1 + eps cos(2 pi f_v t)): the
-                    record is resampled at the warped time t + eps sin(2 pi f_v t) /
-                    (2 pi f_v) (f_v Hz, eps)
+speed_fluctuation   periodic speed variation omega = omega_0 (1 + eps cos(2 pi f_v t + phi)):
+                    the record is resampled at the warped time t + eps (sin(2 pi f_v t +
+                    phi) - sin phi) / (2 pi f_v) and its amplitude follows the speed as
+                    (omega / omega_0)^n (f_v Hz, eps, n, phase; n = 2 for a pattern fixed
+                    to the shaft angle below the structure's resonances)
 extra_spall         a circular spall (Eqs. 8-10) on a pinion tooth the model does not have:
                     variant ``next`` or ``+k`` teeth from the model's first spall (k up to
                     half the teeth; a healthy model: ``next``, any tooth is alike), radius m
@@ -86,6 +88,11 @@ class EffectContext:
     pm_peak_hz: float
     pm_peak_rad: float = 0.0
     """A speed-like phase-modulation line of the record (frequency Hz, 1x index rad), or 0."""
+    pm_peak_phase_rad: float = 0.0
+    """The phase of the speed that line implies, rad, t from the record's first sample."""
+    pm_full_index_rad: float = 0.0
+    """That line's 1x index where two mesh harmonics read it alike at the top (read in full,
+    not low), rad; else 0."""
     shaft_modulation: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
     """Per shaft, (depth, 1x mesh phase-modulation index rad) pairs the record's excess over
     the plain model reads at that shaft's rate (:func:`~gear_model_gap.workflow.
@@ -335,17 +342,53 @@ def _ecc_starts(shaft: str) -> Starts:
     return starts
 
 
+#: Range of the speed exponent n of a speed fluctuation's amplitude, (omega / omega_0)^n.
+SPEED_EXPONENT_RANGE = (-4.0, 4.0)
+#: Its starting value: a vibration pattern fixed to the shaft angle, read at a varying
+#: speed, has an acceleration proportional to the speed squared.
+SPEED_EXPONENT_KINEMATIC = 2.0
+#: Depths of a speed fluctuation's starting points, as multiples of the depth the
+#: phase-modulation line reads. The reading is never high and up to ~25x low for a
+#: modulation deeper than the tracker's pass band (:func:`~gear_model_gap.features.
+#: phase_modulation_line`); the step, 1.25, is finer than the depth's valleys, whose
+#: relative width is about 1 / (k beta_1) at mesh harmonic k (study case 116: beta_1 2 rad,
+#: the line read 2.4x low, and the fit from the old four starts stayed in a valley that
+#: left a gap of 10.5 and an eccentricity to fill it; from the right valley, 1.0).
+SPEED_START_DEPTH_FACTORS = tuple(1.25 ** k for k in range(15))
+#: The same where several harmonics read the index alike, so it is not read low: about
+#: the reading only (study case 155: from the wide grid, a 1.9 % fluctuation beside a soft
+#: bearing was fitted at 9 %, which took the bearing's share of the gap, and an
+#: eccentricity and a mesh damping were named instead of the bearing).
+SPEED_START_DEPTH_FACTORS_READ = (0.8, 1.0, 1.25)
+
+
 def _speed_params(ctx: EffectContext) -> list[ParamSpec]:
-    return [ParamSpec('frequency_hz', 0.2, 0.45 * ctx.mesh_hz), ParamSpec('depth', 1e-5, 0.1)]
+    return [ParamSpec('frequency_hz', 0.2, 0.45 * ctx.mesh_hz), ParamSpec('depth', 1e-5, 0.1),
+            ParamSpec('speed_exponent', *SPEED_EXPONENT_RANGE, log=False),
+            ParamSpec('phase_rad', -2.0 * math.pi, 2.0 * math.pi, log=False)]
 
 
 def _speed_apply(x: np.ndarray, p: tuple[float, ...], ctx: EffectContext) -> np.ndarray:
-    fv, eps = p
+    """The steady record at the angle a fluctuating speed reaches, scaled by (omega/omega_0)^n.
+
+    Speed omega_0 (1 + eps cos(2 pi f_v t + phi)), angle theta(t) = omega_0 (t + eps
+    (sin(2 pi f_v t + phi) - sin phi) / (2 pi f_v)): the steady record is read at the time
+    where the steady machine had that angle (band-limited, :func:`_read_at`). The phase
+    phi matters because a record holds a fraction of a cycle beyond its whole ones (a
+    hidden phase of 2.87 rad at 3.78 Hz, fitted at 0, left a gap of 5.4 and an eccentricity
+    to fill it; 1.2 at 0 rad). A vibration pattern s fixed to the angle has the
+    acceleration s'' omega^2 + s' d omega / dt: its first term is the steady record times
+    (omega / omega_0)^2, the second smaller by eps f_v / (k f_m) at mesh harmonic k (below
+    1e-3 here) and left out. Where the mesh harmonics sweep across the structure's resonances
+    the amplitude follows the speed otherwise (the simulator's own RMS goes as omega^-1.9 at
+    1500 rpm, omega^0 at 3000, omega^-2.3 at 4500 rpm), so the exponent n is fitted,
+    starting at the kinematic 2.
+    """
+    fv, eps, exponent, phi = p
     t = np.arange(x.size) / ctx.fs_hz
-    # Angle theta(t) = omega_0 (t + eps sin(2 pi f_v t) / (2 pi f_v)): the steady record read
-    # at the time where the steady machine had that angle, read band-limited (_read_at).
-    tau = t + eps * np.sin(2.0 * math.pi * fv * t) / (2.0 * math.pi * fv)
-    return _read_at(x, ctx.fs_hz, tau)
+    arg = 2.0 * math.pi * fv * t + phi
+    tau = t + eps * (np.sin(arg) - math.sin(phi)) / (2.0 * math.pi * fv)
+    return _read_at(x, ctx.fs_hz, tau) * (1.0 + eps * np.cos(arg)) ** exponent
 
 
 def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float, ...]]:
@@ -354,17 +397,26 @@ def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float
     ``pm_peak_hz`` is 0 unless the record holds a phase-modulation line whose index grows
     with the mesh harmonic (:func:`~gear_model_gap.features.phase_modulation_line`): without
     one, a speed fluctuation is not a candidate, so it cannot absorb broadband or
-    non-synchronous content that only its smearing imitates.
+    non-synchronous content that only its smearing imitates. The depths run from the one the
+    line's index beta_1 implies, eps = beta_1 f_v / f_m, up by
+    :data:`SPEED_START_DEPTH_FACTORS` (about the index read in full only,
+    :data:`SPEED_START_DEPTH_FACTORS_READ`, when two harmonics read it alike), plus those
+    of a phase modulation of std s at harmonic 1 (eps = sqrt(2) s f_v / f_m); the
+    amplitude exponent starts at the kinematic 2 and, at the line's own depth, also at 0;
+    the phase at the one the line's wobble has.
     """
     if ctx.pm_peak_hz <= 0:
         return []
-    fv = ctx.pm_peak_hz
-    # The line of index beta at f_v: eps = beta f_v / f_m, and 3 times that (the tracker
-    # reads a modulation deeper than its pass band low); and phase modulation at harmonic 1
-    # of std s: eps = sqrt(2) s f_v / f_m.
-    eps = [k * ctx.pm_peak_rad * fv / ctx.mesh_hz for k in (1.0, 3.0)]
+    fv, phi = ctx.pm_peak_hz, ctx.pm_peak_phase_rad
+    if ctx.pm_full_index_rad > 0:
+        read = ctx.pm_full_index_rad * fv / ctx.mesh_hz
+        eps = [k * read for k in SPEED_START_DEPTH_FACTORS_READ]
+    else:
+        read = ctx.pm_peak_rad * fv / ctx.mesh_hz
+        eps = [k * read for k in SPEED_START_DEPTH_FACTORS]
     eps += [math.sqrt(2.0) * s * fv / ctx.mesh_hz for s in (0.05, 0.5)]
-    return [(fv, min(max(e, 1.2e-5), 0.09)) for e in eps]
+    starts = [(fv, min(max(e, 1.2e-5), 0.09), SPEED_EXPONENT_KINEMATIC, phi) for e in eps]
+    return [*dict.fromkeys(starts), (fv, min(max(read, 1.2e-5), 0.09), 0.0, phi)]
 
 
 # --- dynamic effects ---------------------------------------------------------------------
@@ -485,7 +537,8 @@ EFFECTS: tuple[Effect, ...] = (
     Effect('eccentricity', 'once-per-revolution modulation by an eccentric gear',
            'output', 1, _ecc_params, _ecc_starts('gear'), _ecc_apply('gear'), None,
            variant='gear'),
-    Effect('speed_fluctuation', 'periodic speed variation (frequency, depth)', 'output', 0,
+    Effect('speed_fluctuation', 'periodic speed variation (frequency, depth, amplitude '
+           'exponent, phase)', 'output', 0,
            _speed_params, _speed_starts, _speed_apply, None),
     Effect('extra_spall', 'a spall on a pinion tooth the model does not have (next tooth)',
            'dynamic', 0, _spall_params, _spall_starts, None, _spall_apply('next'),

@@ -420,6 +420,14 @@ PM_LINE_ALPHA = 1e-3
 PM_HARMONIC_RATIO = 4.0
 #: Mesh harmonics whose angle modulation is compared with the tracked one's.
 PM_HARMONICS = 4
+#: Widest ratio between the two highest readings of the index, one of them harmonic 1's,
+#: for it to count as read in full. The tracker reads a modulation low where the deviation
+#: k beta_1 f_v exceeds the band it follows, more so the higher the harmonic (a 9 %
+#: fluctuation at 8 Hz, 3000 rpm: 3.5, 1.3, 0.6 rad from harmonics 1-3; 1.88 % there: 1.86
+#: from all three): harmonic 1 deviates least, and another agreeing with it at the top
+#: confirms it. Two higher harmonics can agree while both read low (study case 100: 0.40
+#: and 0.33 rad from harmonics 11 and 4 for 1.4 rad), so harmonic 1 must be one of the two.
+PM_READINGS_AGREE = 1.25
 #: Smallest speed depth eps a line must imply (the fitted effect's lower bound).
 PM_MIN_DEPTH = 1e-5
 #: Frequency deviation, re the gear rate, that the mesh-phase tracker follows in one pass
@@ -569,6 +577,13 @@ class PhaseModulationLine:
         :data:`PM_HARMONIC_RATIO` of their median.
     reason : str
         Why not, when ``speed_like`` is false.
+    phase_rad : float
+        Phase phi of the speed omega_0 (1 + eps cos(2 pi f t + phi)) that would make the line,
+        t from the record's first sample, rad (0 when there is no line).
+    full_index_rad : float
+        beta_1 where the two highest readings (of those not set aside as lost), one of them
+        from harmonic 1, agree within :data:`PM_READINGS_AGREE`: the index read in full,
+        not low; else 0.
     """
 
     freq_hz: float
@@ -577,6 +592,8 @@ class PhaseModulationLine:
     checked: dict[int, float]
     speed_like: bool
     reason: str
+    phase_rad: float = 0.0
+    full_index_rad: float = 0.0
 
 
 #: Order-tracking passes of the mesh-phase angle (each resamples by the last angle).
@@ -631,20 +648,45 @@ def _tracked_gear_angle(x: np.ndarray, spec: FeatureSpec, harmonic: int | None
     return k, revs
 
 
-def _mesh_phase_spectrum(x: np.ndarray, spec: FeatureSpec, harmonic: int | None
-                         ) -> tuple[int, np.ndarray, np.ndarray]:
-    """Amplitude spectrum (rad of 1x mesh phase) of the tracked gear angle's wobble.
+def _mesh_phase_wobble(x: np.ndarray, spec: FeatureSpec, harmonic: int | None
+                       ) -> tuple[int, int, np.ndarray]:
+    """The tracked gear angle's wobble in 1x mesh phase, rad, and where it starts.
 
-    The angle of :func:`_tracked_gear_angle`, its ends left out, linear trend removed,
-    Hann-windowed.
+    The angle of :func:`_tracked_gear_angle` times the gear's teeth, its ends left out,
+    linear trend removed. Returns the harmonic tracked, the first sample kept and the wobble.
     """
     k, revs = _tracked_gear_angle(x, spec, harmonic)
     edge = mesh_phase_edge_samples(spec.fs_hz, spec.gear_hz)
     phase = scipy.signal.detrend(2.0 * math.pi * _teeth_gear(spec) * revs[edge:x.size - edge],
                                  type='linear')
+    return k, edge, phase
+
+
+def _amplitude_spectrum(phase: np.ndarray, fs_hz: float) -> tuple[np.ndarray, np.ndarray]:
+    """Frequencies and Hann-windowed amplitude spectrum (rad) of a mesh-phase wobble."""
     w = np.hanning(phase.size)
-    return k, np.fft.rfftfreq(phase.size, 1.0 / spec.fs_hz), np.abs(np.fft.rfft(phase * w)) * (
+    return np.fft.rfftfreq(phase.size, 1.0 / fs_hz), np.abs(np.fft.rfft(phase * w)) * (
         2.0 / np.sum(w))
+
+
+def _mesh_phase_spectrum(x: np.ndarray, spec: FeatureSpec, harmonic: int | None
+                         ) -> tuple[int, np.ndarray, np.ndarray]:
+    """Amplitude spectrum (rad of 1x mesh phase) of the tracked gear angle's wobble."""
+    k, _, phase = _mesh_phase_wobble(x, spec, harmonic)
+    return (k, *_amplitude_spectrum(phase, spec.fs_hz))
+
+
+def _speed_phase(phase: np.ndarray, edge: int, fs_hz: float, f_hz: float) -> float:
+    """Phase phi of a speed omega_0 (1 + eps cos(2 pi f t + phi)), t from the record's start.
+
+    The angle such a speed turns wobbles as eps omega_0 sin(2 pi f t + phi) / (2 pi f):
+    the wobble's sinusoid at ``f_hz``, fitted by linear least squares, has that phase.
+    """
+    t = (edge + np.arange(phase.size)) / fs_hz
+    arg = 2.0 * math.pi * f_hz * t
+    (c_sin, c_cos), *_ = np.linalg.lstsq(np.column_stack([np.sin(arg), np.cos(arg)]), phase,
+                                         rcond=None)
+    return float(math.atan2(c_cos, c_sin))
 
 
 def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulationLine:
@@ -671,7 +713,8 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
     none = PhaseModulationLine(0.0, 0.0, 0, {}, False,
                                'no mesh-phase modulation line above the noise')
     try:
-        k1, f, amp = _mesh_phase_spectrum(x, spec, None)
+        k1, edge, wobble = _mesh_phase_wobble(x, spec, None)
+        f, amp = _amplitude_spectrum(wobble, spec.fs_hz)
     except DiagnosisError as exc:
         return dataclasses.replace(none, reason=f'the mesh phase cannot be tracked: {exc}')
     df = f[1] - f[0]
@@ -729,10 +772,19 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
         reason = (f'the mesh-phase line at {f[i]:.2f} Hz reads beta_1 = '
                   + ', '.join(f'{b:.3g} rad from harmonic {k}' for k, b in readings.items())
                   + ': not a speed fluctuation, which moves the angle of every harmonic alike')
+    # The line's frequency between the bins: the vertex of the parabola through the log
+    # amplitudes of its bin and their neighbours (quadratic interpolation of a Hann-windowed
+    # peak: within a few hundredths of a bin, against up to half a bin for the bin itself).
+    a, b, c = np.log(np.maximum(amp[i - 1:i + 2], 1e-300))
+    freq = float((i + _parabolic_offset(a, b, c)) * df)
     if not reason:
-        reason = _carrier_disagreement(x, spec, beta, float(f[i]))
+        reason = _carrier_disagreement(x, spec, beta, freq)
     checked = readings
-    return PhaseModulationLine(float(f[i]), beta, k1, checked, not reason, reason)
+    top = sorted(kept.items(), key=lambda kb: -kb[1])[:2]
+    full = (top[0][1] if len(top) == 2 and top[0][1] <= PM_READINGS_AGREE * top[1][1]
+            and 1 in dict(top) else 0.0)
+    return PhaseModulationLine(freq, beta, k1, checked, not reason, reason,
+                               _speed_phase(wobble, edge, spec.fs_hz, freq), full)
 
 
 def _carrier_disagreement(x: np.ndarray, spec: FeatureSpec, beta_1: float, f_v: float
@@ -776,6 +828,12 @@ NONSYNC_MIN_POWER = 1e-3
 NONSYNC_KURTOSIS_TOL = 0.5
 #: Fewest hunting periods the record must hold for its synchronous average.
 NONSYNC_MIN_PERIODS = 4
+
+
+#: How the report names non-Gaussian content beyond the model that is not locked to the
+#: shafts: impulsive (a bearing defect, impacts), and a discrete line (interference).
+IMPULSIVE_CONTENT = 'impulsive content not locked to the shafts'
+NONSYNCHRONOUS_LINE = 'a line not locked to the shafts'
 
 
 @dataclass(frozen=True)
@@ -830,11 +888,11 @@ class NonSynchronousExcess:
     def where(self) -> str:
         """One phrase for the report."""
         if self.kind == 'impulsive':
-            return (f'impulsive content not locked to the shafts (kurtosis {self.kurtosis:.1f} '
+            return (f'{IMPULSIVE_CONTENT} (kurtosis {self.kurtosis:.1f} '
                     f'of the non-synchronous excess, {100 * self.power_fraction:.0f} % of the '
                     'power; a bearing defect or impacts)')
         if self.kind == 'tonal':
-            return (f'a line not locked to the shafts at {self.line_hz:.1f} Hz (kurtosis '
+            return (f'{NONSYNCHRONOUS_LINE} at {self.line_hz:.1f} Hz (kurtosis '
                     f'{self.kurtosis:.1f} of the non-synchronous excess, '
                     f'{100 * self.power_fraction:.0f} % of the power)')
         return self.kind

@@ -58,6 +58,7 @@ from gear_model_gap.errors import ModelGapError
 from gear_model_gap.features import (
     CONTAMINATION_Z,
     MIN_SHAFT_MODULATION,
+    NONSYNCHRONOUS_LINE,
     FeatureSet,
     NonSynchronousExcess,
     ShaftModulation,
@@ -581,8 +582,10 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
     current values alone would stay in a valley the start chose); :data:`BACKFIT_CYCLES`
     such cycles of the backfitting algorithm (Hastie & Tibshirani 1990, "Generalized
     additive models", sect. 4.3; the Gauss-Seidel iteration over the terms of an additive
-    model), and then all of them are polished together by least squares. Effects that
-    simulate every trial stay as fitted. A noise floor must stay admissible
+    model), and then all of them are polished together by least squares. An earlier effect
+    that simulates every trial is refitted only when it has one parameter (by
+    :func:`_fit_scalar`, a simulation per trial), after that and before a last polish; the
+    others stay as fitted. A noise floor must stay admissible
     (:func:`_noise_floor_admissible`).
 
     Returns
@@ -593,7 +596,9 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
     ctx = ev.ctx
     newest = len(current) - 1
     free = [i for i, a in enumerate(current) if _cheap(a.effect) and a.params]
-    if newest < 1 or not any(i < newest for i in free):
+    scalars = [i for i, a in enumerate(current)
+               if i < newest and not _cheap(a.effect) and len(a.params) == 1]
+    if newest < 1 or not (any(i < newest for i in free) or scalars):
         return None
     applied = list(current)
     best = None
@@ -626,6 +631,35 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
             applied = fitted
             unc[i] = {s.name: v for s, v in zip(specs, sd[0], strict=True)}
             best = _Backfit(applied, f, z, c, dict(unc))
+    best = _polish(ev, applied, free, max_nfev, excess, best, chi2, unc)
+    if best is not None:
+        applied = list(best.applied)
+    # An earlier one-parameter effect that simulates every trial (a bearing stiffness, a
+    # mesh damping) was fitted before the newest effect took its share: fitted again with
+    # all the others fixed, from its value (the grid and Brent of _fit_scalar), then the
+    # others polished once more (study case 128: a bearing 9x softer fitted at 0.057
+    # before the speed fluctuation beside it was in, and a transfer path then took what
+    # that left).
+    for i in scalars:
+        others = applied[:i] + applied[i + 1:]
+        fit = _fit_scalar(ev, others, applied[i].effect, applied[i].params)
+        if fit.feats is None or fit.chi2 >= (best.chi2 if best else chi2):
+            continue
+        applied = [*applied[:i], _Applied(applied[i].effect, fit.params), *applied[i + 1:]]
+        unc[i] = fit.uncertainty
+        best = _Backfit(applied, fit.feats, fit.z, fit.chi2, dict(unc))
+        best = _polish(ev, applied, free, max_nfev, excess, best, best.chi2, unc)
+        applied = list(best.applied)
+    return best
+
+
+def _polish(ev: _Evaluator, applied: list[_Applied], free: list[int], max_nfev: int,
+            excess: NonSynchronousExcess, best: _Backfit | None, chi2: float,
+            unc: dict[int, dict[str, float]]) -> _Backfit | None:
+    """All the effects of ``free`` refitted together by least squares, kept if better."""
+    if not free:
+        return best
+    ctx = ev.ctx
     fitted, f, z, c, sd = _refit(ev, applied, free, max_nfev)
     admissible = all(_noise_floor_admissible(fitted[i].effect, fitted[i].params, excess)
                      for i in free)
@@ -775,6 +809,9 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
                         mesh_hz=spec.mesh_hz, base=cfg,
                         pm_peak_hz=pm_line.freq_hz if pm_line.speed_like else 0.0,
                         pm_peak_rad=pm_line.beta_rad if pm_line.speed_like else 0.0,
+                        pm_peak_phase_rad=pm_line.phase_rad if pm_line.speed_like else 0.0,
+                        pm_full_index_rad=pm_line.full_index_rad if pm_line.speed_like
+                        else 0.0,
                         shaft_modulation=shaft_modulation_starts(
                             shaft_modulation(x, spec), shaft_modulation(ev.signal([]), spec)))
     ev.ctx = ctx
@@ -893,7 +930,7 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
                f'{ln["grid_hz"]:.3f} Hz, {ln["z"]:.0f} standard errors')
         unexplained.insert(0, {
             'feature': 'nonsynchronous_line', 'z': ln['z'],
-            'where': (f'a line not locked to the shafts at {ln["freq_hz"]:.1f} Hz, '
+            'where': (f'{NONSYNCHRONOUS_LINE} at {ln["freq_hz"]:.1f} Hz, '
                       f'{100 * ln["rms_re_record"]:.1f} % of the record RMS (removed before '
                       f'the comparison: electrical interference or another machine{how})'),
             'view': 'residual', 'sense': 'model below measurement'})
