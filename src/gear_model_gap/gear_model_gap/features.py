@@ -772,11 +772,9 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
         reason = (f'the mesh-phase line at {f[i]:.2f} Hz reads beta_1 = '
                   + ', '.join(f'{b:.3g} rad from harmonic {k}' for k, b in readings.items())
                   + ': not a speed fluctuation, which moves the angle of every harmonic alike')
-    # The line's frequency between the bins: the vertex of the parabola through the log
-    # amplitudes of its bin and their neighbours (quadratic interpolation of a Hann-windowed
+    # The line's frequency between the bins (quadratic interpolation of a Hann-windowed
     # peak: within a few hundredths of a bin, against up to half a bin for the bin itself).
-    a, b, c = np.log(np.maximum(amp[i - 1:i + 2], 1e-300))
-    freq = float((i + _parabolic_offset(a, b, c)) * df)
+    freq = _vertex_bin(amp, i) * df
     if not reason:
         reason = _carrier_disagreement(x, spec, beta, freq)
     checked = readings
@@ -925,8 +923,17 @@ def _peak_hz(mag: np.ndarray, df: float, lo_hz: float, hi_hz: float) -> float:
     """
     lo = max(int(lo_hz / df), 1)
     i = lo + int(np.argmax(mag[lo:int(hi_hz / df) + 1]))
+    return _vertex_bin(mag, i) * df
+
+
+def _vertex_bin(mag: np.ndarray, i: int) -> float:
+    """Position of the peak at bin ``i``, bins, refined between the bins.
+
+    The vertex of the parabola through the log magnitudes of it and its neighbours
+    (:func:`_parabolic_offset`).
+    """
     a, b, c = np.log(np.maximum(mag[i - 1:i + 2], 1e-300))
-    return (i + float(_parabolic_offset(a, b, c))) * df
+    return i + float(_parabolic_offset(a, b, c))
 
 
 def _prominent_mesh_line(x: np.ndarray, spec: FeatureSpec
