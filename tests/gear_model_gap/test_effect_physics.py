@@ -38,6 +38,12 @@ def _rig(rpm: float, spalled: tuple[int, ...] = (), noise: float = 0.0) -> RigMo
                                      spalled_teeth=spalled), sources=('test',))
 
 
+def _noise_std(rpm: float, spalled: tuple[int, ...], relative: float) -> float:
+    """Sensor noise, m/s^2, of ``relative`` times the RMS of the model's own record."""
+    return relative * float(np.std(simulate(SimConfig(rpm=rpm, duration_s=0.5,
+                                                      spalled_teeth=spalled)).a_py))
+
+
 @pytest.mark.parametrize(('rpm', 'shaft', 'depth', 'pm', 'phase'), [
     (1500.0, 'pinion', 0.3, 0.18, -0.27), (4500.0, 'pinion', 0.3, 0.10, 1.54),
     (4500.0, 'gear', 0.25, 0.15, 2.2)])
@@ -81,8 +87,7 @@ def test_the_te_superposition_equals_a_direct_simulation(rpm, spalled):
 
 def test_a_hidden_transmission_error_is_named_with_its_scale():
     rpm, spalled = 3000.0, (0,)
-    noise = 0.01 * float(np.std(simulate(SimConfig(rpm=rpm, duration_s=0.5,
-                                                   spalled_teeth=spalled)).a_py))
+    noise = _noise_std(rpm, spalled, 0.01)
     base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=8, spalled_teeth=spalled,
                      noise_std_ms2=noise)
     a1 = base.pair.te_amplitude_m
@@ -92,6 +97,73 @@ def test_a_hidden_transmission_error_is_named_with_its_scale():
     res = run_model_gap(data, FS, _rig(rpm, spalled, noise))
     assert res.found[:1] == ('transmission_error',), res.steps
     assert res.steps[0].params['te_scale'] == pytest.approx(0.5, rel=0.3)
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+@pytest.mark.parametrize(('rpm', 'spalled', 'scale', 'h2', 'h3', 'seed'), [
+    (1500.0, (), 0.369, 0.747, 0.102, 26), (3000.0, (0,), 2.4, 0.6, 0.15, 9),
+    (4500.0, (), 0.45, 0.35, 0.5, 10)])
+def test_a_hidden_transmission_error_is_fitted_from_its_mesh_lines(rpm, spalled, scale, h2,
+                                                                   h3, seed):
+    # A line's power |Z + c D|^2 has a valley between destructive and constructive
+    # interference; from the grid of starts alone the fit stayed beside it (study case 26,
+    # the first setting: 2x TE 1.49e-6 m fitted at 6e-8 m, gap 2.61 -> 2.24). The starts
+    # matched to the record's mesh lines by superposition reach it.
+    noise = _noise_std(rpm, spalled, 0.01)
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=seed, spalled_teeth=spalled,
+                     noise_std_ms2=noise)
+    a1 = base.pair.te_amplitude_m
+    data = hidden.simulate_changed(base, **{'pair.te_amplitude_m': scale * a1,
+                                            'extensions.te_harmonics_m': (h2 * a1,
+                                                                          h3 * a1)})
+    res = run_model_gap(data, FS, _rig(rpm, spalled, noise))
+    assert res.found == ('transmission_error',), res.steps
+    # The 1x scale is not asserted: the features hold line powers, not phases re the shaft,
+    # and |Z + s D|^2 = M can have two roots s. At the first setting both are at the noise
+    # (0.369: gap 0.68; 0.717, the one fitted: 0.62).
+    assert res.steps[0].params['te_2x_m'] == pytest.approx(h2 * a1, rel=0.2)
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+def test_the_line_starts_of_the_te_recover_its_parameters_without_a_simulation():
+    from gear_model_gap.workflow import _affine_line_starts, _Evaluator
+
+    rpm = 3000.0
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=1.5, seed=2, noise_std_ms2=0.0)
+    (te,) = effect_by_id('transmission_error')
+    a1 = base.pair.te_amplitude_m
+    truth = (1.8, 0.7 * a1, 0.3 * a1)
+    spec = feature_spec(FS, rpm / 60.0, 16, 24)
+    measured = compute_features(simulate(te.apply_config(base, truth, None)).a_py, spec)
+    ctx = EffectContext(fs_hz=FS, pinion_hz=spec.pinion_hz, gear_hz=spec.gear_hz,
+                        mesh_hz=spec.mesh_hz, base=base, pm_peak_hz=0.0)
+    ev = _Evaluator(measured, ctx, spec, base, None)
+    starts = _affine_line_starts(ev, [], te, te.starts(ctx, {}))
+    runs = ev.runs
+    assert starts and ev.runs == runs  # the basis only, built once
+    assert starts[0] == pytest.approx(truth, rel=0.05)
+    # With some lines not compared (impulsive content moved them), the others still give it:
+    # every line stays in the features' reference, the power of all of them.
+    exclude = np.isin(measured.names, ['line_h2', 'line_h5', 'line_h6'])
+    ev.compare_only(('line', 'sb'), exclude)
+    starts = _affine_line_starts(ev, [], te, te.starts(ctx, {}))
+    assert ev.runs == runs
+    assert starts[0] == pytest.approx(truth, rel=0.05)
+
+
+def test_a_te_beside_an_eccentricity_is_fitted_from_the_better_start_family():
+    # Study case 139 (4500 rpm, 5 % noise; the record holds impulsive content, so only the
+    # line views are compared). The TE's best line start matches the lines better than the
+    # grid's (chi^2 4490 against 6684) but fits to a gap of 16.21 against 15.86: taken
+    # alone it let a transfer path (15.99) in first, and nothing after it (gap 16.0). Both
+    # families' best starts are fitted, and the TE, then the gear eccentricity, are named.
+    import model_gap_study as study
+
+    (case,) = [c for c in study.make_cases(120, 40, 30, 20, 2026) if c.index == 139]
+    data, model = study.make_record(case, {})
+    res = run_model_gap(data, FS, RigModel(config=model, sources=('test',)))
+    assert res.found == ('transmission_error', 'eccentricity'), res.steps
+    assert res.steps[1].variant == 'gear'
     assert res.gap_final < res.gap_initial / 3.0
 
 
@@ -110,8 +182,7 @@ def test_a_noise_floor_adding_more_than_the_excess_is_not_admitted():
 @pytest.mark.parametrize(('tooth', 'variant'), [(10, '+6'), (3, '+3')])
 def test_an_extra_spall_is_found_at_its_offset_from_the_models_spall(tooth, variant):
     rpm, spalled = 1500.0, (0,)
-    noise = 0.01 * float(np.std(simulate(SimConfig(rpm=rpm, duration_s=0.5,
-                                                   spalled_teeth=spalled)).a_py))
+    noise = _noise_std(rpm, spalled, 0.01)
     base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=5, spalled_teeth=spalled,
                      noise_std_ms2=noise)
     # Tooth 10 of 16 is 6 teeth from tooth 0 the other way round: the same pattern shifted.
@@ -231,6 +302,44 @@ def test_a_hidden_speed_fluctuation_is_named_alone_with_its_depth_and_exponent(
     assert res.gap_final < res.gap_initial / 3.0
 
 
+@pytest.mark.parametrize(('rpm', 'spalled', 'f_v', 'depth', 'phase', 'noise'), [
+    (1500.0, (), 0.502, 0.00423, -0.499, 0.01), (1500.0, (), 0.679, 0.0083, 2.06, 0.0),
+    (3000.0, (0,), 0.9, 0.006, -2.2, 0.01)])
+def test_a_speed_fluctuation_of_few_cycles_is_fitted_at_its_frequency(rpm, spalled, f_v,
+                                                                     depth, phase, noise):
+    # Study cases 108 and 52 (the first two): about one cycle in the record; from the Hann
+    # peak (1.63 Hz) the fit closed the gap 2.76 -> 1.24 and 7.07 -> 3.16 only.
+    noise_std = _noise_std(rpm, spalled, noise)
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=5, spalled_teeth=spalled,
+                     noise_std_ms2=noise_std)
+    data = hidden.speed_variation(simulate(base).a_py, FS, f_v, depth, phase)
+    res = run_model_gap(data, FS, _rig(rpm, spalled, noise_std))
+    assert res.found == ('speed_fluctuation',), res.steps
+    p = res.steps[0].params
+    assert p['frequency_hz'] == pytest.approx(f_v, abs=0.03)
+    assert p['depth'] == pytest.approx(depth, rel=0.15)
+    assert res.gap_final < res.gap_initial / 3.0
+
+
+def test_a_transfer_path_and_a_mesh_damping_are_backfitted_in_turn():
+    # Study case 149: the mesh damping (a simulation per trial) was fitted once beside the
+    # transfer path fitted before it (2332 Hz, zeta 0.12 for 2051 Hz, 0.08); refitting the
+    # path alone left the gap at 7.3 of 21.5. Backfitted in rounds, both land.
+    rpm, spalled = 3000.0, (0,)
+    noise = _noise_std(rpm, spalled, 0.05)
+    base = SimConfig(rpm=rpm, fs_hz=FS, duration_s=2.2, seed=149, spalled_teeth=spalled,
+                     noise_std_ms2=noise)
+    data = hidden.structural_mode(
+        hidden.simulate_changed(base, **{'pair.mesh_damping_ratio': 0.0235}), FS, 2051.0,
+        0.08, 9.76)
+    res = run_model_gap(data, FS, _rig(rpm, spalled, noise))
+    assert sorted(res.found) == ['mesh_damping', 'transfer_path'], res.steps
+    params = {s.effect: s.params for s in res.steps}
+    assert params['mesh_damping']['damping_ratio'] == pytest.approx(0.0235, rel=0.1)
+    assert params['transfer_path']['natural_hz'] == pytest.approx(2051.0, rel=0.03)
+    assert res.gap_final < res.gap_initial / 3.0
+
+
 @pytest.mark.parametrize(('rpm', 'scale', 'f_v', 'depth', 'phase'), [
     (1500.0, 0.11, 4.43, 0.0046, 1.54), (1500.0, 0.23, 1.31, 0.0268, -0.29),
     (3000.0, 0.128, 7.97, 0.0188, 1.42)])
@@ -248,10 +357,9 @@ def test_a_bearing_fitted_before_a_speed_fluctuation_is_refitted_with_it(rpm, sc
     res = run_model_gap(data, FS, _rig(rpm))
     assert sorted(res.found) == ['bearing_stiffness', 'speed_fluctuation'], res.steps
     params = {s.effect: s.params for s in res.steps}
-    # Within 10 % but at 1.31 Hz: there the record holds under 3 cycles of the speed, the
-    # amplitude exponent is barely determined (4 +- 2) and the bearing takes what it leaves
-    # (0.18 for 0.23).
-    tol = 0.25 if f_v < 2.0 else 0.1
-    assert params['bearing_stiffness']['scale'] == pytest.approx(scale, rel=tol)
+    # At 1.31 Hz the record holds under 3 cycles of the speed: from the Hann line's
+    # frequency alone the amplitude exponent was barely determined (4 +- 2) and the bearing
+    # took what it left (0.18 for 0.23); from the line's least-squares sinusoid, 0.230.
+    assert params['bearing_stiffness']['scale'] == pytest.approx(scale, rel=0.1)
     assert params['speed_fluctuation']['depth'] == pytest.approx(depth, rel=0.15)
     assert res.gap_final < res.gap_initial / 3.0

@@ -92,6 +92,42 @@ def test_an_index_read_in_full_holds_the_true_one_within_the_fits_narrow_starts(
     assert read_in_full >= 4  # the others start from the wide grid
 
 
+@pytest.mark.parametrize(('rpm', 'freq_hz', 'depth', 'phase', 'seed'), [
+    (1500.0, 0.5, 0.004, -0.5, 3), (3000.0, 0.9, 0.006, -2.2, 6),
+    (4500.0, 0.75, 0.005, 0.2, 7), (4500.0, 1.3, 0.01, -1.0, 8)])
+def test_a_line_of_few_cycles_is_read_by_its_least_squares_sinusoid(rpm, freq_hz, depth, phase,
+                                                                    seed):
+    # 0.9-2.4 cycles of the speed in the 1.84-s wobble: the Hann peak lands at the first bin
+    # searched or beside it (1.63 Hz for 0.5 Hz, index read 3x low) and the speed fit
+    # stayed there (study cases 52 and 108, gap 7.07 -> 3.16 and 2.76 -> 1.24). The
+    # sinusoid fitted beside a linear trend reads the line, whatever the noise and gain.
+    beta = depth * 16 * rpm / 60.0 / freq_hz
+    hann_off = []
+    for noise, gain in ((0.01, 1.0), (0.05, 1e3)):
+        x = gain * hidden.speed_variation(_record(rpm, seed, noise), FS, freq_hz, depth,
+                                          phase)
+        line = phase_modulation_line(x, _spec(rpm))
+        assert line.speed_like, line.reason
+        assert line.sine_fit, line
+        f_s, beta_s, phi_s = line.sine_fit
+        assert f_s == pytest.approx(freq_hz, abs=0.02)
+        if noise < 0.05:
+            assert beta_s == pytest.approx(beta, rel=0.05)
+        else:  # 9.2 rad at 5 % noise: the tracker itself reads the deep one low (7.0)
+            assert beta / 1.5 < beta_s < 1.05 * beta
+        assert abs(math.remainder(phi_s - phase, 2 * math.pi)) < 0.1
+        assert line.freq_hz > 0.2  # the Hann reading stays in the searched range
+        hann_off.append(abs(line.freq_hz - freq_hz))
+    if freq_hz < 1.0:
+        assert min(hann_off) > 0.2  # what the sinusoid is there for
+
+
+def test_a_line_of_many_cycles_has_no_sine_fit():
+    x = hidden.speed_variation(_record(3000.0, 5), FS, 4.4, 0.01, 0.7)
+    line = phase_modulation_line(x, _spec(3000.0))
+    assert line.speed_like and line.sine_fit == ()
+
+
 @pytest.mark.parametrize('rpm', [1500.0, 3000.0, 4500.0])
 def test_the_models_own_output_holds_no_speed_line(rpm):
     for seed in (3, 11):

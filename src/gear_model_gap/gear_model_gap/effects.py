@@ -93,6 +93,10 @@ class EffectContext:
     pm_full_index_rad: float = 0.0
     """That line's 1x index where two mesh harmonics read it alike at the top (read in full,
     not low), rad; else 0."""
+    pm_sine_fit: tuple[float, ...] = ()
+    """(frequency Hz, 1x index rad, phase rad) of that line read by a least-squares sinusoid
+    where the record holds only a few of its cycles (:attr:`~gear_model_gap.features.
+    PhaseModulationLine.sine_fit`); else empty."""
     shaft_modulation: dict[str, tuple[tuple[float, float], ...]] = field(default_factory=dict)
     """Per shaft, (depth, 1x mesh phase-modulation index rad) pairs the record's excess over
     the plain model reads at that shaft's rate (:func:`~gear_model_gap.workflow.
@@ -403,7 +407,12 @@ def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float
     :data:`SPEED_START_DEPTH_FACTORS_READ`, when two harmonics read it alike), plus those
     of a phase modulation of std s at harmonic 1 (eps = sqrt(2) s f_v / f_m); the
     amplitude exponent starts at the kinematic 2 and, at the line's own depth, also at 0;
-    the phase at the one the line's wobble has.
+    the phase at the one the line's wobble has. Where the record holds only a few cycles of
+    the line, the frequency, index and phase of its least-squares sinusoid
+    (``pm_sine_fit``) are starts too, at :data:`SPEED_START_DEPTH_FACTORS_READ` about that
+    index: the Hann peak is biased there (study case 108: a 0.50 Hz fluctuation peaks at
+    1.63 Hz, where the fit stayed, gap 2.76 -> 1.24; from the sinusoid's 0.50 Hz it closes
+    to the noise).
     """
     if ctx.pm_peak_hz <= 0:
         return []
@@ -416,6 +425,10 @@ def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float
         eps = [k * read for k in SPEED_START_DEPTH_FACTORS]
     eps += [math.sqrt(2.0) * s * fv / ctx.mesh_hz for s in (0.05, 0.5)]
     starts = [(fv, min(max(e, 1.2e-5), 0.09), SPEED_EXPONENT_KINEMATIC, phi) for e in eps]
+    if ctx.pm_sine_fit:
+        f_s, beta_s, phi_s = ctx.pm_sine_fit
+        starts += [(f_s, min(max(k * beta_s * f_s / ctx.mesh_hz, 1.2e-5), 0.09),
+                    SPEED_EXPONENT_KINEMATIC, phi_s) for k in SPEED_START_DEPTH_FACTORS_READ]
     return [*dict.fromkeys(starts), (fv, min(max(read, 1.2e-5), 0.09), 0.0, phi)]
 
 

@@ -45,6 +45,7 @@ import numpy as np
 import scipy.fft
 import scipy.interpolate
 import scipy.ndimage
+import scipy.optimize
 import scipy.signal
 import scipy.special
 
@@ -439,6 +440,12 @@ PM_TRACKED_DEVIATION = 0.25
 #: prominent harmonic must show at least this fraction of what the read index predicts
 #: (the index is read low, never high, so the prediction is not too high for a speed).
 PM_CARRIER_RATIO = 0.25
+#: A line whose Hann peak lies within this many bins of 0 Hz (cycles in the wobble) is also
+#: read by a least-squares sinusoid (:func:`_few_cycle_sine_fit`) searched from 0.2 Hz to
+#: one bin beyond: there the main lobes of the Hann window (+-2 bins) and of the linear
+#: trend taken out (+-2 bins) overlap, and the peak moves (a line of 0.50 Hz in a 1.84-s
+#: wobble, 0.92 cycles, peaks at 1.63 Hz, the first bin searched, and is read 3x low).
+PM_FEW_CYCLES = 4.0
 
 
 @dataclass(frozen=True)
@@ -584,6 +591,10 @@ class PhaseModulationLine:
         beta_1 where the two highest readings (of those not set aside as lost), one of them
         from harmonic 1, agree within :data:`PM_READINGS_AGREE`: the index read in full,
         not low; else 0.
+    sine_fit : tuple of float
+        (frequency Hz, beta_1 rad, phi rad) of the least-squares sinusoid with a linear trend
+        (:func:`_few_cycle_sine_fit`) when the line lies within :data:`PM_FEW_CYCLES` bins
+        of 0 Hz, where the Hann reading is biased; else empty.
     """
 
     freq_hz: float
@@ -594,6 +605,7 @@ class PhaseModulationLine:
     reason: str
     phase_rad: float = 0.0
     full_index_rad: float = 0.0
+    sine_fit: tuple[float, ...] = ()
 
 
 #: Order-tracking passes of the mesh-phase angle (each resamples by the last angle).
@@ -689,6 +701,55 @@ def _speed_phase(phase: np.ndarray, edge: int, fs_hz: float, f_hz: float) -> flo
     return float(math.atan2(c_cos, c_sin))
 
 
+#: Samples of the mesh-phase wobble per gear revolution kept by :func:`_few_cycle_sine_fit`
+#: (the tracker passes at most 3/4 of the gear rate, so 8 per revolution lose nothing).
+SINE_FIT_SAMPLES_PER_REV = 8
+#: Frequency grid step of :func:`_few_cycle_sine_fit`, in bins of the wobble (before the
+#: bounded scalar refinement).
+SINE_FIT_GRID_BINS = 0.05
+
+
+def _few_cycle_sine_fit(phase: np.ndarray, edge: int, spec: FeatureSpec, f_lo_hz: float,
+                        f_hi_hz: float) -> tuple[float, float, float]:
+    """The sinusoid that, with a linear trend, fits the wobble best in least squares.
+
+    The least-squares (maximum-likelihood, in white noise) estimate of one tone beside a
+    nuisance offset and trend (the four-parameter sine fit of IEEE Std 1057, plus the
+    trend; Rife & Boorstyn 1974 for the frequency): over a grid of
+    :data:`SINE_FIT_GRID_BINS` bins between ``f_lo_hz`` and ``f_hi_hz``, then a bounded
+    scalar minimisation about the best node. Unlike the Hann peak of the detrended wobble,
+    it is unbiased when the record holds only a few cycles.
+
+    Returns
+    -------
+    tuple of float
+        (frequency Hz, amplitude rad, phi rad): the wobble's A sin(2 pi f t + phi), t from
+        the record's first sample; phi is that of the speed omega_0 (1 + eps cos(2 pi f t +
+        phi)) (see :func:`_speed_phase`).
+    """
+    stride = max(1, int(spec.fs_hz / (SINE_FIT_SAMPLES_PER_REV * spec.gear_hz)))
+    w = phase[::stride]
+    t = (edge + stride * np.arange(w.size)) / spec.fs_hz
+    trend = np.column_stack([np.ones_like(t), t - t.mean()])
+
+    def solve(f_hz: float) -> tuple[float, np.ndarray]:
+        arg = 2.0 * math.pi * f_hz * t
+        basis = np.column_stack([trend, np.sin(arg), np.cos(arg)])
+        coef, *_ = np.linalg.lstsq(basis, w, rcond=None)
+        r = w - basis @ coef
+        return float(r @ r), coef
+
+    step = SINE_FIT_GRID_BINS / (t[-1] - t[0])
+    grid = np.arange(f_lo_hz, f_hi_hz + 0.5 * step, step)
+    j = int(np.argmin([solve(f)[0] for f in grid]))
+    lo, hi = grid[max(j - 1, 0)], grid[min(j + 1, grid.size - 1)]
+    f = float(scipy.optimize.minimize_scalar(lambda v: solve(v)[0], bounds=(lo, hi),
+                                             method='bounded',
+                                             options={'xatol': 1e-3 * step}).x)
+    coef = solve(f)[1]
+    return f, float(math.hypot(coef[2], coef[3])), float(math.atan2(coef[3], coef[2]))
+
+
 def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulationLine:
     """Find the strongest modulation line of the mesh phase and test it for a speed fluctuation.
 
@@ -781,8 +842,11 @@ def phase_modulation_line(signal: np.ndarray, spec: FeatureSpec) -> PhaseModulat
     top = sorted(kept.items(), key=lambda kb: -kb[1])[:2]
     full = (top[0][1] if len(top) == 2 and top[0][1] <= PM_READINGS_AGREE * top[1][1]
             and 1 in dict(top) else 0.0)
+    sine = ()
+    if freq <= PM_FEW_CYCLES * df:  # biased either way there: the whole region is searched
+        sine = _few_cycle_sine_fit(wobble, edge, spec, 0.2, (PM_FEW_CYCLES + 1.0) * df)
     return PhaseModulationLine(freq, beta, k1, checked, not reason, reason,
-                               _speed_phase(wobble, edge, spec.fs_hz, freq), full)
+                               _speed_phase(wobble, edge, spec.fs_hz, freq), full, sine)
 
 
 def _carrier_disagreement(x: np.ndarray, spec: FeatureSpec, beta_1: float, f_v: float
@@ -910,10 +974,14 @@ def _padded_spectrum(x: np.ndarray) -> tuple[np.ndarray, int]:
 def _parabolic_offset(left: np.ndarray, peak: np.ndarray, right: np.ndarray) -> np.ndarray:
     """Offset of a peak from its bin, bins: the vertex of the parabola through three logs.
 
-    0 where the three do not curve down.
+    0 where the three do not curve down; within +-0.5, which a bin that is a local maximum
+    always gives: the largest bin of a searched range at its edge, below a neighbour outside
+    it, is no peak of its own, and its vertex would lie bins away (a line at 0.75 Hz,
+    leaking into the first bin searched, 1.09 Hz, was read at -0.003 Hz).
     """
     curv = left - 2.0 * peak + right
-    return np.where(curv < 0, 0.5 * (left - right) / np.where(curv < 0, curv, -1.0), 0.0)
+    offset = np.where(curv < 0, 0.5 * (left - right) / np.where(curv < 0, curv, -1.0), 0.0)
+    return np.clip(offset, -0.5, 0.5)
 
 
 def _peak_hz(mag: np.ndarray, df: float, lo_hz: float, hi_hz: float) -> float:

@@ -100,8 +100,11 @@ SIM_CACHE_SIZE = 160
 #: Largest RMS error, re the record's RMS, of an affine effect's superposition against a
 #: direct simulation (the model's own linearity holds to 1e-14).
 AFFINE_TOLERANCE = 1e-6
-#: Cycles of :func:`_backfit` over the effects it refits.
+#: Cycles of each :func:`_backfit_round` over the effects it refits by least squares.
 BACKFIT_CYCLES = 2
+#: Rounds of :func:`_backfit` at most, and the least relative chi^2 drop that earns another.
+BACKFIT_ROUNDS = 4
+BACKFIT_MIN_GAIN = 0.02
 #: Gap at or below which the model is at the noise of the features.
 GAP_AT_NOISE = 2.0
 #: Views compared when the record holds non-Gaussian content not locked to the shafts: the
@@ -310,23 +313,35 @@ class _Evaluator:
         return self._sims[config]
 
     def signal(self, applied: Sequence[_Applied]) -> np.ndarray:
-        config = self.base
-        affine = None
-        for a in applied:
-            if a.effect.kind != 'dynamic':
-                continue
-            if a.effect.affine_basis is not None and affine is None:
-                affine = a  # applied last, by superposition on the other changes
-            else:
-                config = a.effect.apply_config(config, a.params, self.ctx)
+        config = self.dynamic_config(applied)
+        # The first affine effect is applied last, by superposition on the other changes.
+        affine = next((a for a in applied if a.effect.kind == 'dynamic'
+                       and a.effect.affine_basis is not None), None)
         x = self.record(config) if affine is None else self._affine(config, affine)
         for a in sorted((a for a in applied if a.effect.kind == 'output'),
                         key=lambda a: a.effect.order):
             x = a.effect.apply_signal(x, a.params, self.ctx)
         return x
 
-    def _affine(self, config: SimConfig, a: _Applied) -> np.ndarray:
-        """The record of ``config`` with effect ``a``, by superposition when it holds."""
+    def dynamic_config(self, applied: Sequence[_Applied]) -> SimConfig:
+        """The model configuration of ``applied``'s dynamic effects but an affine one."""
+        config = self.base
+        affine = False
+        for a in applied:
+            if a.effect.kind != 'dynamic':
+                continue
+            if a.effect.affine_basis is not None and not affine:
+                affine = True
+            else:
+                config = a.effect.apply_config(config, a.params, self.ctx)
+        return config
+
+    def affine_basis(self, config: SimConfig, a: _Applied
+                     ) -> tuple[np.ndarray, list[np.ndarray]] | None:
+        """(zero, deltas) of effect ``a`` on ``config``, None where superposition fails.
+
+        Checked once against a direct simulation at ``a``'s parameters (the first asked for).
+        """
         eff = a.effect
         ref = eff.affine_basis(self.ctx)
         key = (config, eff.key, ref)
@@ -336,17 +351,19 @@ class _Evaluator:
             for i, r in enumerate(ref):
                 unit = tuple(r if j == i else 0.0 for j in range(len(ref)))
                 deltas.append(self.record(eff.apply_config(config, unit, self.ctx)) - zero)
-            # Checked once against a direct simulation at the first parameters asked for.
             direct = self.record(eff.apply_config(config, a.params, self.ctx))
             combined = _superpose(zero, deltas, a.params, ref)
             err = float(np.std(combined - direct)) / max(float(np.std(direct)), 1e-300)
             self._bases[key] = (zero, deltas) if err <= AFFINE_TOLERANCE else None
-            return direct
-        basis = self._bases[key]
+        return self._bases[key]
+
+    def _affine(self, config: SimConfig, a: _Applied) -> np.ndarray:
+        """The record of ``config`` with effect ``a``, by superposition when it holds."""
+        basis = self.affine_basis(config, a)
         if basis is None:
-            return self.record(eff.apply_config(config, a.params, self.ctx))
+            return self.record(a.effect.apply_config(config, a.params, self.ctx))
         zero, deltas = basis
-        return _superpose(zero, deltas, a.params, ref)
+        return _superpose(zero, deltas, a.params, a.effect.affine_basis(self.ctx))
 
     def features(self, applied: Sequence[_Applied]) -> FeatureSet | None:
         try:
@@ -546,6 +563,135 @@ def _fit_scalar(ev: _Evaluator, current: list[_Applied], eff: Effect, start: tup
     return _Fit(eff, _to_physical([spec], [best_u]), z, f, chi2_best, unc)
 
 
+#: Starts of an affine effect kept from :func:`_affine_line_starts` (the best distinct ones).
+AFFINE_LINE_STARTS = 2
+
+
+def _mesh_line_phasors(records: np.ndarray, fs_hz: float, mesh_hz: float, n_lines: int
+                       ) -> np.ndarray:
+    """(records, n_lines): complex amplitudes of mesh harmonics 1..n_lines (projections).
+
+    Each record (a row of ``records``) projected on exp(-j 2 pi h f_m t) over its whole
+    length; the harmonics' exponentials as powers of the first.
+    """
+    n = records.shape[1]
+    first = np.exp(-2j * math.pi * mesh_hz / fs_hz * np.arange(n))
+    basis = np.empty((n, n_lines), dtype=np.complex128)
+    basis[:, 0] = first
+    for h in range(1, n_lines):
+        basis[:, h] = basis[:, h - 1] * first
+    return records @ basis * (2.0 / n)
+
+
+def _affine_line_starts(ev: _Evaluator, current: list[_Applied], eff: Effect,
+                        starts: Sequence[tuple[float, ...]]) -> list[tuple[float, ...]]:
+    """Starts of an affine effect at which the model's mesh lines match the record's.
+
+    The model's record is affine in the effect's parameters (zero + sum_i p_i / r_i
+    delta_i), so the complex amplitude of every mesh line is too: L_k(p) = Z_k + sum_i p_i /
+    r_i D_ik. The ``line`` features (10 log10 of each line's power re all lines') are then
+    predicted for any p from these few complex numbers, calibrated per line on the full
+    features at the first start (which absorbs the output effects, the window and the noise
+    of both records), and fitted to the measured ones by least squares from every start in
+    ``starts``, without a simulation. A line's power is |Z_k + c D_k|^2: a valley between
+    destructive and constructive interference that the grid of ``starts`` can miss (study
+    case 26: a 2x TE of 1.49e-6 m lies in a valley 0.5 decade wide, between grid nodes 2e-7
+    and 1e-6 m, and the fit stayed at 6e-8 m, gap 2.61 -> 2.24; from the line start it closes
+    to the noise). Returns at most :data:`AFFINE_LINE_STARTS` distinct ones, best first.
+    """
+    if not starts:
+        return []
+    first = _Applied(eff, tuple(starts[0]))
+    basis = ev.affine_basis(ev.dynamic_config([*current, first]), first)
+    # Every line is in the features' reference (the power of all lines); the compared
+    # ones are fitted (a record with impulsive content compares only some).
+    n_lines = ev.spec.n_lines
+    idx = np.array([ev.measured.names.index(f'line_h{h}') for h in range(1, n_lines + 1)])
+    compared = ev.mask[idx]
+    if basis is None or np.count_nonzero(compared) < 2:
+        return []
+    idx = idx[compared]
+    zero, deltas = basis
+    ref = np.array(eff.affine_basis(ev.ctx))
+    phasors = _mesh_line_phasors(np.array([zero, *deltas]), ev.spec.fs_hz, ev.spec.mesh_hz,
+                                 n_lines)
+    z0, d = phasors[0], phasors[1:]
+
+    def rel_db(params: np.ndarray) -> np.ndarray:
+        lines = z0 + (params / ref) @ d
+        power = np.maximum(np.abs(lines) ** 2, 1e-300)
+        return 10.0 * np.log10(power / power.sum())[compared]
+
+    feats = ev.features([*current, first])
+    if feats is None:
+        return []
+    specs = list(eff.params(ev.ctx))
+    p_first = np.array(starts[0], dtype=np.float64)
+    units = ev.noise_units(feats)[idx]
+    calib = feats.values[idx] - rel_db(p_first)
+    target = ev.measured.values[idx]
+    lo, hi = _internal_bounds(specs)
+
+    def resid(u: np.ndarray) -> np.ndarray:
+        return (calib + rel_db(np.array(_to_physical(specs, u))) - target) / units
+
+    found = []
+    for start in starts:
+        u0 = np.clip(_to_internal(specs, start), lo + 1e-9, hi - 1e-9)
+        sol = scipy.optimize.least_squares(resid, u0, bounds=(lo, hi), method='trf')
+        found.append((float(sol.cost), tuple(np.round(sol.x, 3))))
+    out: list[tuple[float, ...]] = []
+    for _, u in sorted(found):
+        p = _to_physical(specs, np.array(u))
+        if p not in out:
+            out.append(p)
+    return out[:AFFINE_LINE_STARTS]
+
+
+def _start_families(ev: _Evaluator, current: list[_Applied], eff: Effect,
+                    gap: dict[str, float]) -> list[list[tuple[float, ...]]]:
+    """Starting points of ``eff`` beside ``current``, within its bounds, by family.
+
+    Its own (read from ``gap``, measured minus model) and, for an affine effect, a second
+    family: those matched to the record's mesh lines (:func:`_affine_line_starts`). The
+    best start of each family is fitted (:func:`_best_starts`): a line start that matches
+    the lines best can lie in a valley of the other features that leads the fit elsewhere
+    (study case 139, a TE beside a gear eccentricity: the best line start had chi^2 4490
+    against the grid's 6684, and fitted to a gap of 16.21 against the grid start's 15.86;
+    a transfer path, at 15.99, was then taken first).
+    """
+    specs = list(eff.params(ev.ctx))
+    own = [_clip_start(specs, start) for start in eff.starts(ev.ctx, gap)]
+    if eff.affine_basis is None:
+        return [own]
+    return [own, _affine_line_starts(ev, current, eff, own)]
+
+
+def _best_starts(ev: _Evaluator, applied: list[_Applied], i: int,
+                 families: Sequence[Sequence[tuple[float, ...]]],
+                 excess: NonSynchronousExcess, known: tuple[float, tuple] | None = None
+                 ) -> list[tuple[float, tuple[float, ...]]]:
+    """The best admissible start of each family for effect ``applied[i]``, best first.
+
+    (chi^2, start) pairs; ``known`` is a start of known chi^2 (the current values) that
+    competes in the first family.
+    """
+    eff = applied[i].effect
+    out = []
+    for k, family in enumerate(families):
+        best = known if k == 0 else None
+        for start in family:
+            if not _noise_floor_admissible(eff, start, excess):
+                continue
+            z = ev.z(ev.features([*applied[:i], _Applied(eff, start), *applied[i + 1:]]))
+            c = float(z @ z)
+            if best is None or c < best[0]:
+                best = (c, start)
+        if best is not None and all(best[1] != b[1] for b in out):
+            out.append(best)
+    return sorted(out, key=lambda b: b[0])
+
+
 def _clip_start(specs: Sequence[ParamSpec], start: tuple[float, ...]) -> tuple[float, ...]:
     """A starting point moved inside the parameters' bounds."""
     return tuple(min(max(v, s.lower), s.upper) for v, s in zip(start, specs, strict=True))
@@ -575,17 +721,16 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
     fitted takes what it can of the others' signatures (an eccentricity fitted before the
     bearing stiffness the record also lacks took its sidebands' level with the wrong
     mesh-timing index; a transmission error fitted after an eccentricity kept the
-    eccentricity's compromise). Once the newest effect is in, every effect whose trials
-    need no new simulation (:func:`_cheap`), the earlier ones first and the newest last, is
-    fitted again with all the others fixed, from the better of its current values and its
-    own starting points read from the gap the others leave (a least-squares refit from the
-    current values alone would stay in a valley the start chose); :data:`BACKFIT_CYCLES`
-    such cycles of the backfitting algorithm (Hastie & Tibshirani 1990, "Generalized
-    additive models", sect. 4.3; the Gauss-Seidel iteration over the terms of an additive
-    model), and then all of them are polished together by least squares. An earlier effect
-    that simulates every trial is refitted only when it has one parameter (by
-    :func:`_fit_scalar`, a simulation per trial), after that and before a last polish; the
-    others stay as fitted. A noise floor must stay admissible
+    eccentricity's compromise). Once the newest effect is in, the effects are fitted again
+    one at a time with all the others fixed: the backfitting algorithm (Hastie & Tibshirani
+    1990, "Generalized additive models", sect. 4.3; the Gauss-Seidel iteration over the
+    terms of an additive model), in rounds of :func:`_backfit_round`, until a round lowers
+    the chi^2 by less than :data:`BACKFIT_MIN_GAIN` of it, at most :data:`BACKFIT_ROUNDS`.
+    A single round is not enough when the newest effect is one that simulates every trial
+    (study case 149: a mesh damping fitted at 0.045 beside a transfer path fitted before it,
+    at 2332 Hz; the transfer path refitted alone moved to 2069 Hz and the gap only 9.2 ->
+    7.3; alternating, mesh damping 0.030, 0.024, 0.0237 for a hidden 0.0235, mode 2050 Hz
+    for 2051, gap 0.74). A noise floor must stay admissible
     (:func:`_noise_floor_admissible`).
 
     Returns
@@ -593,16 +738,45 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
     _Backfit or None
         The refitted model when it lowers the chi^2, else None.
     """
-    ctx = ev.ctx
     newest = len(current) - 1
     free = [i for i, a in enumerate(current) if _cheap(a.effect) and a.params]
     scalars = [i for i, a in enumerate(current)
-               if i < newest and not _cheap(a.effect) and len(a.params) == 1]
-    if newest < 1 or not (any(i < newest for i in free) or scalars):
+               if not _cheap(a.effect) and len(a.params) == 1]
+    # The newest effect was just fitted with the others fixed: refitting it alone first
+    # would find what it found.
+    if newest < 1 or not (any(i < newest for i in free) or any(i < newest for i in scalars)):
         return None
-    applied = list(current)
     best = None
     unc: dict[int, dict[str, float]] = {}
+    for _ in range(BACKFIT_ROUNDS):
+        before = best.chi2 if best else chi2
+        best = _backfit_round(ev, list(best.applied) if best else list(current), free,
+                              scalars, before, max_nfev, excess, best, unc)
+        if best is None or best.chi2 > (1.0 - BACKFIT_MIN_GAIN) * before:
+            break
+    return best
+
+
+def _backfit_round(ev: _Evaluator, applied: list[_Applied], free: list[int],
+                   scalars: list[int], chi2: float, max_nfev: int,
+                   excess: NonSynchronousExcess, best: _Backfit | None,
+                   unc: dict[int, dict[str, float]]) -> _Backfit | None:
+    """One round of :func:`_backfit`; the best model so far (``best``, of ``chi2``) or better.
+
+    Every effect whose trials need no new simulation (:func:`_cheap`, indices ``free``),
+    the earlier ones first and the newest last, is fitted again from the better of its
+    current values and its own starting points read from the gap the others leave (a
+    least-squares refit from the current values alone would stay in a valley the start
+    chose; from the best of each family of :func:`_start_families`, the better fit kept),
+    :data:`BACKFIT_CYCLES` times over; then all of them are polished together by
+    least squares. Then every one-parameter effect that simulates every trial (indices
+    ``scalars``: a bearing stiffness, a mesh damping, a spall radius) is fitted again from
+    its value by the grid and Brent of :func:`_fit_scalar`, each followed by a polish (study
+    case 128: a bearing 9x softer fitted at 0.057 before the speed fluctuation beside it was
+    in, and a transfer path then took what that left). Other effects stay as fitted.
+    """
+    ctx = ev.ctx
+    newest = len(applied) - 1
     order = [i for i in free if i < newest] + [i for i in free if i == newest]
     for i in order * BACKFIT_CYCLES:
         eff = applied[i].effect
@@ -613,19 +787,16 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
             continue
         chi2_now = best.chi2 if best else chi2  # of ``applied`` as it is
         # The current values are a start whose chi^2 is known; the others are evaluated.
-        trials = ([(chi2_now, applied[i].params)]
-                  if _noise_floor_admissible(eff, applied[i].params, excess) else [])
-        for st in eff.starts(ctx, _gap_by_feature(ev, base)):
-            st = _clip_start(specs, st)
-            if not _noise_floor_admissible(eff, st, excess):
-                continue
-            z = ev.z(ev.features([*applied[:i], _Applied(eff, st), *applied[i + 1:]]))
-            trials.append((float(z @ z), st))
-        if not trials:
+        known = ((chi2_now, applied[i].params)
+                 if _noise_floor_admissible(eff, applied[i].params, excess) else None)
+        trials = _best_starts(ev, applied, i,
+                              _start_families(ev, others, eff, _gap_by_feature(ev, base)),
+                              excess, known)
+        refits = [_refit(ev, [*applied[:i], _Applied(eff, st), *applied[i + 1:]], [i],
+                         max_nfev) for _, st in trials]
+        if not refits:
             continue
-        _, st = min(trials, key=lambda t: t[0])
-        trial = [*applied[:i], _Applied(eff, st), *applied[i + 1:]]
-        fitted, f, z, c, sd = _refit(ev, trial, [i], max_nfev)
+        fitted, f, z, c, sd = min(refits, key=lambda r: r[3])
         if (f is not None and c < chi2_now
                 and _noise_floor_admissible(eff, fitted[i].params, excess)):
             applied = fitted
@@ -634,12 +805,6 @@ def _backfit(ev: _Evaluator, current: list[_Applied], chi2: float, max_nfev: int
     best = _polish(ev, applied, free, max_nfev, excess, best, chi2, unc)
     if best is not None:
         applied = list(best.applied)
-    # An earlier one-parameter effect that simulates every trial (a bearing stiffness, a
-    # mesh damping) was fitted before the newest effect took its share: fitted again with
-    # all the others fixed, from its value (the grid and Brent of _fit_scalar), then the
-    # others polished once more (study case 128: a bearing 9x softer fitted at 0.057
-    # before the speed fluctuation beside it was in, and a transfer path then took what
-    # that left).
     for i in scalars:
         others = applied[:i] + applied[i + 1:]
         fit = _fit_scalar(ev, others, applied[i].effect, applied[i].params)
@@ -812,6 +977,7 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
                         pm_peak_phase_rad=pm_line.phase_rad if pm_line.speed_like else 0.0,
                         pm_full_index_rad=pm_line.full_index_rad if pm_line.speed_like
                         else 0.0,
+                        pm_sine_fit=pm_line.sine_fit if pm_line.speed_like else (),
                         shaft_modulation=shaft_modulation_starts(
                             shaft_modulation(x, spec), shaft_modulation(ev.signal([]), spec)))
     ev.ctx = ctx
@@ -832,19 +998,11 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         excess = excess_now()
         for eff in _candidates(current, allowed, bool(cfg.spalled_teeth), excess,
                                cfg.pair.pinion.teeth):
-            best = None
-            for start in eff.starts(ctx, gap_meas):
-                specs = list(eff.params(ctx))
-                start = _clip_start(specs, start)
-                if not _noise_floor_admissible(eff, start, excess):
-                    continue
-                z = ev.z(ev.features([*current, _Applied(eff, start)]))
-                c = float(z @ z)
-                if best is None or c < best[0]:
-                    best = (c, start)
-            if best is not None:
+            best = _best_starts(ev, [*current, _Applied(eff, ())], len(current),
+                                _start_families(ev, current, eff, gap_meas), excess)
+            if best:
                 k = len(eff.params(ctx))
-                scored.append((best[0] + k * math.log(n), eff, best[1]))
+                scored.append((best[0][0] + k * math.log(n), eff, [s for _, s in best]))
         if not scored:
             break
         scored.sort(key=lambda s: s[0])
@@ -856,12 +1014,14 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         siblings: set[str] = set()
         unfitted = []
         for entry in scored:
-            _, eff, start = entry
+            _, eff, starts = entry
             if len(fits) >= FULL_FITS and eff.id not in siblings:
                 unfitted.append(entry)
                 continue
+            start = starts[0]
             if _cheap(eff):
-                fit = _fit(ev, current, eff, start, max_nfev)
+                fit = min((_fit(ev, current, eff, st, max_nfev) for st in starts),
+                          key=lambda f: f.chi2)
             elif len(eff.params(ctx)) == 1:
                 fit = _fit_scalar(ev, current, eff, start)
             else:
