@@ -417,6 +417,10 @@ def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float
     if ctx.pm_peak_hz <= 0:
         return []
     fv, phi = ctx.pm_peak_hz, ctx.pm_peak_phase_rad
+
+    def depth(eps: float) -> float:  # within the fit's bounds
+        return min(max(eps, 1.2e-5), 0.09)
+
     if ctx.pm_full_index_rad > 0:
         read = ctx.pm_full_index_rad * fv / ctx.mesh_hz
         eps = [k * read for k in SPEED_START_DEPTH_FACTORS_READ]
@@ -424,12 +428,12 @@ def _speed_starts(ctx: EffectContext, gap: dict[str, float]) -> list[tuple[float
         read = ctx.pm_peak_rad * fv / ctx.mesh_hz
         eps = [k * read for k in SPEED_START_DEPTH_FACTORS]
     eps += [math.sqrt(2.0) * s * fv / ctx.mesh_hz for s in (0.05, 0.5)]
-    starts = [(fv, min(max(e, 1.2e-5), 0.09), SPEED_EXPONENT_KINEMATIC, phi) for e in eps]
+    starts = [(fv, depth(e), SPEED_EXPONENT_KINEMATIC, phi) for e in eps]
     if ctx.pm_sine_fit:
         f_s, beta_s, phi_s = ctx.pm_sine_fit
-        starts += [(f_s, min(max(k * beta_s * f_s / ctx.mesh_hz, 1.2e-5), 0.09),
-                    SPEED_EXPONENT_KINEMATIC, phi_s) for k in SPEED_START_DEPTH_FACTORS_READ]
-    return [*dict.fromkeys(starts), (fv, min(max(read, 1.2e-5), 0.09), 0.0, phi)]
+        starts += [(f_s, depth(k * beta_s * f_s / ctx.mesh_hz), SPEED_EXPONENT_KINEMATIC, phi_s)
+                   for k in SPEED_START_DEPTH_FACTORS_READ]
+    return [*dict.fromkeys(starts), (fv, depth(read), 0.0, phi)]
 
 
 # --- dynamic effects ---------------------------------------------------------------------

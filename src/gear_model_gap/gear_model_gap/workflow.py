@@ -61,6 +61,7 @@ from gear_model_gap.features import (
     NONSYNCHRONOUS_LINE,
     FeatureSet,
     NonSynchronousExcess,
+    PhaseModulationLine,
     ShaftModulation,
     compute_features,
     feature_spec,
@@ -970,14 +971,12 @@ def run_model_gap(signal: np.ndarray, fs_hz: float, rig: RigModel, *,
         moved = [n for n, e in zip(measured.names, exclude, strict=True) if e]
         say(f'compared the line views only, {ev.n} features of them ({len(moved)} moved by '
             f'the non-synchronous content beyond their noise): {excess0.where}')
+    # Only a speed-like line gives the speed fluctuation starts (none: pm_peak_hz 0).
+    speed = pm_line if pm_line.speed_like else PhaseModulationLine(0.0, 0.0, 0, {}, False, '')
     ctx = EffectContext(fs_hz=float(fs_hz), pinion_hz=spec.pinion_hz, gear_hz=spec.gear_hz,
-                        mesh_hz=spec.mesh_hz, base=cfg,
-                        pm_peak_hz=pm_line.freq_hz if pm_line.speed_like else 0.0,
-                        pm_peak_rad=pm_line.beta_rad if pm_line.speed_like else 0.0,
-                        pm_peak_phase_rad=pm_line.phase_rad if pm_line.speed_like else 0.0,
-                        pm_full_index_rad=pm_line.full_index_rad if pm_line.speed_like
-                        else 0.0,
-                        pm_sine_fit=pm_line.sine_fit if pm_line.speed_like else (),
+                        mesh_hz=spec.mesh_hz, base=cfg, pm_peak_hz=speed.freq_hz,
+                        pm_peak_rad=speed.beta_rad, pm_peak_phase_rad=speed.phase_rad,
+                        pm_full_index_rad=speed.full_index_rad, pm_sine_fit=speed.sine_fit,
                         shaft_modulation=shaft_modulation_starts(
                             shaft_modulation(x, spec), shaft_modulation(ev.signal([]), spec)))
     ev.ctx = ctx
